@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# A tiny study through GNU parallel (parallel-study.sh): the whole invocation is killed (SIGKILL to
+# every process of its session, as when a machine dies) while a run is in progress; that run is not counted
+# as finished, the same command afterwards completes the study with every run finished exactly
+# once, and a third invocation finds nothing left to run.
+# Needs Debian's parallel (scripts/install-deps.sh). Environment: CUBEDAGGER_EXE,
+# CUBEDAGGER_RESOURCE_DIR; CUBEDAGGER_KEEP_FAILED=1 keeps the scratch folder of a failed run.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+scripts=$(cd "$here/../../scripts/cluster" && pwd)
+exe=${CUBEDAGGER_EXE:?set CUBEDAGGER_EXE to the cubedagger executable}
+
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+check() {
+  local what=$1
+  shift
+  if "$@"; then echo "ok: $what"; else fail "$what"; fi
+}
+for c in parallel flock setsid; do
+  command -v "$c" >/dev/null || fail "'$c' is missing: scripts/install-deps.sh installs parallel"
+done
+
+work=$(mktemp -d /tmp/cubedagger-parallel-test.XXXXXX)
+sid=""
+# SIGKILL to every process of the session started below (parallel gives each job its own process
+# group, so a kill of parallel's group alone leaves the job running).
+session_pids() {  # living processes of session $1 (zombies have ended)
+  ps -o pid=,stat= --sid "$1" 2>/dev/null | awk '$2 !~ /^Z/ { print $1 }' | xargs echo
+}
+kill_session() {
+  local pids
+  pids=$(session_pids "$1")
+  [ -z "$pids" ] || kill -9 $pids 2>/dev/null || true
+}
+cleanup() {
+  local rc=$?
+  [ -z "$sid" ] || kill_session "$sid"
+  if [ $rc -ne 0 ] && [ -n "${CUBEDAGGER_KEEP_FAILED:-}" ]; then
+    echo "kept $work for inspection" >&2
+  else
+    rm -rf "$work"
+  fi
+}
+trap cleanup EXIT
+study=$work/study
+ledger=$study/logs/cluster-ledger.tsv
+plan=(--tasks pendulum --methods C3 --seeds 3 --episodes 4 --max-steps 100 --eval-episodes 1
+  --baseline-episodes 2)
+events() {  # event [run]
+  [ -f "$ledger" ] || { echo 0; return; }
+  awk -F'\t' -v e="$1" -v r="${2:-}" '$2 == e && (r == "" || $3 == r)' "$ledger" | wc -l
+}
+study_cmd=("$scripts/parallel-study.sh" --out "$study" --exe "$exe" --no-report)
+
+# 1. Killed while the first run is in progress (one job at a time: the baselines, then seed 0).
+victim=pendulum-C3-seed-0
+setsid "${study_cmd[@]}" --jobs 1 -- "${plan[@]}" >"$work/first.log" 2>&1 &
+sid=$!
+for _ in $(seq 600); do
+  [ "$(events start "$victim")" -ge 1 ] && break
+  sleep 0.1
+done
+[ "$(events start "$victim")" -ge 1 ] || { cat "$work/first.log"; fail "$victim did not start within 60 s"; }
+kill_session "$sid"
+wait "$sid" 2>/dev/null || true
+sleep 0.5
+[ -z "$(session_pids "$sid")" ] || fail "processes of the killed session survive: $(ps -f --sid "$sid")"
+sid=""
+run=$study/runs/pendulum/C3/seed-0
+[ ! -e "$run/DONE" ] || fail "$victim finished before the kill reached it (runs too short here)"
+echo "ok: killed the invocation while $victim ran"
+left=$("$exe" sweep --out "$study" "${plan[@]}" --exe "$exe" --emit-jobs - 2>/dev/null)
+check "the killed run and the two after it are still to run" [ "$(wc -l <<<"$left")" -eq 3 ]
+check "the killed run is among them" grep -q -- "--out $run " <<<"$left"
+
+# 2. The same command completes the study.
+"${study_cmd[@]}" --jobs 2 -- "${plan[@]}" >"$work/second.log" 2>&1 ||
+  { cat "$work/second.log"; fail "the second invocation did not finish the study"; }
+check "every run is finished" [ -z "$("$exe" sweep --out "$study" "${plan[@]}" --emit-jobs - 2>/dev/null)" ]
+check "5 runs finished in all, each exactly once" \
+  [ "$(awk -F'\t' '$2 == "done" { print $3 }' "$ledger" | sort | uniq -c | awk '$1 == 1' | wc -l)" -eq 5 ]
+check "and no run finished twice" [ "$(events done)" -eq 5 ]
+check "parallel kept its joblog" [ -n "$(ls "$study"/logs/parallel-*.joblog)" ]
+
+# 3. Nothing left: a third invocation starts nothing.
+starts=$(events start)
+"${study_cmd[@]}" --jobs 2 -- "${plan[@]}" >"$work/third.log" 2>&1 ||
+  { cat "$work/third.log"; fail "the third invocation failed"; }
+check "a third invocation starts no run" [ "$(events start)" -eq "$starts" ]
+"$exe" report "$study" >/dev/null
+check "the report has the 3 runs" [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 3 ]
+echo "parallel study test: all checks passed"

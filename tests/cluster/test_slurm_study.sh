@@ -1,0 +1,160 @@
+#!/usr/bin/env bash
+# A tiny study through a real Slurm (munged, slurmctld, two slurmd emulating two nodes, all on
+# this machine's loopback), checking what a cluster must not get wrong:
+#   1. two arrays of the same job list submitted at once, one pinned to each node, run every run
+#      exactly once between them, and the runs of both nodes merge into the one study directory;
+#   2. a task cancelled mid-run (scancel) leaves no finished run behind, nor does a half-written
+#      run folder (DONE inside a temporary folder), and the next submission completes it;
+#   3. merge-studies.sh merges studies of nodes without a shared disk without duplicates.
+# Needs root and Debian's slurmctld, slurmd, slurm-client and munge (scripts/install-deps.sh);
+# fails with the reason when they are missing or a daemon does not start.
+# Environment: CUBEDAGGER_EXE (the cubedagger executable), CUBEDAGGER_RESOURCE_DIR;
+# CUBEDAGGER_KEEP_FAILED=1 keeps the scratch folder of a failed run.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+scripts=$(cd "$here/../../scripts/cluster" && pwd)
+exe=${CUBEDAGGER_EXE:?set CUBEDAGGER_EXE to the cubedagger executable}
+
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+t0=$EPOCHREALTIME
+check() {  # description, then a command that must succeed
+  local what=$1
+  shift
+  if "$@"; then
+    echo "ok: $what ($(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.1f", b - a }') s)"
+  else
+    fail "$what"
+  fi
+}
+
+[ "$(id -u)" -eq 0 ] || fail "slurmd must run as root to start jobs; run the test suite as root (CI does)"
+for c in munged slurmctld slurmd sbatch squeue scancel flock python3; do
+  command -v "$c" >/dev/null ||
+    fail "'$c' is missing: scripts/install-deps.sh installs slurmctld slurmd slurm-client munge"
+done
+
+work=$(mktemp -d /tmp/cubedagger-slurm-test.XXXXXX)
+chmod 755 "$work" # munged's socket is inside: every folder above it must be searchable
+cluster=$work/c
+study=$work/study
+cleanup() {
+  local rc=$?
+  "$scripts/local-slurm.sh" stop "$cluster" || true
+  if [ $rc -ne 0 ] && [ -n "${CUBEDAGGER_KEEP_FAILED:-}" ]; then
+    echo "kept $work for inspection" >&2
+  else
+    rm -rf "$work"
+  fi
+}
+trap cleanup EXIT
+# One run at a time per node: the two arrays meet on every run and share the list between them.
+"$scripts/local-slurm.sh" start "$cluster" --nodes 2 --cpus-per-node 1
+export SLURM_CONF=$cluster/slurm.conf
+
+plan=(--tasks pendulum --methods EV2,C3 --episodes 4 --max-steps 100 --eval-episodes 1
+  --baseline-episodes 2)
+ledger=$study/logs/cluster-ledger.tsv
+emit() {  # seeds, jobs file
+  "$exe" sweep --out "$study" "${plan[@]}" --seeds "$1" --exe "$exe" --emit-jobs "$2" 2>/dev/null
+}
+wait_array() {  # job id: until none of its tasks is pending or running (at most 120 s)
+  for _ in $(seq 600); do
+    q=$(squeue -h -r -o '%F') || { sleep 1; continue; }  # the controller is busy
+    grep -qx "$1" <<<"$q" || return 0
+    sleep 0.2
+  done
+  fail "array $1 did not finish within 120 s: $(squeue -r)"
+}
+submit() {  # jobs file, extra sbatch options...
+  local jobs=$1
+  shift
+  sbatch --parsable --array="1-$(wc -l <"$jobs")" --output="$study/logs/slurm-%A_%a.out" \
+    --export="ALL,CUBEDAGGER_CLUSTER_SCRIPTS=$scripts" "$@" "$scripts/study.sbatch" "$jobs" |
+    cut -d';' -f1
+}
+events() {  # event [run]: how many ledger lines have it
+  awk -F'\t' -v e="$1" -v r="${2:-}" '$2 == e && (r == "" || $3 == r)' "$ledger" | wc -l
+}
+
+# 1. The same list twice at once, one array per node: each run claimed by exactly one task.
+mkdir -p "$study/logs"
+emit 2 "$work/jobs1.txt"
+check "the plan emits 2 baselines and 4 runs" [ "$(wc -l <"$work/jobs1.txt")" -eq 6 ]
+a=$(submit "$work/jobs1.txt" --nodelist=node1)
+b=$(submit "$work/jobs1.txt" --nodelist=node2)
+wait_array "$a"
+wait_array "$b"
+check "each of the 6 runs finished exactly once (no duplicate execution)" \
+  [ "$(awk -F'\t' '$2 == "done"' "$ledger" | cut -f3 | sort | uniq -d | wc -l)" -eq 0 ]
+check "6 runs finished in all" [ "$(events done)" -eq 6 ]
+check "the other 6 tasks skipped a claimed or finished run" \
+  [ $(($(events skip-claimed) + $(events skip-done))) -eq 6 ]
+check "no task failed" [ "$(events failed)" -eq 0 ]
+check "both nodes finished runs into the one study" \
+  [ "$(awk -F'\t' '$2 == "done" { print $4 }' "$ledger" | sort -u | xargs echo)" = "node1 node2" ]
+check "nothing is left to run" [ -z "$(emit 2 -)" ]
+
+# 2. Two more seeds' runs; one is cancelled while it runs.
+emit 3 "$work/jobs2.txt"
+check "growing the plan to 3 seeds emits the 2 new runs" [ "$(wc -l <"$work/jobs2.txt")" -eq 2 ]
+victim=pendulum-C3-seed-2
+c=$(submit "$work/jobs2.txt")
+task=""
+for _ in $(seq 600); do
+  task=$(awk -F'\t' -v r="$victim" '$2 == "start" && $3 == r { print $5 }' "$ledger")
+  [ -n "$task" ] && break
+  sleep 0.1
+done
+[ -n "$task" ] || fail "$victim did not start within 60 s"
+scancel "$task"
+wait_array "$c"
+run=$study/runs/pendulum/C3/seed-2
+[ ! -e "$run/DONE" ] ||
+  fail "$victim finished before scancel reached it (the test's runs are too short for this machine)"
+echo "ok: $victim cancelled mid-run (the ledger notes $(events killed "$victim") killed execution)"
+check "the cancelled run is emitted again" \
+  [ "$(emit 3 - | grep -c -- "--out $run ")" -eq 1 ]
+check "and it is the only one" [ "$(emit 3 - | wc -l)" -eq 1 ]
+# A kill between writing DONE and renaming the folder leaves DONE inside a temporary folder.
+mkdir -p "$run.tmp-99999"
+cp -a "$study/runs/pendulum/EV2/seed-2/." "$run.tmp-99999/"
+check "a half-written run (DONE in its temporary folder) is still emitted" \
+  [ "$(emit 3 - | wc -l)" -eq 1 ]
+"$exe" report "$study" >/dev/null
+check "the report counts the 5 finished runs only, not the killed or half-written one" \
+  [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 5 ]
+
+# The next submission (through the end-to-end script, on the running cluster) completes it.
+"$scripts/slurm-study.sh" --existing --out "$study" --exe "$exe" -- "${plan[@]}" --seeds 3 \
+  >"$work/resubmit.log" 2>&1 || { cat "$work/resubmit.log"; fail "the resubmission did not finish the study"; }
+check "the resubmission finished the cancelled run" [ -e "$run/DONE" ]
+check "and removed its stale temporary folder" [ ! -e "$run.tmp-99999" ]
+check "every run of the plan finished exactly once" \
+  [ "$(awk -F'\t' '$2 == "done"' "$ledger" | cut -f3 | sort | uniq -d | wc -l)" -eq 0 ]
+check "8 runs finished in all" [ "$(events done)" -eq 8 ]
+check "the report has 6 runs, each task, method and seed once" \
+  [ "$(tail -n +2 "$study/runs.csv" | cut -d, -f1-3 | sort -u | wc -l)" -eq 6 ]
+check "and 6 lines" [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 6 ]
+
+# 3. Studies on separate disks: split the finished one into two overlapping halves and merge.
+for h in 1 2; do
+  mkdir -p "$work/node$h"
+  cp -a "$study/study.json" "$study/baselines" "$work/node$h/"
+  mkdir -p "$work/node$h/runs/pendulum"
+done
+cp -a "$study/runs/pendulum/EV2" "$work/node1/runs/pendulum/"
+cp -a "$study/runs/pendulum/C3" "$work/node2/runs/pendulum/"
+cp -a "$study/runs/pendulum/EV2" "$work/node2/runs/pendulum/"
+mkdir -p "$work/node2/runs/pendulum/C3/seed-7.tmp-4242"
+cp -a "$study/runs/pendulum/C3/seed-0/." "$work/node2/runs/pendulum/C3/seed-7.tmp-4242/"
+"$scripts/merge-studies.sh" "$work/merged" "$work/node1" "$work/node2" | tee "$work/merge.log"
+check "the merge copied 8 runs (6 runs, 2 baselines) and found 5 identical duplicates" \
+  grep -q "copied 8 runs into $work/merged; 5 duplicates identical, 0 differing" "$work/merge.log"
+check "no temporary folder was merged" [ -z "$(find "$work/merged" -name '*.tmp-*')" ]
+"$exe" report "$work/merged" >/dev/null
+check "the merged study reports the same 6 runs" \
+  diff <(cut -d, -f1-5 "$study/runs.csv") <(cut -d, -f1-5 "$work/merged/runs.csv")
+echo "cluster study test: all checks passed"
