@@ -15,7 +15,7 @@
 # next submission of the list runs it again.
 #
 # Each execution appends to STUDY/logs/cluster-ledger.tsv (time, event, run, node, job, exit code,
-# seconds); events: start, done, failed, killed, skip-done, skip-claimed. The run's output goes to
+# seconds since the task began, pid of this script; the run is its child); events: start, done, failed, killed, skip-done, skip-claimed. The run's output goes to
 # STUDY/logs/<name>.log. CUBEDAGGER_NICE (default 0) is added to the run's nice value.
 set -uo pipefail
 
@@ -75,8 +75,8 @@ t0=$EPOCHREALTIME
 
 note() {  # event [exit code]
   # One short line per write: appends from several processes do not interleave.
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%.1f\n' "$(date -u +%FT%TZ)" "$1" "$name" "$node" "$job" \
-    "${2:--}" "$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { print b - a }')" >>"$ledger"
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%.1f\t%s\n' "$(date -u +%FT%TZ)" "$1" "$name" "$node" "$job" \
+    "${2:--}" "$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { print b - a }')" $$ >>"$ledger"
   echo "run-job: $1 $name on $node ($job)${2:+ exit $2}"
 }
 

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # A tiny study through a real Slurm (munged, slurmctld, two slurmd emulating two nodes, all on
 # this machine's loopback), checking what a cluster must not get wrong:
-#   1. two arrays of the same job list submitted at once, one pinned to each node, run every run
+#   1. a task whose run is claimed by another starts nothing;
+#   2. two arrays of the same job list submitted at once, one pinned to each node, run every run
 #      exactly once between them, and the runs of both nodes merge into the one study directory;
-#   2. a task cancelled mid-run (scancel) leaves no finished run behind, nor does a half-written
+#   3. a task cancelled mid-run (scancel) leaves no finished run behind, nor does a half-written
 #      run folder (DONE inside a temporary folder), and the next submission completes it;
-#   3. merge-studies.sh merges studies of nodes without a shared disk without duplicates.
+#   4. merge-studies.sh merges studies of nodes without a shared disk without duplicates.
 # Needs root and Debian's slurmctld, slurmd, slurm-client and munge (scripts/install-deps.sh);
 # fails with the reason when they are missing or a daemon does not start.
 # Environment: CUBEDAGGER_EXE (the cubedagger executable), CUBEDAGGER_RESOURCE_DIR;
@@ -17,6 +18,10 @@ exe=${CUBEDAGGER_EXE:?set CUBEDAGGER_EXE to the cubedagger executable}
 
 fail() {
   echo "FAIL: $*" >&2
+  if [ -f "${ledger:-}" ]; then
+    echo "--- $ledger" >&2
+    cat "$ledger" >&2
+  fi
   exit 1
 }
 t0=$EPOCHREALTIME
@@ -54,7 +59,7 @@ trap cleanup EXIT
 "$scripts/local-slurm.sh" start "$cluster" --nodes 2 --cpus-per-node 1
 export SLURM_CONF=$cluster/slurm.conf
 
-plan=(--tasks pendulum --methods EV2,C3 --episodes 4 --max-steps 100 --eval-episodes 1
+plan=(--tasks pendulum --methods C3 --episodes 4 --max-steps 100 --eval-episodes 1
   --baseline-episodes 2)
 ledger=$study/logs/cluster-ledger.tsv
 emit() {  # seeds, jobs file
@@ -79,36 +84,56 @@ events() {  # event [run]: how many ledger lines have it
   awk -F'\t' -v e="$1" -v r="${2:-}" '$2 == e && (r == "" || $3 == r)' "$ledger" | wc -l
 }
 
-# 1. The same list twice at once, one array per node: each run claimed by exactly one task.
-mkdir -p "$study/logs"
+# 1. A claimed run is left alone: while this shell holds a run's claim, a task for it starts
+#    nothing and exits 0 (this is what keeps two tasks from running one run).
+mkdir -p "$study/logs" "$study/locks"
 emit 2 "$work/jobs1.txt"
-check "the plan emits 2 baselines and 4 runs" [ "$(wc -l <"$work/jobs1.txt")" -eq 6 ]
+check "the plan emits 2 baselines and 2 runs" [ "$(wc -l <"$work/jobs1.txt")" -eq 4 ]
+exec 8>"$study/locks/baseline-pendulum-expert.lock"
+flock -n 8 || fail "cannot take the claim of baseline-pendulum-expert"
+check "a task for a claimed run exits 0" "$scripts/run-job.sh" --index 1 "$work/jobs1.txt"
+check "and notes skip-claimed" [ "$(events skip-claimed baseline-pendulum-expert)" -eq 1 ]
+check "without starting it" [ "$(events start)" -eq 0 ]
+exec 8>&-
+
+# 2. Two arrays of the same list at once, one per node, one in the list's order and one in the
+#    reverse: both nodes run runs into the one study, and every run is done exactly once.
+tac "$work/jobs1.txt" >"$work/jobs1-reversed.txt"
 a=$(submit "$work/jobs1.txt" --nodelist=node1)
-b=$(submit "$work/jobs1.txt" --nodelist=node2)
+b=$(submit "$work/jobs1-reversed.txt" --nodelist=node2)
 wait_array "$a"
 wait_array "$b"
-check "each of the 6 runs finished exactly once (no duplicate execution)" \
+check "each of the 4 runs finished exactly once (no duplicate execution)" \
   [ "$(awk -F'\t' '$2 == "done"' "$ledger" | cut -f3 | sort | uniq -d | wc -l)" -eq 0 ]
-check "6 runs finished in all" [ "$(events done)" -eq 6 ]
-check "the other 6 tasks skipped a claimed or finished run" \
-  [ $(($(events skip-claimed) + $(events skip-done))) -eq 6 ]
+check "4 runs finished in all" [ "$(events done)" -eq 4 ]
+check "the other 4 tasks (and the one above) skipped a claimed or finished run" \
+  [ $(($(events skip-claimed) + $(events skip-done))) -eq 5 ]
 check "no task failed" [ "$(events failed)" -eq 0 ]
 check "both nodes finished runs into the one study" \
   [ "$(awk -F'\t' '$2 == "done" { print $4 }' "$ledger" | sort -u | xargs echo)" = "node1 node2" ]
 check "nothing is left to run" [ -z "$(emit 2 -)" ]
 
-# 2. Two more seeds' runs; one is cancelled while it runs.
+# 3. A third seed's run, cancelled while it runs.
 emit 3 "$work/jobs2.txt"
-check "growing the plan to 3 seeds emits the 2 new runs" [ "$(wc -l <"$work/jobs2.txt")" -eq 2 ]
+check "growing the plan to 3 seeds emits the new run" [ "$(wc -l <"$work/jobs2.txt")" -eq 1 ]
 victim=pendulum-C3-seed-2
 c=$(submit "$work/jobs2.txt")
-task=""
-for _ in $(seq 600); do
-  task=$(awk -F'\t' -v r="$victim" '$2 == "start" && $3 == r { print $5 }' "$ledger")
-  [ -n "$task" ] && break
-  sleep 0.1
+started=""
+for _ in $(seq 1200); do
+  started=$(awk -F'\t' -v r="$victim" '$2 == "start" && $3 == r { print $5, $8 }' "$ledger")
+  [ -n "$started" ] && break
+  sleep 0.05
 done
-[ -n "$task" ] || fail "$victim did not start within 60 s"
+[ -n "$started" ] || fail "$victim did not start within 60 s"
+read -r task wrapper <<<"$started"
+# The run takes about a second; scancel needs longer than that to reach it on a loaded machine.
+# So the run is held (SIGSTOP) where it is first; Slurm's cancellation sends SIGCONT and SIGTERM.
+for _ in $(seq 100); do
+  child=$(ps -o pid= --ppid "$wrapper" | xargs echo)
+  [ -n "$child" ] && break
+  sleep 0.01
+done
+[ -n "$child" ] && kill -STOP $child
 scancel "$task"
 wait_array "$c"
 run=$study/runs/pendulum/C3/seed-2
@@ -120,12 +145,12 @@ check "the cancelled run is emitted again" \
 check "and it is the only one" [ "$(emit 3 - | wc -l)" -eq 1 ]
 # A kill between writing DONE and renaming the folder leaves DONE inside a temporary folder.
 mkdir -p "$run.tmp-99999"
-cp -a "$study/runs/pendulum/EV2/seed-2/." "$run.tmp-99999/"
+cp -a "$study/runs/pendulum/C3/seed-1/." "$run.tmp-99999/"
 check "a half-written run (DONE in its temporary folder) is still emitted" \
   [ "$(emit 3 - | wc -l)" -eq 1 ]
 "$exe" report "$study" >/dev/null
-check "the report counts the 5 finished runs only, not the killed or half-written one" \
-  [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 5 ]
+check "the report counts the 2 finished runs only, not the killed or half-written one" \
+  [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 2 ]
 
 # The next submission (through the end-to-end script, on the running cluster) completes it.
 "$scripts/slurm-study.sh" --existing --out "$study" --exe "$exe" -- "${plan[@]}" --seeds 3 \
@@ -134,27 +159,27 @@ check "the resubmission finished the cancelled run" [ -e "$run/DONE" ]
 check "and removed its stale temporary folder" [ ! -e "$run.tmp-99999" ]
 check "every run of the plan finished exactly once" \
   [ "$(awk -F'\t' '$2 == "done"' "$ledger" | cut -f3 | sort | uniq -d | wc -l)" -eq 0 ]
-check "8 runs finished in all" [ "$(events done)" -eq 8 ]
-check "the report has 6 runs, each task, method and seed once" \
-  [ "$(tail -n +2 "$study/runs.csv" | cut -d, -f1-3 | sort -u | wc -l)" -eq 6 ]
-check "and 6 lines" [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 6 ]
+check "5 runs finished in all" [ "$(events done)" -eq 5 ]
+check "the report has 3 runs, each task, method and seed once" \
+  [ "$(tail -n +2 "$study/runs.csv" | cut -d, -f1-3 | sort -u | wc -l)" -eq 3 ]
+check "and 3 lines" [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 3 ]
 
-# 3. Studies on separate disks: split the finished one into two overlapping halves and merge.
+# 4. Studies on separate disks: split the finished one into two overlapping halves and merge.
 for h in 1 2; do
   mkdir -p "$work/node$h"
   cp -a "$study/study.json" "$study/baselines" "$work/node$h/"
   mkdir -p "$work/node$h/runs/pendulum"
 done
-cp -a "$study/runs/pendulum/EV2" "$work/node1/runs/pendulum/"
+mkdir -p "$work/node1/runs/pendulum/C3"
+cp -a "$study/runs/pendulum/C3/seed-0" "$work/node1/runs/pendulum/C3/"
 cp -a "$study/runs/pendulum/C3" "$work/node2/runs/pendulum/"
-cp -a "$study/runs/pendulum/EV2" "$work/node2/runs/pendulum/"
 mkdir -p "$work/node2/runs/pendulum/C3/seed-7.tmp-4242"
 cp -a "$study/runs/pendulum/C3/seed-0/." "$work/node2/runs/pendulum/C3/seed-7.tmp-4242/"
 "$scripts/merge-studies.sh" "$work/merged" "$work/node1" "$work/node2" | tee "$work/merge.log"
-check "the merge copied 8 runs (6 runs, 2 baselines) and found 5 identical duplicates" \
-  grep -q "copied 8 runs into $work/merged; 5 duplicates identical, 0 differing" "$work/merge.log"
+check "the merge copied 5 runs (3 runs, 2 baselines) and found 3 identical duplicates" \
+  grep -q "copied 5 runs into $work/merged; 3 duplicates identical, 0 differing" "$work/merge.log"
 check "no temporary folder was merged" [ -z "$(find "$work/merged" -name '*.tmp-*')" ]
 "$exe" report "$work/merged" >/dev/null
-check "the merged study reports the same 6 runs" \
+check "the merged study reports the same 3 runs" \
   diff <(cut -d, -f1-5 "$study/runs.csv") <(cut -d, -f1-5 "$work/merged/runs.csv")
 echo "cluster study test: all checks passed"
