@@ -35,7 +35,7 @@ while [ $# -gt 0 ]; do
     --parallel) read -r -a parallel_extra <<<"$2"; shift 2 ;;
     --no-report) report=0; shift ;;
     --) shift; break ;;
-    -h | --help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help; sweep options go after --)" ;;
   esac
 done

@@ -100,7 +100,7 @@ trap 'note killed 130; exit 130' INT
 nice -n "${CUBEDAGGER_NICE:-0}" "$@" >"$study/logs/$name.log" 2>&1
 rc=$?
 if [ $rc -eq 0 ] && [ -e "$out/DONE" ]; then
-  note done 0
+  note "done" 0
   exit 0
 fi
 note failed $rc

@@ -10,7 +10,8 @@
 # Options:
 #   --out DIR            the study directory (shared by all nodes)
 #   --nodes N            emulated nodes (default 2), --cpus-per-node C (default 1)
-#   --existing           submit to the cluster named by $SLURM_CONF instead of starting one
+#   --existing           submit to the running cluster ($SLURM_CONF or /etc/slurm/slurm.conf)
+#                        instead of starting one
 #   --exe PATH           the cubedagger executable (default: build/app/cli/cubedagger)
 #   --sbatch "ARGS"      extra sbatch options (e.g. "--partition=long --time=2:00:00")
 #   --no-report          leave out `cubedagger report`
@@ -55,8 +56,8 @@ t_start=$EPOCHREALTIME
 since() { awk -v a="$1" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.1f", b - a }'; }
 
 if [ $existing -eq 1 ]; then
-  [ -n "${SLURM_CONF:-}" ] || die "--existing needs SLURM_CONF to name the cluster's slurm.conf"
-  scontrol ping >/dev/null || die "the cluster of $SLURM_CONF does not answer (scontrol ping)"
+  scontrol ping >/dev/null ||
+    die "no Slurm controller answers (scontrol ping, config ${SLURM_CONF:-/etc/slurm/slurm.conf})"
 else
   cluster=$(mktemp -d /tmp/cubedagger-slurm.XXXXXX)
   chmod 755 "$cluster"

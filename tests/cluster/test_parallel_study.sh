@@ -82,7 +82,7 @@ check "the killed run is among them" grep -q -- "--out $run " <<<"$left"
 check "every run is finished" [ -z "$("$exe" sweep --out "$study" "${plan[@]}" --emit-jobs - 2>/dev/null)" ]
 check "5 runs finished in all, each exactly once" \
   [ "$(awk -F'\t' '$2 == "done" { print $3 }' "$ledger" | sort | uniq -c | awk '$1 == 1' | wc -l)" -eq 5 ]
-check "and no run finished twice" [ "$(events done)" -eq 5 ]
+check "and no run finished twice" [ "$(events "done")" -eq 5 ]
 check "parallel kept its joblog" [ -n "$(ls "$study"/logs/parallel-*.joblog)" ]
 
 # 3. Nothing left: a third invocation starts nothing.

@@ -105,7 +105,7 @@ wait_array "$a"
 wait_array "$b"
 check "each of the 4 runs finished exactly once (no duplicate execution)" \
   [ "$(awk -F'\t' '$2 == "done"' "$ledger" | cut -f3 | sort | uniq -d | wc -l)" -eq 0 ]
-check "4 runs finished in all" [ "$(events done)" -eq 4 ]
+check "4 runs finished in all" [ "$(events "done")" -eq 4 ]
 check "the other 4 tasks (and the one above) skipped a claimed or finished run" \
   [ $(($(events skip-claimed) + $(events skip-done))) -eq 5 ]
 check "no task failed" [ "$(events failed)" -eq 0 ]
@@ -159,7 +159,7 @@ check "the resubmission finished the cancelled run" [ -e "$run/DONE" ]
 check "and removed its stale temporary folder" [ ! -e "$run.tmp-99999" ]
 check "every run of the plan finished exactly once" \
   [ "$(awk -F'\t' '$2 == "done"' "$ledger" | cut -f3 | sort | uniq -d | wc -l)" -eq 0 ]
-check "5 runs finished in all" [ "$(events done)" -eq 5 ]
+check "5 runs finished in all" [ "$(events "done")" -eq 5 ]
 check "the report has 3 runs, each task, method and seed once" \
   [ "$(tail -n +2 "$study/runs.csv" | cut -d, -f1-3 | sort -u | wc -l)" -eq 3 ]
 check "and 3 lines" [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 3 ]
