@@ -59,12 +59,24 @@ study_cmd=("$scripts/parallel-study.sh" --out "$study" --exe "$exe" --no-report)
 victim=pendulum-C3-seed-0
 setsid "${study_cmd[@]}" --jobs 1 -- "${plan[@]}" >"$work/first.log" 2>&1 &
 sid=$!
-for _ in $(seq 600); do
-  [ "$(events start "$victim")" -ge 1 ] && break
-  sleep 0.1
+wrapper=""
+for _ in $(seq 1200); do
+  wrapper=$(awk -F'\t' -v r="$victim" '$2 == "start" && $3 == r { print $8 }' "$ledger" 2>/dev/null || true)
+  [ -n "$wrapper" ] && break
+  sleep 0.05
 done
-[ "$(events start "$victim")" -ge 1 ] || { cat "$work/first.log"; fail "$victim did not start within 60 s"; }
+[ -n "$wrapper" ] || { cat "$work/first.log"; fail "$victim did not start within 60 s"; }
+# The run (the child of run-job.sh) is held where it is, then everything is killed: the session,
+# and the run and its wrapper by pid should parallel have put them elsewhere.
+child=""
+for _ in $(seq 100); do
+  child=$(ps -o pid= --ppid "$wrapper" | xargs echo)
+  [ -n "$child" ] && break
+  sleep 0.01
+done
+[ -z "$child" ] || kill -STOP $child
 kill_session "$sid"
+kill -9 "$wrapper" $child 2>/dev/null || true
 wait "$sid" 2>/dev/null || true
 sleep 0.5
 [ -z "$(session_pids "$sid")" ] || fail "processes of the killed session survive: $(ps -f --sid "$sid")"
