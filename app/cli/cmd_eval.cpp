@@ -39,10 +39,12 @@ std::string task_from_run_json(const fs::path& policy) {
 int cmd_eval(const Args& args) {
   return guarded("eval", [&] {
     ArgParser p("eval",
-                "Deploy a trained policy alone (consensus over its K agent candidates, no\n"
-                "exploration noise), with and without the paper's disturbance: each action\n"
-                "dimension is, with probability 5 % per step, replaced by a uniform random value\n"
-                "up to the largest action of that dimension (half of it for the HalfCheetah).\n"
+                "Deploy a trained policy alone (its method's deployment: the ensemble mean for\n"
+                "EnsembleDAgger and the baselines, the consensus of its K candidates for C2 and\n"
+                "C3; no exploration noise), with and without the paper's disturbance: each action\n"
+                "dimension is, with probability 5 % per step, replaced by (or, with --disturbance\n"
+                "add, added to) a uniform random value up to the largest action of that\n"
+                "dimension (half of it for the HalfCheetah).\n"
                 "--actor expert / zero evaluate the simulated expert / zero actions instead (the\n"
                 "baselines a study normalises by).");
     p.option("policy", "FILE", "trained policy (policy.cdp written by `cubedagger run`)")
@@ -56,7 +58,9 @@ int cmd_eval(const Args& args) {
         .option("model", "FILE", "MJCF file replacing the task's model")
         .flag("force", "replace DIR if it exists")
         .flag("quiet", "no progress bar");
+    add_departure_options(p, /*training=*/false);
     if (!p.parse(args)) return 0;
+    const Departures departures = departures_from(p, /*training=*/false);
     const std::string actor_name = p.get("actor");
     Actor actor;
     if (actor_name == "policy") {
@@ -109,7 +113,7 @@ int cmd_eval(const Args& args) {
       if (!fs::exists(policy_path)) {
         throw std::runtime_error(policy_path + ": no such file (give the policy.cdp of a run)");
       }
-      engine = engine_for_policy(load_policy_file(policy_path), *env, policy_path);
+      engine = engine_for_policy(load_policy_file(policy_path), *env, policy_path, departures);
     } else if (actor == Actor::kExpert) {
       expert = sim::make_expert(task);
     }
@@ -119,7 +123,8 @@ int cmd_eval(const Args& args) {
     int done = 0;
     const auto rows = evaluate(
         *env, actor, engine.get(), expert.get(), seed, episodes, max_steps, clean, disturbed,
-        [&](const EvalRow& r) { bar.update(++done, r.disturbed ? "disturbed" : "clean"); });
+        [&](const EvalRow& r) { bar.update(++done, r.disturbed ? "disturbed" : "clean"); },
+        departures.disturbance);
     bar.finish();
 
     std::vector<double> c, d;
@@ -148,7 +153,7 @@ int cmd_eval(const Args& args) {
       json << "{\n  \"task\": \"" << json_escape(task) << "\",\n  \"actor\": \"" << actor_name
            << "\",\n  \"policy\": \"" << json_escape(policy_path)
            << "\",\n  \"episodes\": " << episodes << ",\n  \"max_steps\": " << max_steps
-           << ",\n  \"seed\": " << seed << "\n}\n";
+           << ",\n  \"seed\": " << seed << ",\n  " << departures.json_members() << "\n}\n";
       write_text_atomic(tmp / "run.json", json.str());
       write_text_atomic(tmp / kDoneMarker, "finished\n");
       if (fs::exists(out)) fs::remove_all(out);

@@ -8,6 +8,7 @@
 #include "cubedagger/cli/args.hpp"
 #include "cubedagger/cli/progress.hpp"
 #include "cubedagger/cli/run_loop.hpp"
+#include "cubedagger/cli/study.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/rules.hpp"
 #include "cubedagger/sim/tasks.hpp"
@@ -57,8 +58,10 @@ int cmd_run(const Args& args) {
                 "into FILE; task, method and seed default to the session's")
         .flag("force", "replace DIR if it exists")
         .flag("quiet", "no progress bar");
+    add_departure_options(p, /*training=*/true);
     if (!p.parse(args)) return 0;
     RunOptions o;
+    o.departures = departures_from(p, /*training=*/true);
     o.task = p.get("task");
     o.method = p.get("method");
     if (p.given("record") && p.given("resume"))

@@ -108,15 +108,16 @@ int cmd_sweep(const Args& args) {
         .option("emit-jobs", "FILE",
                 "write one shell command per unfinished run to FILE ('-' = stdout) instead of\n"
                 "      running them (for GNU parallel over ssh, a Slurm array, ...)")
-        .flag("quiet", "no progress bar")
-        .epilog(
-            "Presets (tasks pusher, halfcheetah-headstand, hexaant; conditions EV1 EV2 C1 C2 C3;\n"
-            "full episode lengths):\n"
-            "  quick  3 seeds, 20 episodes per run, 5 + 5 evaluation episodes, 20 + 20 baseline\n"
-            "  full   21 seeds, 50 episodes per run, 10 + 10 evaluation episodes, 42 + 42 "
-            "baseline\n"
-            "Layout: DIR/runs/<task>/<method>/seed-<s>/, DIR/baselines/<task>/{expert,zero}/,\n"
-            "DIR/logs/. Results of several machines merge by copying their DIRs together.");
+        .flag("quiet", "no progress bar");
+    add_departure_options(p, /*training=*/true);
+    p.epilog(
+        "Presets (tasks pusher, halfcheetah-headstand, hexaant; conditions EV1 EV2 C1 C2 C3;\n"
+        "full episode lengths):\n"
+        "  quick  3 seeds, 20 episodes per run, 5 + 5 evaluation episodes, 20 + 20 baseline\n"
+        "  full   21 seeds, 50 episodes per run, 10 + 10 evaluation episodes, 42 + 42 "
+        "baseline\n"
+        "Layout: DIR/runs/<task>/<method>/seed-<s>/, DIR/baselines/<task>/{expert,zero}/,\n"
+        "DIR/logs/. Results of several machines merge by copying their DIRs together.");
     if (!p.parse(args)) return 0;
     SweepPlan plan = preset_plan(p.get("preset"));
     bool custom = false;
@@ -137,6 +138,8 @@ int cmd_sweep(const Args& args) {
     if (p.given("baseline-episodes"))
       plan.baseline_episodes = static_cast<int>(p.get_int("baseline-episodes", 1, 100000)),
       custom = true;
+    plan.departures = departures_from(p, /*training=*/true);
+    if (!plan.departures.is_default()) custom = true;
     if (custom) plan.preset = p.get("preset") + "+custom";
     try {
       for (const auto& t : plan.tasks) validate_task(t);

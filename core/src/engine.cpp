@@ -27,6 +27,7 @@ LossConfig loss_config_of(const EngineConfig& c) {
   l.controlled = c.method.controlled;
   l.sigma_bar = c.method.sigma_bar;
   l.eps = c.eps;
+  l.multiplier_lr_scale = c.multiplier_lr_scale;
   return l;
 }
 
@@ -43,10 +44,12 @@ void validate(const EngineConfig& c) {
   if (!s.empty()) throw std::invalid_argument("Engine configuration: " + s.substr(0, s.size() - 2));
 }
 
-// Agent-only deployment keeps the session's thresholds.
+// Agent-only deployment keeps the session's thresholds and the method's deployment (the
+// ensemble mean for EnsembleDAgger and the baselines, the consensus for C2 and C3).
 MethodConfig deployment_method(const MethodConfig& m) {
   MethodConfig d = MethodConfig::by_name("Agent");
   d.sigma_bar = m.sigma_bar;
+  d.deployment = m.deployment;
   return d;
 }
 

@@ -28,6 +28,10 @@ const char* to_string(RuleKind k) {
   return "unknown";
 }
 
+const char* to_string(GateNorm g) { return g == GateNorm::kMax ? "max" : "ensembledagger"; }
+
+const char* to_string(Deployment d) { return d == Deployment::kMean ? "mean" : "consensus"; }
+
 namespace {
 
 std::string lower(const std::string& s) {
@@ -44,6 +48,10 @@ MethodConfig make_method(const std::string& name) {
   m.noise_time_constant_s = 3.0;
   m.controlled = false;
   m.noise = NoiseKind::kNone;
+  m.gate_norm = GateNorm::kEnsembleDAgger;
+  // EnsembleDAgger and the other baselines deploy the ensemble mean; only the conditions that
+  // add the consensus (C2, C3) and the agent-only method deploy through it.
+  m.deployment = Deployment::kMean;
   if (name == "EV1" || name == "EV2" || name == "C1") {
     m.rule = RuleKind::kSwitch;
     m.delta_bar = name == "EV1" ? 1.0 : 0.1;
@@ -52,6 +60,7 @@ MethodConfig make_method(const std::string& name) {
     m.rule = RuleKind::kConsensus;
     m.controlled = true;
     m.noise = name == "C3" ? NoiseKind::kRed : NoiseKind::kNone;
+    m.deployment = Deployment::kConsensus;
   } else if (name == "BC") {
     m.rule = RuleKind::kExpertOnly;
   } else if (name == "DAgger") {
@@ -63,6 +72,7 @@ MethodConfig make_method(const std::string& name) {
   } else {  // "Agent"
     m.rule = RuleKind::kAgentOnly;
     m.controlled = true;
+    m.deployment = Deployment::kConsensus;
   }
   return m;
 }
@@ -148,7 +158,12 @@ class RuleBase : public ActionRule {
     check_record(rec);
     agent_mean(rec);
     if (!rec.has_expert) {
-      agent_only_consensus(rec, method_.sigma_bar, consensus_);
+      if (method_.deployment == Deployment::kMean) {
+        act_agent_mean(rec);
+        report_shape(rec, consensus_);
+      } else {
+        agent_only_consensus(rec, method_.sigma_bar, consensus_);
+      }
       return;
     }
     decide_with_expert(rec);
@@ -169,7 +184,8 @@ class SwitchRule final : public RuleBase {
   void decide_with_expert(StepRecord& rec) const override {
     const Eigen::Index heads = rec.candidates.rows();
     const Eigen::Index dims = rec.candidates.cols();
-    double gap = 0, spread = 0;  // max norms over the dimensions
+    const bool max_norm = method_.gate_norm == GateNorm::kMax;
+    double gap = 0, spread = 0;
     for (Eigen::Index i = 0; i < dims; ++i) {
       const double m = rec.agent_action[i];
       double sq = 0;
@@ -177,12 +193,23 @@ class SwitchRule final : public RuleBase {
         const double e = rec.candidates(k, i) - m;
         sq += e * e;
       }
-      // NaN compares false and thus keeps the expert in charge.
-      const double g = std::abs(m - rec.expert_action[i]);
-      const double s = std::sqrt(sq / double(heads));
-      gap = (g > gap || std::isnan(g)) ? g : gap;
-      spread = (s > spread || std::isnan(s)) ? s : spread;
+      const double variance = sq / double(heads);  // (sigma^pi_i)^2, the paper's 1/K
+      const double g = m - rec.expert_action[i];
+      if (max_norm) {
+        // NaN compares false and is kept, so that it keeps the expert in charge.
+        const double ag = std::abs(g), s = std::sqrt(variance);
+        gap = (ag > gap || std::isnan(ag)) ? ag : gap;
+        spread = (s > spread || std::isnan(s)) ? s : spread;
+      } else {
+        gap += g * g;
+        spread += variance;
+      }
     }
+    if (!max_norm) {
+      gap = std::sqrt(gap);                       // ||a^pi - a||_2
+      spread = std::sqrt(spread / double(dims));  // sqrt(mean_i (sigma^pi_i)^2)
+    }
+    // NaN fails both comparisons: the expert acts.
     if (gap <= method_.delta_bar && spread <= method_.sigma_bar) {
       act_agent_mean(rec);
     } else {
@@ -268,6 +295,24 @@ class AgentOnlyRule final : public RuleBase {
 
 }  // namespace
 
+GateNorm gate_norm_from(const std::string& name) {
+  const std::string key = lower(name);
+  if (key == "ensembledagger") return GateNorm::kEnsembleDAgger;
+  if (key == "max") return GateNorm::kMax;
+  throw std::invalid_argument("unknown gate norm '" + name +
+                              "' (known: ensembledagger = Euclidean discrepancy and root mean "
+                              "variance, the default; max = max norm over dimensions)");
+}
+
+Deployment deployment_from(const std::string& name) {
+  const std::string key = lower(name);
+  if (key == "mean") return Deployment::kMean;
+  if (key == "consensus") return Deployment::kConsensus;
+  throw std::invalid_argument("unknown deployment '" + name +
+                              "' (known: mean = the ensemble mean, EnsembleDAgger's; consensus = "
+                              "the Lp consensus over the agent's candidates, CubeDAgger's)");
+}
+
 std::vector<std::string> MethodConfig::names() {
   return {"EV1", "EV2", "C1", "C2", "C3", "BC", "DAgger", "HG-DAgger", "Agent"};
 }
@@ -297,6 +342,10 @@ void MethodConfig::validate() const {
     err << "noise_time_constant_s is NaN; give T in seconds (the paper uses 3); ";
   if (!(dagger_beta0 >= 0 && dagger_beta0 <= 1))
     err << "dagger_beta0 is " << dagger_beta0 << " but must lie in [0, 1]; ";
+  if (static_cast<int>(gate_norm) > static_cast<int>(GateNorm::kMax))
+    err << "gate_norm " << static_cast<int>(gate_norm) << " is unknown; ";
+  if (static_cast<int>(deployment) > static_cast<int>(Deployment::kConsensus))
+    err << "deployment " << static_cast<int>(deployment) << " is unknown; ";
   if (!(dagger_decay >= 0 && dagger_decay <= 1))
     err << "dagger_decay is " << dagger_decay << " but must lie in [0, 1]; ";
   const std::string s = err.str();

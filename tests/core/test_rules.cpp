@@ -153,20 +153,53 @@ TEST(SwitchRule, AgentActsInsideBothThresholds) {
   expect_weights_sum_to_one(rec);
 }
 
-TEST(SwitchRule, ThresholdsUseTheMaxNormOverDimensions) {
-  const auto rule = rule_of("EV2");
+TEST(SwitchRule, DefaultGatesAreEnsembleDAggers) {
+  const auto rule = rule_of("EV2");  // Delta_bar 0.1, sigma_bar 0.1, GateNorm::kEnsembleDAgger
+  EXPECT_EQ(MethodConfig::by_name("EV2").gate_norm, GateNorm::kEnsembleDAgger);
+  // The discrepancy is the Euclidean norm of the whole vector: 0.057 in each of the 3 dimensions
+  // is 0.0987 (agent), 0.058 is 0.1005 (expert), although every single dimension is far inside.
+  StepRecord rec = make_record(0.057, 0.0);
+  rule->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kAgent);
+  rec = make_record(0.058, 0.0);
+  rule->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kExpert);
+  for (int i = 0; i < kDims; ++i) EXPECT_EQ(rec.executed[i], rec.expert_action[i]);
+  EXPECT_EQ(rec.weights[kHeads], 1.0);
+  expect_weights_sum_to_one(rec);
+  // The uncertainty is the root of the member variance averaged over the dimensions: a spread
+  // of 0.15 in one dimension only is sqrt(0.15^2 / 3) = 0.087 (agent); 0.101 in every
+  // dimension is 0.101 (expert).
+  rec = make_record(0.0, 0.0);
+  for (int k = 0; k < kHeads; ++k) rec.candidates(k, 1) += (k % 2 ? -1 : 1) * 0.15;
+  rule->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kAgent);
+  rec = make_record(0.0, 0.101);
+  rule->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kExpert);
+  rec = make_record(0.0, 0.099);
+  rule->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kAgent);
+}
+
+TEST(SwitchRule, MaxNormGatesAreSelectable) {
+  MethodConfig m = MethodConfig::by_name("EV2");
+  m.gate_norm = GateNorm::kMax;
+  const auto rule = make_rule(m, ConsensusConfig{});
+  // 0.058 in every dimension passes the max norm (it fails the Euclidean one above).
+  StepRecord rec = make_record(0.058, 0.0);
+  rule->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kAgent);
   // Just inside and just outside Delta_bar in one dimension only.
-  StepRecord rec = make_record(0.0, 0.01);
+  rec = make_record(0.0, 0.01);
   for (int k = 0; k < kHeads; ++k) rec.candidates(k, 2) += 0.0999;
   rule->decide(rec);
   EXPECT_EQ(rec.source, ActionSource::kAgent);
   for (int k = 0; k < kHeads; ++k) rec.candidates(k, 2) += 0.0002;
   rule->decide(rec);
   EXPECT_EQ(rec.source, ActionSource::kExpert);
-  for (int i = 0; i < kDims; ++i) EXPECT_EQ(rec.executed[i], rec.expert_action[i]);
-  EXPECT_EQ(rec.weights[kHeads], 1.0);
-  expect_weights_sum_to_one(rec);
-  // The spread criterion: 0.099 passes, 0.101 in a single dimension fails.
+  // The spread criterion: 0.099 passes, 0.101 in a single dimension fails (it passes the
+  // averaged variance).
   rec = make_record(0.0, 0.0);
   for (int k = 0; k < kHeads; ++k) rec.candidates(k, 1) += (k % 2 ? -1 : 1) * 0.099;
   rule->decide(rec);
@@ -175,6 +208,29 @@ TEST(SwitchRule, ThresholdsUseTheMaxNormOverDimensions) {
   for (int k = 0; k < kHeads; ++k) rec.candidates(k, 1) += (k % 2 ? -1 : 1) * 0.101;
   rule->decide(rec);
   EXPECT_EQ(rec.source, ActionSource::kExpert);
+  rule_of("EV2")->decide(rec);
+  EXPECT_EQ(rec.source, ActionSource::kAgent);
+}
+
+TEST(SwitchRule, GateNormAndDeploymentNames) {
+  EXPECT_EQ(gate_norm_from("EnsembleDAgger"), GateNorm::kEnsembleDAgger);
+  EXPECT_EQ(gate_norm_from("max"), GateNorm::kMax);
+  EXPECT_STREQ(to_string(GateNorm::kMax), "max");
+  EXPECT_STREQ(to_string(GateNorm::kEnsembleDAgger), "ensembledagger");
+  EXPECT_THROW(gate_norm_from("l1"), std::invalid_argument);
+  EXPECT_EQ(deployment_from("mean"), Deployment::kMean);
+  EXPECT_EQ(deployment_from("Consensus"), Deployment::kConsensus);
+  EXPECT_STREQ(to_string(Deployment::kMean), "mean");
+  EXPECT_STREQ(to_string(Deployment::kConsensus), "consensus");
+  try {
+    deployment_from("median");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("median"), std::string::npos) << what;
+    EXPECT_NE(what.find("mean"), std::string::npos) << what;
+    EXPECT_NE(what.find("consensus"), std::string::npos) << what;
+  }
 }
 
 TEST(SwitchRule, EV1ToleratesLargerGapsThanEV2) {
@@ -297,19 +353,35 @@ TEST(AgentOnlyRule, IgnoresTheExpert) {
   }
 }
 
-TEST(EveryRule, FallsBackToTheAgentConsensusWithoutAnExpert) {
+TEST(EveryRule, DeploysItsOwnWayWithoutAnExpert) {
+  // EnsembleDAgger (EV1, EV2, C1) and the baselines deploy the ensemble mean; C2, C3 and Agent
+  // the consensus of the agent's candidates.
   StepRecord reference = make_record(0.2, 0.05, /*has_expert=*/false);
   rule_of("Agent")->decide(reference);
   for (const std::string& name : MethodConfig::names()) {
+    const MethodConfig m = MethodConfig::by_name(name);
+    const bool mean = name == "EV1" || name == "EV2" || name == "C1" || name == "BC" ||
+                      name == "DAgger" || name == "HG-DAgger";
+    EXPECT_EQ(m.deployment, mean ? Deployment::kMean : Deployment::kConsensus) << name;
     StepRecord rec = make_record(0.2, 0.05, /*has_expert=*/false);
     rec.gate = true;
     rec.mixing_beta = 1.0;
     rule_of(name)->decide(rec);
     EXPECT_EQ(rec.source, ActionSource::kAgent) << name;
-    EXPECT_EQ(rec.executed, reference.executed) << name;
+    EXPECT_EQ(rec.executed, mean ? rec.agent_action : reference.executed) << name;
     EXPECT_EQ(rec.weights[kHeads], 0.0) << name;
     expect_weights_sum_to_one(rec);
   }
+  // The skewed candidates make the two deployments differ.
+  StepRecord skew = make_record(0.0, 0.0, /*has_expert=*/false);
+  skew.candidates(0, 0) += 0.5;
+  MethodConfig ev2 = MethodConfig::by_name("EV2");
+  make_rule(ev2, ConsensusConfig{})->decide(skew);
+  const double mean0 = skew.executed[0];
+  EXPECT_NEAR(mean0, skew.candidates.col(0).mean(), 1e-12);
+  ev2.deployment = Deployment::kConsensus;
+  make_rule(ev2, ConsensusConfig{})->decide(skew);
+  EXPECT_NE(skew.executed[0], mean0);
 }
 
 TEST(EveryRule, ReusesTheSizedRecord) {

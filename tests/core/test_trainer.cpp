@@ -437,7 +437,8 @@ TEST(TrainerBehaviour, MultiplierSignFollowsTheConstraintError) {
 
 // The setting where plain BC violates the band's upper bound on most training states: the smooth
 // 4-D expert without label noise, 1000 states, the paper's schedule (batch 50, AdaTerm at lr 1e-3,
-// default LossConfig: eps = 1e-3, multiplier_lr_scale = 0.01) for 80 epochs, and sigma_bar = 0.04.
+// LossConfig eps = 1e-3 and the slow multiplier, multiplier_lr_scale = 0.01) for 80 epochs, and
+// sigma_bar = 0.04.
 // After 80 epochs BC's heads are individually within 0.03-0.035 of the expert (median head) and
 // their mean within 0.03, but the worst of the K = 10 heads is 0.055 away on average, so fewer
 // than half of the (state, dimension) pairs have max_k |a_i - mu_ki| <= sigma_bar: the threshold
@@ -453,6 +454,7 @@ TEST(TrainerBehaviour, ControlledLossKeepsMoreStatesInTheBandThanBC) {
   make_data(1000, 5, S, A);
   LossConfig lc;
   lc.sigma_bar = 0.04;
+  lc.multiplier_lr_scale = LossConfig::kSlowMultiplierLrScale;
   double margin_sum = 0;
   for (std::uint64_t seed : {1, 3, 5}) {
     double share[2] = {0, 0}, lambda = 0, delta = 0;

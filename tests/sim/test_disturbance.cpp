@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "cubedagger/sim/disturbance.hpp"
 #include "cubedagger/sim/tasks.hpp"
 
@@ -79,6 +81,39 @@ TEST(Disturbance, ScaleComesFromTheTask) {
     }
     EXPECT_LE(max_abs, expected) << name;
     EXPECT_GT(max_abs, 0.9 * expected) << name;
+  }
+}
+
+TEST(Disturbance, AddModeAddsTheSameDrawsReplaceModeWrites) {
+  // Both modes consume the same random numbers: the added value is the replaced one.
+  Rng r1(5), r2(5);
+  int hits = 0;
+  for (int t = 0; t < 2000; ++t) {
+    Vec base = Vec::Constant(3, 0.25);
+    Vec replaced = base, added = base;
+    const int n1 = apply_disturbance(replaced, 0.5, r1, 0.2, DisturbanceMode::kReplace);
+    const int n2 = apply_disturbance(added, 0.5, r2, 0.2, DisturbanceMode::kAdd);
+    ASSERT_EQ(n1, n2);
+    hits += n1;
+    for (int i = 0; i < 3; ++i) {
+      if (replaced[i] == base[i]) {
+        EXPECT_EQ(added[i], base[i]);
+      } else {
+        EXPECT_DOUBLE_EQ(added[i], base[i] + replaced[i]);
+        EXPECT_LE(std::abs(replaced[i]), 0.5);
+      }
+    }
+  }
+  EXPECT_GT(hits, 1000);
+  EXPECT_EQ(disturbance_mode_from("add"), DisturbanceMode::kAdd);
+  EXPECT_EQ(disturbance_mode_from("replace"), DisturbanceMode::kReplace);
+  EXPECT_STREQ(to_string(DisturbanceMode::kAdd), "add");
+  EXPECT_STREQ(to_string(DisturbanceMode::kReplace), "replace");
+  try {
+    disturbance_mode_from("multiply");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("replace"), std::string::npos) << e.what();
   }
 }
 

@@ -102,20 +102,50 @@ void validate_method(const std::string& method) {
                               ")");
 }
 
+void Departures::apply(EngineConfig& config) const {
+  if (!deployment.empty()) config.method.deployment = deployment_from(deployment);
+  config.method.gate_norm = gate_norm_from(gate_norm);
+  if (!(multiplier_lr_scale > 0) || !std::isfinite(multiplier_lr_scale))
+    throw std::invalid_argument("the multiplier's learning-rate scale must be a positive number");
+  config.multiplier_lr_scale = multiplier_lr_scale;
+}
+
+std::vector<std::string> Departures::args() const {
+  std::vector<std::string> out;
+  if (!deployment.empty()) out.insert(out.end(), {"--deploy", deployment});
+  if (gate_norm != "ensembledagger") out.insert(out.end(), {"--gate-norm", gate_norm});
+  if (multiplier_lr_scale != LossConfig::kPaperMultiplierLrScale)
+    out.insert(out.end(), {"--multiplier-lr-scale", fmt(multiplier_lr_scale)});
+  if (disturbance != sim::DisturbanceMode::kReplace)
+    out.insert(out.end(), {"--disturbance", sim::to_string(disturbance)});
+  return out;
+}
+
+std::string Departures::json_members() const {
+  std::ostringstream o;
+  o << "\"deployment\": \"" << (deployment.empty() ? "method" : deployment)
+    << "\",\n  \"gate_norm\": \"" << gate_norm
+    << "\",\n  \"multiplier_lr_scale\": " << fmt(multiplier_lr_scale) << ",\n  \"disturbance\": \""
+    << sim::to_string(disturbance) << "\"";
+  return o.str();
+}
+
 EngineConfig simulation_engine_config(const Environment& env, const std::string& method,
-                                      std::uint64_t seed) {
+                                      std::uint64_t seed, const Departures& departures) {
   EngineConfig config;
   config.policy = PolicyConfig::simulation(env.observation_dim(), env.action_dim());
   config.method = MethodConfig::by_name(method);
   config.control_period_s = env.control_period_s();
   config.training = TrainingMode::kSynchronous;
   config.seed = seed;
+  departures.apply(config);
   return config;
 }
 
 std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Expert* expert,
                               std::uint64_t seed, int episodes, int max_steps, bool clean,
-                              bool disturbed, const std::function<void(const EvalRow&)>& on_eval) {
+                              bool disturbed, const std::function<void(const EvalRow&)>& on_eval,
+                              sim::DisturbanceMode disturbance) {
   if (actor == Actor::kPolicy && !engine) throw std::logic_error("evaluate: no engine");
   if (actor == Actor::kExpert && !expert) throw std::logic_error("evaluate: no expert");
   std::vector<EvalRow> rows;
@@ -147,7 +177,8 @@ std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Exp
             action.setZero();
             break;
         }
-        if (dist) row.disturbed_entries += sim::apply_disturbance(env, action, disturb_rng);
+        if (dist)
+          row.disturbed_entries += sim::apply_disturbance(env, action, disturb_rng, disturbance);
         const auto result = env.step(action, obs);
         row.score += result.reward;
         ++row.steps;
@@ -263,8 +294,8 @@ RunResult run_learning(const RunOptions& options,
     result.first_episode = static_cast<int>(resumed.next_episode);
   } else {
     if (!options.record_path.empty()) check_new_recording(options.record_path);
-    engine_ptr =
-        std::make_unique<Engine>(simulation_engine_config(*env, options.method, options.seed));
+    engine_ptr = std::make_unique<Engine>(
+        simulation_engine_config(*env, options.method, options.seed, options.departures));
   }
   Engine& engine = *engine_ptr;
 
@@ -382,15 +413,16 @@ RunResult run_learning(const RunOptions& options,
     rec.reset();
   }
 
-  result.evaluation = evaluate(*env, Actor::kPolicy, &engine, nullptr, options.seed,
-                               options.eval_episodes, options.max_steps, true, true, on_eval);
+  result.evaluation =
+      evaluate(*env, Actor::kPolicy, &engine, nullptr, options.seed, options.eval_episodes,
+               options.max_steps, true, true, on_eval, options.departures.disturbance);
   result.policy = engine.policy_file();
   result.total_wall_s = seconds_since(t_start);
   return result;
 }
 
 std::unique_ptr<Engine> engine_for_policy(const PolicyFile& file, const Environment& env,
-                                          const std::string& origin) {
+                                          const std::string& origin, const Departures& departures) {
   const PolicyConfig& pc = file.policy.config();
   if (pc.state_dim != env.observation_dim() || pc.action_dim != env.action_dim()) {
     std::ostringstream msg;
@@ -405,6 +437,8 @@ std::unique_ptr<Engine> engine_for_policy(const PolicyFile& file, const Environm
   bool known = false;
   for (const auto& n : MethodConfig::names()) known = known || n == method;
   config.method = MethodConfig::by_name(known ? method : "C3");
+  if (!departures.deployment.empty())
+    config.method.deployment = deployment_from(departures.deployment);
   config.control_period_s = env.control_period_s();
   config.training = TrainingMode::kSynchronous;
   auto engine = std::make_unique<Engine>(config);
@@ -448,8 +482,9 @@ void write_run_dir(const fs::path& out, const RunOptions& options, const RunResu
          << ",\n  \"observation_dim\": " << result.observation_dim
          << ",\n  \"action_dim\": " << result.action_dim
          << ",\n  \"wall_s\": " << fmt(result.total_wall_s)
-         << ",\n  \"collect_steps_per_s\": " << fmt(collect > 0 ? steps / collect : 0.0)
-         << ",\n  \"version\": \"" << CUBEDAGGER_VERSION << "\"\n}\n";
+         << ",\n  \"collect_steps_per_s\": " << fmt(collect > 0 ? steps / collect : 0.0) << ",\n  "
+         << options.departures.json_members() << ",\n  \"version\": \"" << CUBEDAGGER_VERSION
+         << "\"\n}\n";
     write_text_atomic(tmp / "run.json", json.str());
     write_text_atomic(tmp / kDoneMarker, "finished\n");
     if (fs::exists(out)) fs::remove_all(out);

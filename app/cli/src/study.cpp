@@ -14,6 +14,52 @@ namespace cubedagger::cli {
 
 namespace fs = std::filesystem;
 
+void add_departure_options(ArgParser& p, bool training) {
+  p.option("deploy", "HOW",
+           "the trained policy acting alone: mean (the ensemble mean) or consensus (the Lp\n"
+           "      consensus of its K candidates); default: the method's own (mean for EV1, EV2,\n"
+           "      C1, BC, DAgger, HG-DAgger as in EnsembleDAgger; consensus for C2, C3, Agent)");
+  if (training) {
+    p.option("gate-norm", "NORM",
+             "switching gates (EV1, EV2, C1): ensembledagger (||a^pi - a||_2 and the root of the\n"
+             "      member variance averaged over dimensions) or max (max norms over dimensions)",
+             "ensembledagger");
+    p.option("multiplier-lr-scale", "X",
+             "learning rate of the lambda and delta heads relative to the policy's: a number,\n"
+             "      paper (1, AdaTerm's default for every parameter) or slow (0.01)",
+             "paper");
+  }
+  p.option("disturbance", "MODE",
+           "the evaluation's disturbance replaces the action entry (replace) or is added to it "
+           "(add)",
+           "replace");
+}
+
+Departures departures_from(const ArgParser& p, bool training) {
+  Departures d;
+  try {
+    if (p.given("deploy")) {
+      d.deployment = p.get("deploy");
+      deployment_from(d.deployment);
+    }
+    d.disturbance = sim::disturbance_mode_from(p.get("disturbance"));
+    if (training) {
+      d.gate_norm = to_string(gate_norm_from(p.get("gate-norm")));
+      const std::string x = p.get("multiplier-lr-scale");
+      if (x == "paper") {
+        d.multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
+      } else if (x == "slow") {
+        d.multiplier_lr_scale = LossConfig::kSlowMultiplierLrScale;
+      } else {
+        d.multiplier_lr_scale = p.get_double("multiplier-lr-scale", 1e-9, 1e9);
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return d;
+}
+
 std::vector<std::string> paper_conditions() { return {"EV1", "EV2", "C1", "C2", "C3"}; }
 
 SweepPlan preset_plan(const std::string& name) {
@@ -62,9 +108,13 @@ std::vector<Job> plan_jobs(const SweepPlan& plan, const fs::path& dir) {
                 "--out",
                 j.out.string(),
                 "--quiet"};
+      if (plan.departures.disturbance != sim::DisturbanceMode::kReplace) {
+        j.args.insert(j.args.end(), {"--disturbance", sim::to_string(plan.departures.disturbance)});
+      }
       jobs.push_back(j);
     }
   }
+  const std::vector<std::string> extra = plan.departures.args();
   for (auto seed : plan.seeds) {
     for (const auto& task : plan.tasks) {
       for (const auto& method : plan.methods) {
@@ -89,6 +139,7 @@ std::vector<Job> plan_jobs(const SweepPlan& plan, const fs::path& dir) {
                   "--out",
                   j.out.string(),
                   "--quiet"};
+        j.args.insert(j.args.end(), extra.begin(), extra.end());
         jobs.push_back(j);
       }
     }
@@ -112,7 +163,8 @@ std::string plan_to_json(const SweepPlan& plan) {
   for (std::size_t i = 0; i < plan.seeds.size(); ++i) o << (i ? ", " : "") << plan.seeds[i];
   o << "],\n  \"episodes\": " << plan.episodes << ",\n  \"max_steps\": " << plan.max_steps
     << ",\n  \"eval_episodes\": " << plan.eval_episodes
-    << ",\n  \"baseline_episodes\": " << plan.baseline_episodes << "\n}\n";
+    << ",\n  \"baseline_episodes\": " << plan.baseline_episodes << ",\n  "
+    << plan.departures.json_members() << "\n}\n";
   return o.str();
 }
 
@@ -156,6 +208,15 @@ std::vector<std::string> json_strings(const std::string& json, const std::string
   return out;
 }
 
+// The string value `"key": "text"` in our own flat JSON; "" when absent.
+std::string json_string(const std::string& json, const std::string& key) {
+  const auto pos = json.find("\"" + key + "\": \"");
+  if (pos == std::string::npos) return "";
+  const auto start = pos + key.size() + 5;
+  const auto end = json.find('"', start);
+  return end == std::string::npos ? "" : json.substr(start, end - start);
+}
+
 }  // namespace
 
 void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
@@ -169,6 +230,27 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
       if (!std::isnan(was) && was != now) {
         std::ostringstream msg;
         msg << dir.string() << " holds a study with " << key << " = " << was
+            << ", this sweep asks for " << now
+            << "; their runs would not be comparable. Use another --out, or the same settings";
+        throw std::runtime_error(msg.str());
+      }
+    }
+    const std::string now_json = plan_to_json(plan);
+    for (const char* key : {"deployment", "gate_norm", "disturbance"}) {
+      const std::string was = json_string(old, key), now = json_string(now_json, key);
+      if (!was.empty() && was != now) {
+        throw std::runtime_error(dir.string() + " holds a study with " + key + " = " + was +
+                                 ", this sweep asks for " + now +
+                                 "; their runs would not be comparable. Use another --out, or "
+                                 "the same settings");
+      }
+    }
+    {
+      const double was = json_number(old, "multiplier_lr_scale");
+      const double now = json_number(now_json, "multiplier_lr_scale");
+      if (!std::isnan(was) && was != now) {
+        std::ostringstream msg;
+        msg << dir.string() << " holds a study with multiplier_lr_scale = " << was
             << ", this sweep asks for " << now
             << "; their runs would not be comparable. Use another --out, or the same settings";
         throw std::runtime_error(msg.str());

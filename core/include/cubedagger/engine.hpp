@@ -35,6 +35,8 @@ struct EngineConfig {
   ConsensusConfig consensus;
   double control_period_s = 0.05;  ///< dt of the red noise
   double eps = 1e-3;               ///< epsilon of the controlled-uncertainty constraint
+  /// Learning rate of the lambda and delta heads relative to the policy's (LossConfig).
+  double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
   int batch_size = 50;
   TrainingMode training = TrainingMode::kSynchronous;
   std::uint64_t seed = 0;

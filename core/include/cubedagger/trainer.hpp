@@ -15,17 +15,17 @@ struct LossConfig {
   double sigma_bar = 0.1;       ///< threshold of the ensemble uncertainty
   double eps = 1e-3;            ///< epsilon of the constraint ln(2 eps) <= g <= ln(1 + eps)
   double e_bar_fraction = 0.1;  ///< e_bar = fraction * D
-  /// Learning rate of the lambda and delta heads relative to the policy's. The multiplier is an
-  /// integrator of the constraint error; at the policy's rate it overshoots (lambda > 1 makes
-  /// the argmax head run away, see docs/performance.md), so it gets its own, slower optimiser.
-  /// Measured on a synthetic expert where BC leaves most training states above the band, 0.01
-  /// keeps 0.046-0.094 more (state, dimension) pairs inside it than BC; 0.1 hardly more, and 1
-  /// none at all (|lambda| ~ 150 drowns the NLL). The optimiser normalises each parameter's step,
-  /// so the constraint redirects the heads' updates but cannot speed them up, and lambda(s),
-  /// linear on the trunk's features, cannot tell states inside the band from states above it
-  /// (the band depends on the heads' disagreement): the controlled loss does not by itself bring
-  /// most states into a band that BC misses. See docs/performance.md, "Training behaviour".
-  double multiplier_lr_scale = 0.01;
+  /// The paper trains every parameter with AdaTerm's default configuration: the lambda and
+  /// delta heads learn at the policy's rate (scale 1, the default).
+  static constexpr double kPaperMultiplierLrScale = 1.0;
+  /// Departure kept as an option: the heads at 0.01 times the policy's rate. The multiplier is
+  /// an integrator of the constraint error; on a synthetic expert where BC leaves most training
+  /// states above the band, 0.01 kept 0.046-0.094 more (state, dimension) pairs inside it than
+  /// BC, 0.1 hardly more and 1 none (|lambda| ~ 150 drowns the NLL; docs/performance.md,
+  /// "Training behaviour"). Its effect on the study is measured in docs/results.md.
+  static constexpr double kSlowMultiplierLrScale = 0.01;
+  /// Learning rate of the lambda and delta heads relative to the policy's.
+  double multiplier_lr_scale = kPaperMultiplierLrScale;
   /// D = ln(1 + eps) - ln(2 eps)
   double domain() const;
 };

@@ -102,7 +102,9 @@ Json engine_config_json(const EngineConfig& c) {
       .set("sigma_bar", c.method.sigma_bar)
       .set("noise_time_constant_s", c.method.noise_time_constant_s)
       .set("dagger_beta0", c.method.dagger_beta0)
-      .set("dagger_decay", c.method.dagger_decay);
+      .set("dagger_decay", c.method.dagger_decay)
+      .set("gate_norm", to_string(c.method.gate_norm))
+      .set("deployment", to_string(c.method.deployment));
 
   Json opt = Json::object();
   opt.set("kind", c.optimizer.kind == OptimizerKind::kAdam ? "adam" : "adaterm")
@@ -123,6 +125,7 @@ Json engine_config_json(const EngineConfig& c) {
       .set("consensus", cons)
       .set("control_period_s", c.control_period_s)
       .set("eps", c.eps)
+      .set("multiplier_lr_scale", c.multiplier_lr_scale)
       .set("batch_size", c.batch_size)
       .set("training", c.training == TrainingMode::kBackground ? "background" : "synchronous")
       // Seeds are 64-bit: as a decimal string so that no bit is lost to a double.
@@ -145,6 +148,14 @@ EngineConfig engine_config_from_json(const Json& j) {
     read(m, "noise_time_constant_s", c.method.noise_time_constant_s, "method");
     read(m, "dagger_beta0", c.method.dagger_beta0, "method");
     read(m, "dagger_decay", c.method.dagger_decay, "method");
+    try {
+      if (m.has("gate_norm"))
+        c.method.gate_norm = gate_norm_from(m["gate_norm"].as_string("method.gate_norm"));
+      if (m.has("deployment"))
+        c.method.deployment = deployment_from(m["deployment"].as_string("method.deployment"));
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("method: ") + e.what());
+    }
   }
   if (j.has("policy")) {
     const Json& p = j["policy"];
@@ -189,6 +200,7 @@ EngineConfig engine_config_from_json(const Json& j) {
   }
   read(j, "control_period_s", c.control_period_s, "configuration");
   read(j, "eps", c.eps, "configuration");
+  read(j, "multiplier_lr_scale", c.multiplier_lr_scale, "configuration");
   read(j, "batch_size", c.batch_size, "configuration");
   if (j.has("training")) {
     const std::string& t = j["training"].as_string("training");

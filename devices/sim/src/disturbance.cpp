@@ -13,7 +13,18 @@ void check_probability(double probability) {
 }
 }  // namespace
 
-int apply_disturbance(Vec& action, double scale, Rng& rng, double probability) {
+const char* to_string(DisturbanceMode m) { return m == DisturbanceMode::kAdd ? "add" : "replace"; }
+
+DisturbanceMode disturbance_mode_from(const std::string& name) {
+  if (name == "replace") return DisturbanceMode::kReplace;
+  if (name == "add") return DisturbanceMode::kAdd;
+  throw std::invalid_argument("unknown disturbance mode '" + name +
+                              "' (known: replace = the disturbance replaces the action entry, "
+                              "the default; add = it is added to the entry)");
+}
+
+int apply_disturbance(Vec& action, double scale, Rng& rng, double probability,
+                      DisturbanceMode mode) {
   check_probability(probability);
   if (!(scale >= 0.0)) {
     throw std::invalid_argument("disturbance scale must be >= 0, got " + std::to_string(scale));
@@ -21,14 +32,16 @@ int apply_disturbance(Vec& action, double scale, Rng& rng, double probability) {
   int replaced = 0;
   for (Eigen::Index i = 0; i < action.size(); ++i) {
     if (rng.uniform() < probability) {
-      action[i] = rng.uniform(-scale, scale);
+      const double u = rng.uniform(-scale, scale);
+      action[i] = mode == DisturbanceMode::kAdd ? action[i] + u : u;
       ++replaced;
     }
   }
   return replaced;
 }
 
-int apply_disturbance(Vec& action, const Vec& scale, Rng& rng, double probability) {
+int apply_disturbance(Vec& action, const Vec& scale, Rng& rng, double probability,
+                      DisturbanceMode mode) {
   check_probability(probability);
   if (scale.size() != action.size()) {
     throw std::invalid_argument("disturbance scale has " + std::to_string(scale.size()) +
@@ -40,7 +53,8 @@ int apply_disturbance(Vec& action, const Vec& scale, Rng& rng, double probabilit
   int replaced = 0;
   for (Eigen::Index i = 0; i < action.size(); ++i) {
     if (rng.uniform() < probability) {
-      action[i] = rng.uniform(-scale[i], scale[i]);
+      const double u = rng.uniform(-scale[i], scale[i]);
+      action[i] = mode == DisturbanceMode::kAdd ? action[i] + u : u;
       ++replaced;
     }
   }

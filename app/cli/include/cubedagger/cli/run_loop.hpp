@@ -11,6 +11,7 @@
 
 #include "cubedagger/engine.hpp"
 #include "cubedagger/environment.hpp"
+#include "cubedagger/sim/disturbance.hpp"
 
 namespace cubedagger::cli {
 
@@ -18,6 +19,31 @@ namespace cubedagger::cli {
 /// differed from the expert's by more than `threshold` in some dimension (max norm, normalised
 /// action units), i.e. a person reacting one control period late to a visible mistake.
 inline constexpr double kDefaultHgThreshold = 0.3;
+
+/// The choices where the implementation could depart from the paper and EnsembleDAgger, each
+/// selectable so that its effect can be measured (docs/results.md). The defaults are the paper's
+/// (and EnsembleDAgger's where the paper is silent).
+struct Departures {
+  /// "" = the method's own deployment (the ensemble mean for EV1, EV2, C1 and the baselines, the
+  /// consensus for C2, C3 and Agent); "mean" or "consensus" force one for every method.
+  std::string deployment;
+  /// The switching rule's norms: "ensembledagger" (default) or "max" (GateNorm).
+  std::string gate_norm = "ensembledagger";
+  /// Learning rate of the lambda and delta heads relative to the policy's (1 = the paper's).
+  double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
+  /// How the evaluation's disturbance meets the action.
+  sim::DisturbanceMode disturbance = sim::DisturbanceMode::kReplace;
+
+  /// Apply to an engine configuration (method, loss). Throws std::invalid_argument for unknown
+  /// names.
+  void apply(EngineConfig& config) const;
+  /// Command-line arguments that reproduce the non-default choices (for the sweep's jobs).
+  std::vector<std::string> args() const;
+  /// The choices as JSON object members (`"key": value` separated by ",\n  "), every one.
+  std::string json_members() const;
+  /// true when every choice is the default.
+  bool is_default() const { return args().empty(); }
+};
 
 struct RunOptions {
   std::string task;
@@ -37,6 +63,7 @@ struct RunOptions {
   bool resume = false;
   /// Called with recording problems as they are found (steps dropped, disk failing); optional.
   std::function<void(const std::string&)> on_warning;
+  Departures departures;
 };
 
 /// Metrics of one data-collection episode (one row of metrics.csv).
@@ -111,7 +138,7 @@ void validate_method(const std::string& method);
 
 /// The engine configuration of a simulated run.
 EngineConfig simulation_engine_config(const Environment& env, const std::string& method,
-                                      std::uint64_t seed);
+                                      std::uint64_t seed, const Departures& departures = {});
 
 /// Run the learning loop and then the evaluation. `on_episode` is called after every training
 /// episode (progress display); `on_eval` after every evaluation episode.
@@ -125,12 +152,15 @@ RunResult run_learning(const RunOptions& options,
 std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Expert* expert,
                               std::uint64_t seed, int episodes, int max_steps, bool clean,
                               bool disturbed,
-                              const std::function<void(const EvalRow&)>& on_eval = {});
+                              const std::function<void(const EvalRow&)>& on_eval = {},
+                              sim::DisturbanceMode disturbance = sim::DisturbanceMode::kReplace);
 
 /// An engine that deploys a saved policy on `env`; refuses a policy whose state or action size
 /// does not match the task, naming both.
+/// `departures` may force the deployment.
 std::unique_ptr<Engine> engine_for_policy(const PolicyFile& file, const Environment& env,
-                                          const std::string& origin);
+                                          const std::string& origin,
+                                          const Departures& departures = {});
 
 /// Write a run's results into `out` atomically: everything goes into a temporary sibling folder,
 /// the "DONE" marker is written last, and the folder is renamed to `out`. An existing `out` is

@@ -17,9 +17,18 @@
 #include <string>
 #include <vector>
 
+#include "cubedagger/cli/run_loop.hpp"
 #include "cubedagger/cli/table.hpp"
 
 namespace cubedagger::cli {
+
+class ArgParser;
+
+/// Declare the options that select a departure (--deploy, --gate-norm, --multiplier-lr-scale,
+/// --disturbance); `training` false leaves out the ones only training uses.
+void add_departure_options(ArgParser& p, bool training);
+/// Read them back (UsageError naming the option for a bad value).
+Departures departures_from(const ArgParser& p, bool training);
 
 struct SweepPlan {
   std::string preset;  ///< "quick", "full" or "custom"
@@ -30,6 +39,7 @@ struct SweepPlan {
   int max_steps = 0;
   int eval_episodes = 5;
   int baseline_episodes = 10;
+  Departures departures;  ///< passed to every run (and the disturbance to the baselines)
 };
 
 /// The paper's five conditions, in the order of its figures.
