@@ -125,9 +125,15 @@ ReplayResult replay_episode(const SessionStore& store, std::int64_t episode, dou
   EngineConfig config = config_of(store, *info);
   MethodConfig method = config.method;
   if (info->mode == "deploy") {
-    // Deployment runs the agent-only consensus (Engine::deploy_step).
+    // Deployment runs the agent alone (Engine::deploy_step).
     method.rule = RuleKind::kAgentOnly;
   }
+  // Without an expert the engine deploys the agent the method's way: the ensemble mean or the
+  // agent-only consensus (MethodConfig::deployment), with the session's sigma_bar.
+  MethodConfig alone = MethodConfig::by_name("Agent");
+  alone.sigma_bar = method.sigma_bar;
+  alone.deployment = method.deployment;
+  const std::unique_ptr<ActionRule> alone_rule = make_rule(alone, config.consensus);
   ReplayResult res;
   res.episode = episode;
   res.method = info->method;
@@ -147,10 +153,10 @@ ReplayResult replay_episode(const SessionStore& store, std::int64_t episode, dou
       if (!r.has_expert) return;
       recomputed = &r.expert_action;
     } else if (!r.has_expert || deploy) {
-      // Without an expert the engine runs the agent-only consensus, whatever the method.
-      consensus_step(r.candidates, r.means, r.scales, nullptr, method.sigma_bar, config.consensus,
-                     weights, rho, p, executed);
-      recomputed = &executed;
+      work = r;
+      work.has_expert = false;
+      alone_rule->decide(work);
+      recomputed = &work.executed;
     } else if (method.rule == RuleKind::kConsensus) {
       consensus_step(r.candidates, r.means, r.scales, r.expert_action.data(), method.sigma_bar,
                      config.consensus, weights, rho, p, executed);
