@@ -11,12 +11,30 @@ add_library(cubedagger_cli_lib STATIC
   src/study.cpp
   src/plot.cpp
   src/report.cpp
+  src/claims.cpp
   cmd_run.cpp
   cmd_eval.cpp
   cmd_sweep.cpp
   cmd_report.cpp
 )
 add_library(cubedagger::cli_lib ALIAS cubedagger_cli_lib)
+# The build's provenance (commit, compiler, flags) for the study's records: regenerated at every
+# build, rewritten only when it changes.
+set(CUBEDAGGER_BUILD_INFO_CPP ${CMAKE_CURRENT_BINARY_DIR}/build_info_generated.cpp)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _cubedagger_build_type)
+set(_cubedagger_flags "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_cubedagger_build_type}}")
+if(CUBEDAGGER_NATIVE)
+  string(APPEND _cubedagger_flags " -march=native")
+endif()
+string(STRIP "${_cubedagger_flags}" _cubedagger_flags)
+add_custom_target(cubedagger_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${CUBEDAGGER_BUILD_INFO_CPP}
+          "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+          "-DFLAGS=${_cubedagger_flags}" -P ${PROJECT_SOURCE_DIR}/cmake/BuildInfo.cmake
+  BYPRODUCTS ${CUBEDAGGER_BUILD_INFO_CPP}
+  VERBATIM)
+target_sources(cubedagger_cli_lib PRIVATE ${CUBEDAGGER_BUILD_INFO_CPP})
+add_dependencies(cubedagger_cli_lib cubedagger_build_info)
 target_include_directories(cubedagger_cli_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cubedagger_cli_lib

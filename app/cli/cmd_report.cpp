@@ -22,7 +22,10 @@ int cmd_report(const Args& args) {
                 "                       expert's average dashed;\n"
                 "  evaluation.{png,svg} Retention and Robustness per condition (normalised: 0 =\n"
                 "                       zero action, 1 = expert), the expert's worst case dashed.\n"
-                "Also writes DIR/summary.csv, DIR/runs.csv and DIR/summary.md.");
+                "Also writes DIR/summary.csv, DIR/runs.csv, DIR/summary.md, and DIR/claims.csv\n"
+                "and DIR/claims.md: every ordering the paper's text states, per task and pooled,\n"
+                "with the paired difference over seeds, its bootstrap 95 % interval, a Wilcoxon\n"
+                "signed-rank p-value (Holm-corrected) and the verdict.");
     p.positional("DIR", "study directory")
         .option("figures", "DIR", "where the figures go (default: DIR/figures)");
     if (!p.parse(args)) return 0;
@@ -38,8 +41,22 @@ int cmd_report(const Args& args) {
       }
     }
     const auto files = write_report(data, dir, figures);
-    std::cout << summary_markdown(data);
+    std::cout << summary_markdown(data) << "\n" << read_text(dir / "claims.md");
     for (const auto& f : files) std::fprintf(stderr, "wrote %s\n", f.string().c_str());
+    return 0;
+  });
+}
+
+int cmd_build_info(const Args& args) {
+  return guarded("build-info", [&] {
+    ArgParser p("build-info",
+                "Print this build's fingerprint as JSON: source commit, compiler, build flags,\n"
+                "the SIMD instruction sets its kernels were compiled for (as Eigen reports\n"
+                "them), and this CPU's model and SIMD features. A study directory keeps the\n"
+                "sweep's in build.json; the same build on a CPU with the same features\n"
+                "reproduces a headless study exactly (scripts/reproduce-quick-study.sh).");
+    if (!p.parse(args)) return 0;
+    std::cout << fingerprint_json(this_build());
     return 0;
   });
 }

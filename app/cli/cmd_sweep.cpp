@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -174,6 +175,22 @@ int cmd_sweep(const Args& args) {
       return 0;
     }
 
+    {
+      // Provenance: the build and CPU of this sweep and its exact command. build.json holds the
+      // latest; sweeps.log keeps one line per invocation (a study resumed by another build
+      // shows it there, and every run.json names its own commit).
+      const BuildFingerprint f = this_build();
+      std::vector<std::string> argv{"sweep"};
+      argv.insert(argv.end(), args.begin(), args.end());
+      const std::string command = shell_command(exe, argv);
+      write_text_atomic(dir / "build.json", fingerprint_json(f, command));
+      std::ofstream log(dir / "sweeps.log", std::ios::app);
+      const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+      char stamp[32];
+      std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+      log << stamp << " commit=" << f.commit << " simd=\"" << f.simd << "\" command: " << command
+          << "\n";
+    }
     remove_stale_temporaries(dir / "runs");
     remove_stale_temporaries(dir / "baselines");
     std::fprintf(stderr, "study %s: %zu runs (%zu already finished), %d at a time\n",

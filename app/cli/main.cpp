@@ -19,6 +19,7 @@ const Command kCommands[] = {
     {"eval", cubedagger::cli::cmd_eval, "deploy a trained policy alone, clean and disturbed"},
     {"sweep", cubedagger::cli::cmd_sweep, "the simulation study: conditions x seeds x tasks"},
     {"report", cubedagger::cli::cmd_report, "the study's figures (PNG, SVG) and tables"},
+    {"build-info", cubedagger::cli::cmd_build_info, "this build's commit, flags, SIMD, CPU"},
     {"inspect", cubedagger::cli::cmd_inspect, "summary of a recorded session"},
     {"replay", cubedagger::cli::cmd_replay, "re-run a recorded session's consensus"},
     {"export", cubedagger::cli::cmd_export, "session -> robomimic HDF5"},
@@ -30,7 +31,7 @@ void usage(std::FILE* out) {
                "Usage: cubedagger <command> [options]\n\n"
                "CubeDAgger Studio %s, command-line front-end.\n\nCommands:\n",
                CUBEDAGGER_VERSION);
-  for (const auto& c : kCommands) std::fprintf(out, "  %-8s %s\n", c.name, c.help);
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.help);
   std::fprintf(out, "\n'cubedagger <command> --help' describes a command's options.\n");
 }
 

@@ -215,6 +215,22 @@ TEST(HalfCheetahHeadstand, RewardFavoursHeadDownAndForwardMotion) {
   EXPECT_NEAR(obs[8], 2.0, 1e-6);                   // rootx velocity is observed
 }
 
+TEST(HalfCheetahHeadstand, AFallOffTheHeadEndsTheEpisode) {
+  auto env = make_task("halfcheetah-headstand");
+  auto& task = as_mujoco(*env);
+  VecF obs;
+  env->reset(0, obs);
+  Vec qpos = Vec::Zero(9), qvel = Vec::Zero(9);
+  qpos[1] = 0.5;
+  task.set_state(qpos, qvel, obs);  // level torso
+  const Vec zero = Vec::Zero(6);
+  EXPECT_FALSE(task.evaluate(zero).terminated);  // t = 0: still time to tip over
+  Vec a = Vec::Zero(6);
+  bool ended = false;
+  for (int t = 0; t < 100 && !ended; ++t) ended = env->step(a, obs).terminated;
+  EXPECT_TRUE(ended) << "a cheetah that never stands on its head is a fall once it settled";
+}
+
 TEST(HalfCheetahHeadstand, ExpertStandsOnItsHeadAndMovesForward) {
   auto env = make_task("halfcheetah-headstand");
   auto expert = make_expert("halfcheetah-headstand");
@@ -250,12 +266,12 @@ TEST(HexaAnt, RewardTerminationAndPhase) {
   Vec qvel = Vec::Zero(m->nv);
   const Vec zero = Vec::Zero(18);
   task.set_state(qpos, qvel, obs);
-  EXPECT_NEAR(task.evaluate(zero).reward, 0.5, 1e-9);
+  EXPECT_NEAR(task.evaluate(zero).reward, 0.05, 1e-9);  // standing earns little
   EXPECT_FALSE(task.evaluate(zero).terminated);
   qvel[0] = 1.0;  // forward
   task.set_state(qpos, qvel, obs);
-  EXPECT_NEAR(task.evaluate(zero).reward, 1.5, 1e-9);
-  EXPECT_NEAR(task.evaluate(Vec::Ones(18)).reward, 1.5 - 0.9, 1e-9);
+  EXPECT_NEAR(task.evaluate(zero).reward, 1.05, 1e-9);
+  EXPECT_NEAR(task.evaluate(Vec::Ones(18)).reward, 1.05 - 0.9, 1e-9);
   qvel[0] = 0;
   // Upside down: terminated, no healthy reward.
   qpos[3] = 0;

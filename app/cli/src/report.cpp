@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 
+#include "cubedagger/cli/claims.hpp"
 #include "cubedagger/cli/table.hpp"
 
 namespace cubedagger::cli {
@@ -262,6 +263,11 @@ std::vector<fs::path> write_report(const StudyData& data, const fs::path& study_
   written.push_back(study_dir / "summary.csv");
   written.push_back(study_dir / "runs.csv");
   written.push_back(study_dir / "summary.md");
+  const auto claims = evaluate_claims(data);
+  write_text_atomic(study_dir / "claims.csv", claims_table(claims).to_csv());
+  write_text_atomic(study_dir / "claims.md", claims_markdown(claims));
+  written.push_back(study_dir / "claims.csv");
+  written.push_back(study_dir / "claims.md");
   return written;
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cubedagger/cli/study.hpp"
 #include "cubedagger/cli/table.hpp"
 #include "cubedagger/random.hpp"
 #include "cubedagger/record/recorder.hpp"

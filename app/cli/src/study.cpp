@@ -8,9 +8,59 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Core>
+#include <fstream>
+
 #include "cubedagger/cli/args.hpp"
 
 namespace cubedagger::cli {
+
+namespace generated {
+const char* build_commit();
+const char* build_compiler();
+const char* build_flags();
+}  // namespace generated
+
+BuildFingerprint this_build() {
+  BuildFingerprint f;
+  f.commit = generated::build_commit();
+  f.compiler = generated::build_compiler();
+  f.flags = generated::build_flags();
+  f.simd = Eigen::SimdInstructionSetsInUse();
+  std::ifstream in("/proc/cpuinfo");
+  std::string line, flags;
+  while (std::getline(in, line)) {
+    auto value = [&]() {
+      const auto c = line.find(':');
+      return c == std::string::npos ? std::string()
+                                    : line.substr(line.find_first_not_of(' ', c + 1));
+    };
+    if (f.cpu_model.empty() && line.rfind("model name", 0) == 0) f.cpu_model = value();
+    if (flags.empty() && line.rfind("flags", 0) == 0) flags = value();
+    if (!f.cpu_model.empty() && !flags.empty()) break;
+  }
+  std::set<std::string> keep;
+  std::istringstream words(flags);
+  for (std::string w; words >> w;) {
+    if (w.rfind("sse", 0) == 0 || w.rfind("avx", 0) == 0 || w.rfind("amx", 0) == 0 || w == "fma" ||
+        w == "f16c" || w == "bmi1" || w == "bmi2" || w == "popcnt" || w == "abm" || w == "movbe" ||
+        w == "ssse3" || w == "fma4" || w == "xop")
+      keep.insert(w);
+  }
+  for (const auto& w : keep) f.cpu_simd += (f.cpu_simd.empty() ? "" : " ") + w;
+  return f;
+}
+
+std::string fingerprint_json(const BuildFingerprint& f, const std::string& command) {
+  std::ostringstream o;
+  o << "{\n  \"commit\": \"" << json_escape(f.commit) << "\",\n  \"compiler\": \""
+    << json_escape(f.compiler) << "\",\n  \"flags\": \"" << json_escape(f.flags)
+    << "\",\n  \"simd\": \"" << json_escape(f.simd) << "\",\n  \"cpu_model\": \""
+    << json_escape(f.cpu_model) << "\",\n  \"cpu_simd\": \"" << json_escape(f.cpu_simd) << "\"";
+  if (!command.empty()) o << ",\n  \"command\": \"" << json_escape(command) << "\"";
+  o << "\n}\n";
+  return o.str();
+}
 
 namespace fs = std::filesystem;
 
@@ -71,13 +121,13 @@ SweepPlan preset_plan(const std::string& name) {
     for (std::uint64_t s = 0; s < 3; ++s) plan.seeds.push_back(s);
     plan.episodes = 20;
     plan.max_steps = 0;
-    plan.eval_episodes = 5;
+    plan.eval_episodes = 20;
     plan.baseline_episodes = 20;
   } else if (name == "full") {
     for (std::uint64_t s = 0; s < 21; ++s) plan.seeds.push_back(s);
     plan.episodes = 50;
     plan.max_steps = 0;
-    plan.eval_episodes = 10;
+    plan.eval_episodes = 20;
     plan.baseline_episodes = 42;
   } else {
     throw UsageError("unknown preset '" + name + "' (known presets: quick, full)");
@@ -414,6 +464,20 @@ StudyData load_study(const fs::path& dir) {
             throw std::runtime_error((p / "metrics.csv").string() + ": no episodes");
           }
           run.retention_raw = stat_of(run.score).mean;
+          run.diff_mean = stat_of(run.diff).mean;
+          {
+            const std::size_t half = run.diff.size() / 2;
+            run.diff_late =
+                stat_of(std::vector<double>(run.diff.begin() + long(half), run.diff.end())).mean;
+            std::size_t first = 0;
+            while (first < run.expert_share.size() && run.expert_share[first] >= 1.0) ++first;
+            run.warmup_episodes = static_cast<int>(first);
+            run.retention_after_warmup_raw =
+                first < run.score.size()
+                    ? stat_of(std::vector<double>(run.score.begin() + long(first), run.score.end()))
+                          .mean
+                    : std::numeric_limits<double>::quiet_NaN();
+          }
           const auto ev = read_eval(p / "eval.csv");
           run.robustness_raw = stat_of(ev.disturbed).mean;
           run.clean_raw = stat_of(ev.clean).mean;
@@ -428,8 +492,14 @@ StudyData load_study(const fs::path& dir) {
                                       b->second.expert_clean_mean);
             run.robustness = normalise(run.robustness_raw, b->second.zero_disturbed_mean,
                                        b->second.expert_disturbed_mean);
+            run.clean =
+                normalise(run.clean_raw, b->second.zero_clean_mean, b->second.expert_clean_mean);
+            run.retention_after_warmup =
+                normalise(run.retention_after_warmup_raw, b->second.zero_clean_mean,
+                          b->second.expert_clean_mean);
           } else {
-            run.retention = run.robustness = std::numeric_limits<double>::quiet_NaN();
+            run.retention = run.robustness = run.clean = run.retention_after_warmup =
+                std::numeric_limits<double>::quiet_NaN();
           }
           tasks_seen.insert(run.task);
           methods_seen.insert(run.method);
@@ -473,20 +543,30 @@ StudyData load_study(const fs::path& dir) {
 
 Table summary_table(const StudyData& data) {
   Table t({"task", "method", "n", "retention_mean", "retention_std", "robustness_mean",
-           "robustness_std", "retention_raw_mean", "robustness_raw_mean"});
+           "robustness_std", "retention_raw_mean", "robustness_raw_mean", "clean_mean", "clean_std",
+           "clean_raw_mean", "retention_after_warmup_mean", "retention_after_warmup_std",
+           "warmup_episodes_mean", "diff_mean", "diff_late_mean"});
   auto add = [&](const std::string& task, const std::string& method) {
-    std::vector<double> ret, rob, ret_raw, rob_raw;
+    std::vector<double> ret, rob, ret_raw, rob_raw, clean, clean_raw, after, warm, diff, late;
     for (const auto& r : data.runs) {
       if (r.method != method || (task != "all" && r.task != task)) continue;
       ret.push_back(r.retention);
       rob.push_back(r.robustness);
+      clean.push_back(r.clean);
+      after.push_back(r.retention_after_warmup);
+      warm.push_back(r.warmup_episodes);
+      diff.push_back(r.diff_mean);
+      late.push_back(r.diff_late);
       ret_raw.push_back(task == "all" ? std::nan("") : r.retention_raw);
       rob_raw.push_back(task == "all" ? std::nan("") : r.robustness_raw);
+      clean_raw.push_back(task == "all" ? std::nan("") : r.clean_raw);
     }
     if (ret.empty()) return;
-    const Stat a = stat_of(ret), b = stat_of(rob);
+    const Stat a = stat_of(ret), b = stat_of(rob), c = stat_of(clean), w = stat_of(after);
     t.add_row({task, method, std::to_string(ret.size()), fmt(a.mean), fmt(a.std), fmt(b.mean),
-               fmt(b.std), fmt(stat_of(ret_raw).mean), fmt(stat_of(rob_raw).mean)});
+               fmt(b.std), fmt(stat_of(ret_raw).mean), fmt(stat_of(rob_raw).mean), fmt(c.mean),
+               fmt(c.std), fmt(stat_of(clean_raw).mean), fmt(w.mean), fmt(w.std),
+               fmt(stat_of(warm).mean), fmt(stat_of(diff).mean), fmt(stat_of(late).mean)});
   };
   for (const auto& task : data.tasks) {
     for (const auto& m : data.methods) add(task, m);
@@ -499,11 +579,13 @@ Table summary_table(const StudyData& data) {
 
 Table runs_table(const StudyData& data) {
   Table t({"task", "method", "seed", "retention", "robustness", "retention_raw", "robustness_raw",
-           "clean_eval_raw", "steps_per_s", "wall_s"});
+           "clean_eval_raw", "steps_per_s", "wall_s", "clean", "retention_after_warmup",
+           "warmup_episodes", "diff_mean", "diff_late"});
   for (const auto& r : data.runs) {
     t.add_row({r.task, r.method, std::to_string(r.seed), fmt(r.retention), fmt(r.robustness),
                fmt(r.retention_raw), fmt(r.robustness_raw), fmt(r.clean_raw), fmt(r.steps_per_s),
-               fmt(r.wall_s)});
+               fmt(r.wall_s), fmt(r.clean), fmt(r.retention_after_warmup),
+               std::to_string(r.warmup_episodes), fmt(r.diff_mean), fmt(r.diff_late)});
   }
   return t;
 }
@@ -511,13 +593,20 @@ Table runs_table(const StudyData& data) {
 std::string summary_markdown(const StudyData& data) {
   const Table t = summary_table(data);
   std::ostringstream o;
-  o << "| task | condition | n | Retention (mean ± std) | Robustness (mean ± std) |\n"
-    << "|---|---|---:|---:|---:|\n";
+  o << "| task | condition | n | Retention (mean ± std) | Retention after warm-up | "
+       "Robustness: agent alone, disturbed | Agent alone, undisturbed | warm-up episodes | "
+       "Diff |\n"
+    << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   o << std::fixed << std::setprecision(3);
   for (std::size_t r = 0; r < t.rows(); ++r) {
     o << "| " << t.cell(r, "task") << " | " << t.cell(r, "method") << " | " << t.cell(r, "n")
       << " | " << t.number(r, "retention_mean") << " ± " << t.number(r, "retention_std") << " | "
-      << t.number(r, "robustness_mean") << " ± " << t.number(r, "robustness_std") << " |\n";
+      << t.number(r, "retention_after_warmup_mean") << " ± "
+      << t.number(r, "retention_after_warmup_std") << " | " << t.number(r, "robustness_mean")
+      << " ± " << t.number(r, "robustness_std") << " | " << t.number(r, "clean_mean") << " ± "
+      << t.number(r, "clean_std") << " | " << std::setprecision(1)
+      << t.number(r, "warmup_episodes_mean") << std::setprecision(3) << " | "
+      << t.number(r, "diff_mean") << " |\n";
   }
   if (!data.baselines.empty()) {
     o << "\nBaselines (raw scores, sum of rewards per episode):\n\n"

@@ -45,8 +45,16 @@ class HalfCheetahHeadstand final : public MujocoTask {
   double reward(const Vec& a) const override {
     return kPostureWeight * head_down() + data_->qvel[0] - kControlWeight * a.squaredNorm();
   }
+  /// A fall ends the episode: once the cheetah had time to tip onto its head, a torso that no
+  /// longer points head-down (less than 30 degrees below the horizontal) has fallen off it.
+  /// This makes the headstand unstable in the paper's sense: a mistake is not recovered from.
+  bool terminated() const override {
+    return data_->time > kSettleS && head_down() < kFallenHeadDown;
+  }
 
  private:
+  static constexpr double kSettleS = 2.0;
+  static constexpr double kFallenHeadDown = 0.5;
   static constexpr double kPostureWeight = 3.0;
   static constexpr double kControlWeight = 0.1;
   int torso_;

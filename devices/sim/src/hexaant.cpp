@@ -77,7 +77,9 @@ class HexaAnt final : public MujocoTask {
   double heading_rad() const {
     return std::atan2(data_->xmat[9 * torso_ + 3], data_->xmat[9 * torso_ + 0]);
   }
-  static constexpr double kHealthyReward = 0.5;
+  // 0.05 per step (1.25 over a whole episode of standing): small enough that standing still
+  // (the zero action) earns a small part of the expert's score, which comes from walking.
+  static constexpr double kHealthyReward = 0.05;
   static constexpr double kControlWeight = 0.05;
   static constexpr double kMinHeightM = 0.12;
   int torso_;

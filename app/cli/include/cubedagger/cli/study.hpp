@@ -42,6 +42,21 @@ struct SweepPlan {
   Departures departures;  ///< passed to every run (and the disturbance to the baselines)
 };
 
+/// Where a result came from: the build (commit, compiler, flags, the SIMD instruction sets the
+/// kernels were compiled for, as Eigen reports them) and the CPU it ran on (model and SIMD
+/// features from /proc/cpuinfo). Same build + same CPU features = the same numbers.
+struct BuildFingerprint {
+  std::string commit;    ///< source commit, "+changes" when the tree had uncommitted edits
+  std::string compiler;  ///< e.g. "GNU 12.2.0"
+  std::string flags;     ///< build type and compiler flags
+  std::string simd;      ///< Eigen::SimdInstructionSetsInUse()
+  std::string cpu_model;
+  std::string cpu_simd;  ///< the CPU's SIMD-related feature flags, sorted
+};
+BuildFingerprint this_build();
+/// As flat JSON (one member per line; `command` added when not empty).
+std::string fingerprint_json(const BuildFingerprint& f, const std::string& command = "");
+
 /// The paper's five conditions, in the order of its figures.
 std::vector<std::string> paper_conditions();
 
@@ -87,6 +102,15 @@ struct RunData {
   double robustness_raw = 0;                      ///< mean disturbed evaluation score
   double clean_raw = 0;                           ///< mean clean evaluation score
   double retention = 0, robustness = 0;           ///< normalised (NaN without a baseline)
+  /// The trained policy alone, undisturbed, normalised by the clean baselines.
+  double clean = 0;
+  /// Episodes before the agent first acts (expert share 1 throughout: behaviour cloning).
+  int warmup_episodes = 0;
+  /// Mean score of the episodes from the first one in which the agent acted, raw and normalised
+  /// (NaN when the agent never acted).
+  double retention_after_warmup_raw = 0, retention_after_warmup = 0;
+  double diff_mean = 0;  ///< mean over episodes of Diff
+  double diff_late = 0;  ///< mean Diff over the second half of the episodes
   double steps_per_s = 0;
   double wall_s = 0;
 };

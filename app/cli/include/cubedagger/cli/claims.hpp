@@ -1,0 +1,78 @@
+#pragma once
+// The orderings the paper's text states about its simulation study (Sec. IV-A, "Results"), and
+// their test on a study: per task and pooled over the tasks, the paired difference over seeds,
+// its bootstrap 95 % interval, a Wilcoxon signed-rank p-value and a verdict.
+//
+// Decision rule (fixed before any study was looked at):
+// - pairs: the same seed of the two conditions (same initial states, same policy seed); pooled
+//   over tasks, each seed's value is its mean over the tasks, so n is the number of seeds;
+// - a directional claim ("A > B") is tested two-sided; with Holm's correction over every row of
+//   the report (all claims x all scopes, family-wise alpha 0.05) it is *reproduced* when its
+//   adjusted p is below alpha and the mean difference has the claimed sign, *not reproduced* when
+//   the adjusted p is below alpha with the opposite sign, else *inconclusive*;
+// - an equivalence ("A ~ B") is tested by two one-sided signed-rank tests against the stated
+//   margin (TOST, p = the larger of the two); *reproduced* when that p, Holm-adjusted in the
+//   same family, is below alpha; *not reproduced* when the two-sided test, Bonferroni-corrected
+//   over the family, is below alpha and the bootstrap interval lies entirely outside
+//   [-margin, margin]; else *inconclusive*.
+// Margins (normalised units, expert - zero action = 1; Diff in normalised action units):
+// Retention 0.05, Robustness 0.10, Diff 0.01.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cubedagger/cli/study.hpp"
+#include "cubedagger/cli/table.hpp"
+
+namespace cubedagger::cli {
+
+enum class Relation { kGreater, kLess, kEquivalent };
+
+struct Claim {
+  std::string id;      ///< short name, e.g. "robustness C1 > EV2"
+  std::string lines;   ///< lines of the paper's LaTeX source that state it
+  std::string quote;   ///< the paper's words
+  std::string metric;  ///< retention, retention_after_warmup, robustness, clean, diff, diff_late
+  std::string a, b;    ///< conditions compared: a <relation> b
+  Relation relation = Relation::kGreater;
+  double margin = 0;  ///< equivalence margin (kEquivalent only)
+};
+
+/// Every ordering the text states, with its line; retention claims appear twice, over all
+/// episodes and over the episodes after the expert-only warm-up.
+std::vector<Claim> paper_claims();
+
+/// Equivalence margin of a metric (see the header comment).
+double equivalence_margin(const std::string& metric);
+
+/// Two-sided (alternative 0), greater (+1: median > 0) or less (-1) p-value of the Wilcoxon
+/// signed-rank test on paired differences. Zero differences are dropped (Wilcoxon's method);
+/// exact null distribution when no |d| ties remain and n <= 60, else the normal approximation
+/// with tie and continuity corrections. 1 when no non-zero difference remains.
+double wilcoxon_signed_rank_p(const std::vector<double>& d, int alternative = 0);
+
+/// Percentile bootstrap interval of the mean of `d` (deterministic for a given seed).
+void bootstrap_mean_ci(const std::vector<double>& d, double level, int resamples,
+                       std::uint64_t seed, double& lo, double& hi);
+
+struct ClaimResult {
+  Claim claim;
+  std::string scope;  ///< a task, or "all" (pooled)
+  int n = 0;          ///< pairs
+  double mean_a = 0, mean_b = 0, diff = 0, ci_lo = 0, ci_hi = 0;
+  double p = 1;  ///< two-sided signed-rank p (directional) or TOST p (equivalence)
+  double p_two_sided = 1;
+  double p_adjusted = 1;  ///< Holm over the family
+  std::string verdict;    ///< reproduced, not reproduced, inconclusive, no data
+};
+
+inline constexpr double kClaimsAlpha = 0.05;
+inline constexpr int kBootstrapResamples = 10000;
+
+/// Test every claim on every task of the study and pooled.
+std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha = kClaimsAlpha);
+Table claims_table(const std::vector<ClaimResult>& results);
+std::string claims_markdown(const std::vector<ClaimResult>& results);
+
+}  // namespace cubedagger::cli
