@@ -10,6 +10,11 @@ cubedagger_add_test(test_cli_args
   LIBS cubedagger_cli_lib
   LABELS app)
 
+cubedagger_add_test(test_cli_claims
+  SOURCES test_cli_claims.cpp
+  LIBS cubedagger_cli_lib
+  LABELS app)
+
 cubedagger_add_test(test_cli_run
   SOURCES test_cli_run.cpp
   LIBS cubedagger_cli_lib
