@@ -72,9 +72,9 @@ TEST(Claims, EveryClaimNamesItsLinesAndConditions) {
     }
   }
   // The central claims are there, retention both over all episodes and after the warm-up.
-  for (const char* id : {"robustness C1 > EV2", "robustness C3 > C2", "robustness C2 ~ EV1",
-                         "retention C1 ~ EV2", "retention_after_warmup C1 ~ EV2",
-                         "retention EV1 < EV2", "diff EV1 > EV2"}) {
+  for (const char* id :
+       {"robustness C1 > EV2", "robustness C3 > C2", "robustness C2 ~ EV1", "retention C1 ~ EV2",
+        "retention_after_warmup C1 ~ EV2", "retention EV1 < EV2", "diff EV1 > EV2"}) {
     EXPECT_TRUE(ids.count(id)) << id;
   }
 }
