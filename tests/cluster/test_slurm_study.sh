@@ -5,7 +5,8 @@
 #   2. two arrays of the same job list submitted at once, one pinned to each node, run every run
 #      exactly once between them, and the runs of both nodes merge into the one study directory;
 #   3. a task cancelled mid-run (scancel) leaves no finished run behind, nor does a half-written
-#      run folder (DONE inside a temporary folder), and the next submission completes it;
+#      run folder (DONE inside a temporary folder), and the next submission completes it; the
+#      study's numbers are those of a plain local sweep of the same plan;
 #   4. merge-studies.sh merges studies of nodes without a shared disk without duplicates.
 # Needs root and Debian's slurmctld, slurmd, slurm-client and munge (scripts/install-deps.sh);
 # fails with the reason when they are missing or a daemon does not start.
@@ -163,6 +164,13 @@ check "5 runs finished in all" [ "$(events "done")" -eq 5 ]
 check "the report has 3 runs, each task, method and seed once" \
   [ "$(tail -n +2 "$study/runs.csv" | cut -d, -f1-3 | sort -u | wc -l)" -eq 3 ]
 check "and 3 lines" [ "$(($(wc -l <"$study/runs.csv") - 1))" -eq 3 ]
+
+# The cluster changes nothing in the results: a plain local sweep of the same plan gives the
+# same numbers, run for run (the headless runs are synchronous, so bit for bit).
+"$exe" sweep --out "$work/local" "${plan[@]}" --seeds 3 --jobs 2 --quiet >/dev/null 2>&1 ||
+  fail "the local sweep of the same plan failed"
+check "a local sweep of the same plan gives the same runs, number for number" \
+  diff <(cut -d, -f1-8 "$study/runs.csv") <(cut -d, -f1-8 "$work/local/runs.csv")
 
 # 4. Studies on separate disks: split the finished one into two overlapping halves and merge.
 for h in 1 2; do
