@@ -11,6 +11,7 @@ add_library(cubedagger_core STATIC
   src/dataset.cpp
   src/engine.cpp
   src/serialization.cpp
+  src/names.cpp
 )
 add_library(cubedagger::core ALIAS cubedagger_core)
 target_include_directories(cubedagger_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -9,18 +9,6 @@
 
 namespace cubedagger {
 
-const char* to_string(NoiseKind k) {
-  switch (k) {
-    case NoiseKind::kNone:
-      return "none";
-    case NoiseKind::kWhite:
-      return "white";
-    case NoiseKind::kRed:
-      return "red";
-  }
-  return "unknown";
-}
-
 double NoiseConfig::gamma() const {
   if (kind != NoiseKind::kRed || !(time_constant_s > 0)) return 0.0;
   return std::exp(-dt_s / time_constant_s);

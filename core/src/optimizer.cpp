@@ -10,24 +10,6 @@
 
 namespace cubedagger {
 
-OptimizerKind optimizer_from_string(const std::string& name) {
-  std::string n;
-  for (char c : name) n.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
-  if (n == "adaterm") return OptimizerKind::kAdaTerm;
-  if (n == "adam") return OptimizerKind::kAdam;
-  throw std::invalid_argument("unknown optimizer '" + name + "': use adaterm or adam");
-}
-
-const char* to_string(OptimizerKind k) {
-  switch (k) {
-    case OptimizerKind::kAdaTerm:
-      return "adaterm";
-    case OptimizerKind::kAdam:
-      return "adam";
-  }
-  return "unknown";
-}
-
 OptimizerConfig OptimizerConfig::adaterm(double lr) {
   OptimizerConfig c;
   c.kind = OptimizerKind::kAdaTerm;

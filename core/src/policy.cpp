@@ -51,31 +51,6 @@ void apply_activation(Activation act, Block&& x) {
 
 }  // namespace
 
-Activation activation_from_string(const std::string& name) {
-  std::string n;
-  for (char c : name) n.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
-  if (n == "relu") return Activation::kRelu;
-  if (n == "tanh") return Activation::kTanh;
-  if (n == "elu") return Activation::kElu;
-  if (n == "silu" || n == "swish") return Activation::kSilu;
-  throw std::invalid_argument("unknown activation '" + name +
-                              "': use one of relu, tanh, elu, silu");
-}
-
-const char* to_string(Activation a) {
-  switch (a) {
-    case Activation::kRelu:
-      return "relu";
-    case Activation::kTanh:
-      return "tanh";
-    case Activation::kElu:
-      return "elu";
-    case Activation::kSilu:
-      return "silu";
-  }
-  return "unknown";
-}
-
 PolicyConfig PolicyConfig::simulation(int state_dim, int action_dim) {
   PolicyConfig c;
   c.state_dim = state_dim;

@@ -10,24 +10,6 @@
 
 namespace cubedagger {
 
-const char* to_string(RuleKind k) {
-  switch (k) {
-    case RuleKind::kSwitch:
-      return "switch";
-    case RuleKind::kConsensus:
-      return "consensus";
-    case RuleKind::kExpertOnly:
-      return "expert-only";
-    case RuleKind::kMixture:
-      return "mixture";
-    case RuleKind::kGated:
-      return "gated";
-    case RuleKind::kAgentOnly:
-      return "agent-only";
-  }
-  return "unknown";
-}
-
 const char* to_string(GateNorm g) { return g == GateNorm::kMax ? "max" : "ensembledagger"; }
 
 const char* to_string(Deployment d) { return d == Deployment::kMean ? "mean" : "consensus"; }

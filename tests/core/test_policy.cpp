@@ -142,7 +142,7 @@ TEST(Activation, NamesRoundTripAndUnknownIsRefused) {
     activation_from_string("sigmoid");
     FAIL() << "expected a refusal";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("relu, tanh, elu, silu"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("relu, tanh, elu or silu"), std::string::npos);
   }
 }
 

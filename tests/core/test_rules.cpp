@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
+#include "cubedagger/names.hpp"
 #include "cubedagger/rules.hpp"
 
 namespace cubedagger {
@@ -421,6 +423,34 @@ TEST(RuleKind, Names) {
   EXPECT_STREQ(to_string(RuleKind::kMixture), "mixture");
   EXPECT_STREQ(to_string(RuleKind::kGated), "gated");
   EXPECT_STREQ(to_string(RuleKind::kAgentOnly), "agent-only");
+}
+
+// Every name of the one table reads back as its value (case ignored), for every enumeration.
+template <class E>
+void expect_names_round_trip() {
+  for (const auto& n : enum_names(E{})) {
+    EXPECT_EQ(enum_from_name<E>(n.name), n.value) << n.name;
+    std::string upper = n.name;
+    for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));
+    EXPECT_EQ(enum_from_name<E>(upper), n.value) << upper;
+    EXPECT_STREQ(to_string(n.value), n.name);
+  }
+  EXPECT_FALSE(enum_from_name<E>("no-such-name").has_value());
+}
+
+TEST(EnumNames, OneTableReadsAndWrites) {
+  expect_names_round_trip<RuleKind>();
+  expect_names_round_trip<NoiseKind>();
+  expect_names_round_trip<Activation>();
+  expect_names_round_trip<OptimizerKind>();
+  EXPECT_EQ(activation_from_string("Swish"), Activation::kSilu);
+  EXPECT_EQ(rule_from_string("Expert-Only"), RuleKind::kExpertOnly);
+  try {
+    noise_from_string("pink");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "unknown noise 'pink': use none, white or red");
+  }
 }
 
 }  // namespace
