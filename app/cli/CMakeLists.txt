@@ -37,8 +37,9 @@ target_sources(cubedagger_cli_lib PRIVATE ${CUBEDAGGER_BUILD_INFO_CPP})
 add_dependencies(cubedagger_cli_lib cubedagger_build_info)
 target_include_directories(cubedagger_cli_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(nlohmann_json 3.11 REQUIRED)
 target_link_libraries(cubedagger_cli_lib
-  PUBLIC cubedagger::core cubedagger::sim
+  PUBLIC cubedagger::core cubedagger::sim nlohmann_json::nlohmann_json
   PRIVATE cubedagger::record opencv_core opencv_imgproc opencv_imgcodecs opencv_freetype)
 cubedagger_target_defaults(cubedagger_cli_lib)
 

@@ -14,6 +14,7 @@
 #include "cubedagger/cli/run_loop.hpp"
 #include "cubedagger/cli/study.hpp"
 #include "cubedagger/cli/table.hpp"
+#include "cubedagger/record/json.hpp"
 #include "cubedagger/serialization.hpp"
 #include "cubedagger/sim/tasks.hpp"
 
@@ -27,11 +28,9 @@ namespace {
 std::string task_from_run_json(const fs::path& policy) {
   const fs::path json = policy.parent_path() / "run.json";
   if (!fs::exists(json)) return "";
-  const std::string text = read_text(json);
-  const auto pos = text.find("\"task\": \"");
-  if (pos == std::string::npos) return "";
-  const auto start = pos + 9;
-  return text.substr(start, text.find('"', start) - start);
+  const record::Json run = record::json_parse(read_text(json), json.string());
+  const record::Json& task = record::json_member(run, "task");
+  return task.is_string() ? task.get<std::string>() : std::string();
 }
 
 }  // namespace
@@ -149,12 +148,10 @@ int cmd_eval(const Args& args) {
       Table t(eval_header());
       for (const auto& r : rows) t.add_row(to_cells(r));
       write_text_atomic(tmp / "eval.csv", t.to_csv());
-      std::ostringstream json;
-      json << "{\n  \"task\": \"" << json_escape(task) << "\",\n  \"actor\": \"" << actor_name
-           << "\",\n  \"policy\": \"" << json_escape(policy_path)
-           << "\",\n  \"episodes\": " << episodes << ",\n  \"max_steps\": " << max_steps
-           << ",\n  \"seed\": " << seed << ",\n  " << departures.json_members() << "\n}\n";
-      write_text_atomic(tmp / "run.json", json.str());
+      record::Json run = {{"task", task},         {"actor", actor_name},    {"policy", policy_path},
+                          {"episodes", episodes}, {"max_steps", max_steps}, {"seed", seed}};
+      departures.add_json_members(run);
+      write_text_atomic(tmp / "run.json", record::json_dump(run, 2));
       write_text_atomic(tmp / kDoneMarker, "finished\n");
       if (fs::exists(out)) fs::remove_all(out);
       fs::rename(tmp, out);

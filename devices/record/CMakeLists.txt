@@ -2,6 +2,7 @@
 # robomimic HDF5 export/import.
 find_package(SQLite3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3.11 REQUIRED)
 
 add_library(cubedagger_record STATIC
   src/json.cpp
@@ -16,6 +17,6 @@ target_include_directories(cubedagger_record PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_include_directories(cubedagger_record SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(cubedagger_record PRIVATE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
 target_link_libraries(cubedagger_record
-  PUBLIC cubedagger::core Threads::Threads
+  PUBLIC cubedagger::core Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE SQLite::SQLite3 ${HDF5_C_LIBRARIES})
 cubedagger_target_defaults(cubedagger_record)

@@ -5,6 +5,10 @@ cubedagger_add_test(test_session_store
   SOURCES test_session_store.cpp
   LIBS cubedagger::record SQLite::SQLite3
   LABELS record)
+cubedagger_add_test(test_json
+  SOURCES test_json.cpp
+  LIBS cubedagger::record
+  LABELS record)
 cubedagger_add_test(test_recorder
   SOURCES test_recorder.cpp
   LIBS cubedagger::record

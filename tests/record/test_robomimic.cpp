@@ -63,9 +63,9 @@ TEST(Robomimic, SessionRoundTripsThroughExportAndImport) {
   EXPECT_EQ(in.state_dim, kS);
   EXPECT_EQ(in.action_dim, kA);
   EXPECT_EQ(in.obs_keys, std::vector<std::string>{"state"});
-  EXPECT_EQ(in.env_args["env_name"].as_string(), "pendulum");
-  EXPECT_EQ(in.env_args["env_kwargs"]["state_dim"].as_int(), kS);
-  EXPECT_EQ(in.env_args["env_kwargs"]["control_period_s"].as_number(), 0.05);
+  EXPECT_EQ(in.env_args["env_name"].get<std::string>(), "pendulum");
+  EXPECT_EQ(in.env_args["env_kwargs"]["state_dim"].get<std::int64_t>(), kS);
+  EXPECT_EQ(in.env_args["env_kwargs"]["control_period_s"].get<double>(), 0.05);
   ASSERT_EQ(in.demos.size(), std::size_t(kEpisodes));
   std::int64_t labelled = 0;
   StepRecord want;
@@ -74,7 +74,7 @@ TEST(Robomimic, SessionRoundTripsThroughExportAndImport) {
     const Demo& d = in.demos[std::size_t(e)];
     EXPECT_EQ(d.name, "demo_" + std::to_string(e));
     ASSERT_EQ(d.samples, kSteps);
-    EXPECT_EQ(d.attributes["mode"].as_string(), e == 2 ? "deploy" : "teach");
+    EXPECT_EQ(d.attributes["mode"].get<std::string>(), e == 2 ? "deploy" : "teach");
     for (int s = 0; s < kSteps; ++s) {
       test::fill_known_step(want, e, s);
       for (int i = 0; i < kS; ++i) ASSERT_EQ(d.states[std::size_t(s * kS + i)], want.state[i]);
@@ -165,10 +165,11 @@ TEST(Robomimic, H5pyReadsTheExportOutsideOurCode) {
   const std::string out =
       run_command(std::string(python) + " " + script + " " + dir.file("s.hdf5"), &status);
   ASSERT_EQ(status, 0) << out;
-  Json j = Json::parse(out, "read_robomimic.py output");
-  EXPECT_EQ(j["total"].as_int(), kEpisodes * kSteps);
-  EXPECT_EQ(j["env_args"]["env_name"].as_string(), "pendulum");
-  const auto& demos = j["demos"].as_array();
+  Json j = json_parse(out, "read_robomimic.py output");
+  EXPECT_EQ(j["total"].get<std::int64_t>(), kEpisodes * kSteps);
+  EXPECT_EQ(j["env_args"]["env_name"].get<std::string>(), "pendulum");
+  const Json& demos = j["demos"];
+  ASSERT_TRUE(demos.is_array());
   ASSERT_EQ(demos.size(), in.demos.size());
   for (std::size_t n = 0; n < demos.size(); ++n) {
     const Demo& d = in.demos[n];
@@ -178,14 +179,14 @@ TEST(Robomimic, H5pyReadsTheExportOutsideOurCode) {
     for (double v : d.actions) action_sum += v;
     for (double v : d.rewards) reward_sum += v;
     for (std::int64_t v : d.dones) dones += v;
-    EXPECT_EQ(demos[n]["name"].as_string(), d.name);
-    EXPECT_EQ(demos[n]["num_samples"].as_int(), d.samples);
-    EXPECT_EQ(demos[n]["state_dim"].as_int(), kS);
-    EXPECT_EQ(demos[n]["action_dim"].as_int(), kA);
-    EXPECT_NEAR(demos[n]["state_sum"].as_number(), state_sum, 1e-9);
-    EXPECT_NEAR(demos[n]["action_sum"].as_number(), action_sum, 1e-9);
-    EXPECT_NEAR(demos[n]["reward_sum"].as_number(), reward_sum, 1e-9);
-    EXPECT_EQ(demos[n]["dones_sum"].as_int(), dones);
+    EXPECT_EQ(demos[n]["name"].get<std::string>(), d.name);
+    EXPECT_EQ(demos[n]["num_samples"].get<std::int64_t>(), d.samples);
+    EXPECT_EQ(demos[n]["state_dim"].get<std::int64_t>(), kS);
+    EXPECT_EQ(demos[n]["action_dim"].get<std::int64_t>(), kA);
+    EXPECT_NEAR(demos[n]["state_sum"].get<double>(), state_sum, 1e-9);
+    EXPECT_NEAR(demos[n]["action_sum"].get<double>(), action_sum, 1e-9);
+    EXPECT_NEAR(demos[n]["reward_sum"].get<double>(), reward_sum, 1e-9);
+    EXPECT_EQ(demos[n]["dones_sum"].get<std::int64_t>(), dones);
   }
 
   // The reader is not a rubber stamp: a file without the layout fails it.

@@ -314,9 +314,9 @@ TEST(SessionConfig, EngineConfigRoundTripsThroughJson) {
   c.control_period_s = 1.0 / 30.0;
   c.training = TrainingMode::kBackground;
   c.seed = 0xFEDCBA9876543210ull;
-  const std::string text = engine_config_json(c).dump();
-  EngineConfig d = engine_config_from_json(Json::parse(text));
-  EXPECT_EQ(engine_config_json(d).dump(), text);
+  const std::string text = json_dump(engine_config_json(c));
+  EngineConfig d = engine_config_from_json(json_parse(text));
+  EXPECT_EQ(json_dump(engine_config_json(d)), text);
   EXPECT_EQ(d.seed, c.seed);
   EXPECT_EQ(d.method.name, "EV1");
   EXPECT_EQ(d.method.rule, c.method.rule);
@@ -330,15 +330,32 @@ TEST(SessionConfig, EngineConfigRoundTripsThroughJson) {
   EXPECT_EQ(d.training, TrainingMode::kBackground);
 }
 
+TEST(SessionConfig, ReadsTheOldRuleSpellings) {
+  // Files written before the engine's one name table spelled these rules with an underscore.
+  EXPECT_EQ(engine_config_from_json(json_parse(R"({"method":{"name":"BC","rule":"expert_only"}})"))
+                .method.rule,
+            RuleKind::kExpertOnly);
+  EXPECT_EQ(engine_config_from_json(json_parse(R"({"method":{"rule":"agent_only"}})")).method.rule,
+            RuleKind::kAgentOnly);
+  const std::string now = json_dump(engine_config_json([] {
+    EngineConfig c;
+    c.method = MethodConfig::by_name("BC");
+    return c;
+  }()));
+  EXPECT_NE(now.find("\"rule\":\"expert-only\""), std::string::npos) << now;
+  EXPECT_THROW(engine_config_from_json(json_parse(R"({"method":{"rule":"sometimes"}})")),
+               std::runtime_error);
+}
+
 TEST(SessionConfig, BadParametersNameTheMember) {
   try {
-    engine_config_from_json(Json::parse(R"({"method":{"name":"C3","sigma_bar":"big"}})"));
+    engine_config_from_json(json_parse(R"({"method":{"name":"C3","sigma_bar":"big"}})"));
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("method.sigma_bar"), std::string::npos) << e.what();
   }
   try {
-    Json::parse(R"({"a": [1, 2,)", "params");
+    json_parse(R"({"a": [1, 2,)", "params");
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("params: invalid JSON at offset"), std::string::npos)

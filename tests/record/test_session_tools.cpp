@@ -232,7 +232,7 @@ TEST(Resume, RestoresDatasetPolicyOptimiserAndEpisodeCounter) {
 
   SessionStore store(path, OpenMode::kReadOnly);
   EngineConfig stored = session_engine_config(store);
-  EXPECT_EQ(engine_config_json(stored).dump(), engine_config_json(c).dump());
+  EXPECT_EQ(json_dump(engine_config_json(stored)), json_dump(engine_config_json(c)));
   Engine resumed(stored);
   ResumeResult res = resume_session(path, resumed);
   EXPECT_TRUE(res.policy_restored);

@@ -11,6 +11,7 @@
 #include "cubedagger/cli/study.hpp"
 #include "cubedagger/cli/table.hpp"
 #include "cubedagger/random.hpp"
+#include "cubedagger/record/json.hpp"
 #include "cubedagger/record/recorder.hpp"
 #include "cubedagger/record/session_config.hpp"
 #include "cubedagger/record/session_store.hpp"
@@ -122,13 +123,11 @@ std::vector<std::string> Departures::args() const {
   return out;
 }
 
-std::string Departures::json_members() const {
-  std::ostringstream o;
-  o << "\"deployment\": \"" << (deployment.empty() ? "method" : deployment)
-    << "\",\n  \"gate_norm\": \"" << gate_norm
-    << "\",\n  \"multiplier_lr_scale\": " << fmt(multiplier_lr_scale) << ",\n  \"disturbance\": \""
-    << sim::to_string(disturbance) << "\"";
-  return o.str();
+void Departures::add_json_members(nlohmann::json& j) const {
+  j["deployment"] = deployment.empty() ? "method" : deployment;
+  j["gate_norm"] = gate_norm;
+  j["multiplier_lr_scale"] = record::json_value(multiplier_lr_scale);
+  j["disturbance"] = sim::to_string(disturbance);
 }
 
 EngineConfig simulation_engine_config(const Environment& env, const std::string& method,
@@ -474,19 +473,21 @@ void write_run_dir(const fs::path& out, const RunOptions& options, const RunResu
       steps += r.steps;
       collect += r.collect_s;
     }
-    std::ostringstream json;
-    json << "{\n  \"task\": \"" << json_escape(options.task) << "\",\n  \"method\": \""
-         << json_escape(options.method) << "\",\n  \"seed\": " << options.seed
-         << ",\n  \"episodes\": " << options.episodes << ",\n  \"max_steps\": " << options.max_steps
-         << ",\n  \"eval_episodes\": " << options.eval_episodes
-         << ",\n  \"hg_threshold\": " << fmt(options.hg_threshold)
-         << ",\n  \"observation_dim\": " << result.observation_dim
-         << ",\n  \"action_dim\": " << result.action_dim
-         << ",\n  \"wall_s\": " << fmt(result.total_wall_s)
-         << ",\n  \"collect_steps_per_s\": " << fmt(collect > 0 ? steps / collect : 0.0) << ",\n  "
-         << options.departures.json_members() << ",\n  \"version\": \"" << CUBEDAGGER_VERSION
-         << "\"\n}\n";
-    write_text_atomic(tmp / "run.json", json.str());
+    record::Json run = {
+        {"task", options.task},
+        {"method", options.method},
+        {"seed", options.seed},
+        {"episodes", options.episodes},
+        {"max_steps", options.max_steps},
+        {"eval_episodes", options.eval_episodes},
+        {"hg_threshold", record::json_value(options.hg_threshold)},
+        {"observation_dim", result.observation_dim},
+        {"action_dim", result.action_dim},
+        {"wall_s", record::json_value(result.total_wall_s)},
+        {"collect_steps_per_s", record::json_value(collect > 0 ? steps / collect : 0.0)},
+        {"version", CUBEDAGGER_VERSION}};
+    options.departures.add_json_members(run);
+    write_text_atomic(tmp / "run.json", record::json_dump(run, 2));
     write_text_atomic(tmp / kDoneMarker, "finished\n");
     if (fs::exists(out)) fs::remove_all(out);
     fs::rename(tmp, out);

@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "cubedagger/cli/args.hpp"
+#include "cubedagger/record/json.hpp"
 
 namespace cubedagger::cli {
 
@@ -52,14 +53,10 @@ BuildFingerprint this_build() {
 }
 
 std::string fingerprint_json(const BuildFingerprint& f, const std::string& command) {
-  std::ostringstream o;
-  o << "{\n  \"commit\": \"" << json_escape(f.commit) << "\",\n  \"compiler\": \""
-    << json_escape(f.compiler) << "\",\n  \"flags\": \"" << json_escape(f.flags)
-    << "\",\n  \"simd\": \"" << json_escape(f.simd) << "\",\n  \"cpu_model\": \""
-    << json_escape(f.cpu_model) << "\",\n  \"cpu_simd\": \"" << json_escape(f.cpu_simd) << "\"";
-  if (!command.empty()) o << ",\n  \"command\": \"" << json_escape(command) << "\"";
-  o << "\n}\n";
-  return o.str();
+  record::Json j = {{"commit", f.commit}, {"compiler", f.compiler},   {"flags", f.flags},
+                    {"simd", f.simd},     {"cpu_model", f.cpu_model}, {"cpu_simd", f.cpu_simd}};
+  if (!command.empty()) j["command"] = command;
+  return record::json_dump(j, 2);
 }
 
 namespace fs = std::filesystem;
@@ -198,73 +195,44 @@ std::vector<Job> plan_jobs(const SweepPlan& plan, const fs::path& dir) {
 }
 
 std::string plan_to_json(const SweepPlan& plan) {
-  std::ostringstream o;
-  auto list = [&](const std::vector<std::string>& v) {
-    o << "[";
-    for (std::size_t i = 0; i < v.size(); ++i)
-      o << (i ? ", " : "") << '"' << json_escape(v[i]) << '"';
-    o << "]";
-  };
-  o << "{\n  \"preset\": \"" << json_escape(plan.preset) << "\",\n  \"tasks\": ";
-  list(plan.tasks);
-  o << ",\n  \"methods\": ";
-  list(plan.methods);
-  o << ",\n  \"seeds\": [";
-  for (std::size_t i = 0; i < plan.seeds.size(); ++i) o << (i ? ", " : "") << plan.seeds[i];
-  o << "],\n  \"episodes\": " << plan.episodes << ",\n  \"max_steps\": " << plan.max_steps
-    << ",\n  \"eval_episodes\": " << plan.eval_episodes
-    << ",\n  \"baseline_episodes\": " << plan.baseline_episodes << ",\n  "
-    << plan.departures.json_members() << "\n}\n";
-  return o.str();
+  record::Json j = {{"preset", plan.preset},
+                    {"tasks", plan.tasks},
+                    {"methods", plan.methods},
+                    {"seeds", plan.seeds},
+                    {"episodes", plan.episodes},
+                    {"max_steps", plan.max_steps},
+                    {"eval_episodes", plan.eval_episodes},
+                    {"baseline_episodes", plan.baseline_episodes}};
+  plan.departures.add_json_members(j);
+  return record::json_dump(j, 2);
 }
 
 namespace {
 
-// The value of a numeric field `"key": 123` in our own flat JSON; NaN when absent.
-double json_number(const std::string& json, const std::string& key) {
-  const auto pos = json.find("\"" + key + "\":");
-  if (pos == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  std::size_t start = pos + key.size() + 3;
-  while (start < json.size() && json[start] == ' ') ++start;
-  std::size_t end = start;
-  while (end < json.size() &&
-         (std::isdigit(static_cast<unsigned char>(json[end])) || json[end] == '-' ||
-          json[end] == '.' || json[end] == 'e' || json[end] == '+')) {
-    ++end;
-  }
-  double v = 0;
-  if (!parse_double(json.substr(start, end - start), v)) {
-    return std::numeric_limits<double>::quiet_NaN();
-  }
-  return v;
+// The numeric member `key` of a JSON object; NaN when absent or not a number.
+double number_member(const record::Json& j, const std::string& key) {
+  const record::Json& v = record::json_member(j, key);
+  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
 
-// The string array `"key": ["a", "b"]` in our own JSON.
-std::vector<std::string> json_strings(const std::string& json, const std::string& key) {
+// The strings of the array member `key` of a JSON object (other entries are skipped).
+std::vector<std::string> string_members(const record::Json& j, const std::string& key) {
   std::vector<std::string> out;
-  const auto pos = json.find("\"" + key + "\":");
-  if (pos == std::string::npos) return out;
-  const auto open = json.find('[', pos);
-  const auto close = json.find(']', open);
-  if (open == std::string::npos || close == std::string::npos) return out;
-  std::size_t i = open;
-  while (true) {
-    const auto q1 = json.find('"', i + 1);
-    if (q1 == std::string::npos || q1 > close) break;
-    const auto q2 = json.find('"', q1 + 1);
-    out.push_back(json.substr(q1 + 1, q2 - q1 - 1));
-    i = q2;
-  }
+  const record::Json& v = record::json_member(j, key);
+  if (!v.is_array()) return out;
+  for (const auto& item : v)
+    if (item.is_string()) out.push_back(item.get<std::string>());
   return out;
 }
 
-// The string value `"key": "text"` in our own flat JSON; "" when absent.
-std::string json_string(const std::string& json, const std::string& key) {
-  const auto pos = json.find("\"" + key + "\": \"");
-  if (pos == std::string::npos) return "";
-  const auto start = pos + key.size() + 5;
-  const auto end = json.find('"', start);
-  return end == std::string::npos ? "" : json.substr(start, end - start);
+// The string member `key` of a JSON object; "" when absent or not a string.
+std::string string_member(const record::Json& j, const std::string& key) {
+  const record::Json& v = record::json_member(j, key);
+  return v.is_string() ? v.get<std::string>() : std::string();
+}
+
+record::Json read_json(const fs::path& file) {
+  return record::json_parse(read_text(file), file.string());
 }
 
 }  // namespace
@@ -273,10 +241,11 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
   fs::create_directories(dir);
   const fs::path file = dir / "study.json";
   if (fs::exists(file)) {
-    const std::string old = read_text(file);
+    const record::Json old = read_json(file);
+    const record::Json wanted = record::json_parse(plan_to_json(plan));
     for (const char* key : {"episodes", "max_steps", "eval_episodes", "baseline_episodes"}) {
-      const double was = json_number(old, key);
-      const double now = json_number(plan_to_json(plan), key);
+      const double was = number_member(old, key);
+      const double now = number_member(wanted, key);
       if (!std::isnan(was) && was != now) {
         std::ostringstream msg;
         msg << dir.string() << " holds a study with " << key << " = " << was
@@ -285,9 +254,8 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
         throw std::runtime_error(msg.str());
       }
     }
-    const std::string now_json = plan_to_json(plan);
     for (const char* key : {"deployment", "gate_norm", "disturbance"}) {
-      const std::string was = json_string(old, key), now = json_string(now_json, key);
+      const std::string was = string_member(old, key), now = string_member(wanted, key);
       if (!was.empty() && was != now) {
         throw std::runtime_error(dir.string() + " holds a study with " + key + " = " + was +
                                  ", this sweep asks for " + now +
@@ -296,8 +264,8 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
       }
     }
     {
-      const double was = json_number(old, "multiplier_lr_scale");
-      const double now = json_number(now_json, "multiplier_lr_scale");
+      const double was = number_member(old, "multiplier_lr_scale");
+      const double now = number_member(wanted, "multiplier_lr_scale");
       if (!std::isnan(was) && was != now) {
         std::ostringstream msg;
         msg << dir.string() << " holds a study with multiplier_lr_scale = " << was
@@ -308,12 +276,12 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
     }
     // Keep the union of tasks, methods and seeds so that a study grown in steps stays one plan.
     SweepPlan merged = plan;
-    for (const auto& t : json_strings(old, "tasks")) {
+    for (const auto& t : string_members(old, "tasks")) {
       if (std::find(merged.tasks.begin(), merged.tasks.end(), t) == merged.tasks.end()) {
         merged.tasks.push_back(t);
       }
     }
-    for (const auto& m : json_strings(old, "methods")) {
+    for (const auto& m : string_members(old, "methods")) {
       if (std::find(merged.methods.begin(), merged.methods.end(), m) == merged.methods.end()) {
         merged.methods.push_back(m);
       }
@@ -406,9 +374,9 @@ StudyData load_study(const fs::path& dir) {
   StudyData data;
   std::vector<std::string> plan_tasks, plan_methods;
   if (fs::exists(dir / "study.json")) {
-    const std::string json = read_text(dir / "study.json");
-    plan_tasks = json_strings(json, "tasks");
-    plan_methods = json_strings(json, "methods");
+    const record::Json plan = read_json(dir / "study.json");
+    plan_tasks = string_members(plan, "tasks");
+    plan_methods = string_members(plan, "methods");
   }
   std::set<std::string> tasks_seen, methods_seen;
 
@@ -482,9 +450,9 @@ StudyData load_study(const fs::path& dir) {
           run.robustness_raw = stat_of(ev.disturbed).mean;
           run.clean_raw = stat_of(ev.clean).mean;
           if (fs::exists(p / "run.json")) {
-            const std::string json = read_text(p / "run.json");
-            run.steps_per_s = json_number(json, "collect_steps_per_s");
-            run.wall_s = json_number(json, "wall_s");
+            const record::Json json = read_json(p / "run.json");
+            run.steps_per_s = number_member(json, "collect_steps_per_s");
+            run.wall_s = number_member(json, "wall_s");
           }
           auto b = data.baselines.find(run.task);
           if (b != data.baselines.end()) {

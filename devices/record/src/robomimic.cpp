@@ -147,8 +147,9 @@ ExportResult export_robomimic(const SessionStore& store, const std::string& path
         S = e.state_dim;
         A = e.action_dim;
         if (!e.params_json.empty() && e.params_json != "{}") {
-          params = Json::parse(e.params_json, "parameters of episode " + std::to_string(e.episode));
-          if (params.has("control_period_s")) period = params["control_period_s"].as_number();
+          params = json_parse(e.params_json, "parameters of episode " + std::to_string(e.episode));
+          if (params.contains("control_period_s"))
+            period = json_number(params["control_period_s"], "control_period_s");
         }
       }
       std::int64_t n = 0;
@@ -213,16 +214,14 @@ ExportResult export_robomimic(const SessionStore& store, const std::string& path
         ++n;
       }
       failed_part = "data";
-      Json kwargs = Json::object();
-      kwargs.set("state_dim", S)
-          .set("action_dim", A)
-          .set("control_period_s", period)
-          .set("method", method)
-          .set("cubedagger_params", params)
-          .set("source_session", store.path());
-      Json env = Json::object();
-      env.set("env_name", task).set("type", 2).set("env_kwargs", kwargs);
-      write_string_attr(data, "env_args", env.dump());
+      const Json kwargs = {{"state_dim", S},
+                           {"action_dim", A},
+                           {"control_period_s", json_value(period)},
+                           {"method", method},
+                           {"cubedagger_params", params},
+                           {"source_session", store.path()}};
+      const Json env = {{"env_name", task}, {"type", 2}, {"env_kwargs", kwargs}};
+      write_string_attr(data, "env_args", json_dump(env));
       write_int_attr(data, "total", res.samples);
       write_string_attr(file, "cubedagger_version", CUBEDAGGER_VERSION);
       res.demos = n;
@@ -402,7 +401,7 @@ ImportedDemos import_robomimic(const std::string& path) {
   const std::string env = read_string_attr(data, "env_args");
   if (!env.empty()) {
     try {
-      out.env_args = Json::parse(env, path + " data.attrs['env_args']");
+      out.env_args = json_parse(env, path + " data.attrs['env_args']");
     } catch (const std::exception& e) {
       bad_file(path, e.what());
     }
@@ -492,11 +491,12 @@ ImportedDemos import_robomimic(const std::string& path) {
     read_rows("has_expert", d.has_expert, H5T_NATIVE_UINT8, 1, std::uint8_t(1));
     for (const char* key : {"method", "mode", "outcome"}) {
       std::string v = read_string_attr(demo, key);
-      if (!v.empty()) d.attributes.set(key, v);
+      if (!v.empty()) d.attributes[key] = v;
     }
     double v = 0;
-    if (read_number_attr(demo, "score", &v)) d.attributes.set("score", v);
-    if (read_number_attr(demo, "cubedagger_episode", &v)) d.attributes.set("cubedagger_episode", v);
+    if (read_number_attr(demo, "score", &v)) d.attributes["score"] = json_value(v);
+    if (read_number_attr(demo, "cubedagger_episode", &v))
+      d.attributes["cubedagger_episode"] = json_value(v);
     out.demos.push_back(std::move(d));
   }
   return out;
@@ -514,13 +514,11 @@ void write_imported_session(const ImportedDemos& in, const std::string& session_
   StepRecord r;
   r.resize(0, A, S);
   r.weights.resize(0);
-  std::string task = in.env_args["env_name"].type() == Json::Type::kString
-                         ? in.env_args["env_name"].as_string()
-                         : std::string();
+  const Json& name = json_member(in.env_args, "env_name");
+  std::string task = name.is_string() ? name.get<std::string>() : std::string();
   double period = 0;
-  const Json& kw = in.env_args["env_kwargs"];
-  if (kw["control_period_s"].type() == Json::Type::kNumber)
-    period = kw["control_period_s"].as_number();
+  const Json& kw_period = json_member(json_member(in.env_args, "env_kwargs"), "control_period_s");
+  if (kw_period.is_number()) period = kw_period.get<double>();
   const double now = double(unix_time_ns()) * 1e-9;
   store.begin_transaction();
   try {
@@ -532,15 +530,13 @@ void write_imported_session(const ImportedDemos& in, const std::string& session_
       e.task = task;
       e.method = "imported";
       e.mode = "teach";
-      Json params = Json::object();
-      params.set("source", in.path).set("demo", d.name).set("attributes", d.attributes);
-      e.params_json = params.dump();
+      const Json params = {{"source", in.path}, {"demo", d.name}, {"attributes", d.attributes}};
+      e.params_json = json_dump(params);
       e.start_unix_s = now;
       e.end_unix_s = now;
       e.ended = true;
-      e.outcome = d.attributes["outcome"].type() == Json::Type::kString
-                      ? d.attributes["outcome"].as_string()
-                      : std::string("imported");
+      const Json& outcome = json_member(d.attributes, "outcome");
+      e.outcome = outcome.is_string() ? outcome.get<std::string>() : std::string("imported");
       double score = 0;
       for (double rw : d.rewards) score += rw;
       e.score = score;

@@ -1,190 +1,139 @@
 #include "cubedagger/record/session_config.hpp"
 
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 
+#include "cubedagger/names.hpp"
 #include "cubedagger/record/session_store.hpp"
 
 namespace cubedagger::record {
 namespace {
 
-// Names written into session files. They are part of the file format: never rename one.
-const char* rule_name(RuleKind k) {
-  switch (k) {
-    case RuleKind::kSwitch:
-      return "switch";
-    case RuleKind::kConsensus:
-      return "consensus";
-    case RuleKind::kExpertOnly:
-      return "expert_only";
-    case RuleKind::kMixture:
-      return "mixture";
-    case RuleKind::kGated:
-      return "gated";
-    case RuleKind::kAgentOnly:
-      return "agent_only";
-  }
-  return "consensus";
+// Names in session files come from the engine's one name table (cubedagger/names.hpp). Files
+// written before that table existed spelled two rules with an underscore; this is the one place
+// that maps old spellings.
+std::string current_spelling(const std::string& name) {
+  if (name == "expert_only") return "expert-only";
+  if (name == "agent_only") return "agent-only";
+  return name;
 }
-RuleKind rule_from(const std::string& s) {
-  for (RuleKind k : {RuleKind::kSwitch, RuleKind::kConsensus, RuleKind::kExpertOnly,
-                     RuleKind::kMixture, RuleKind::kGated, RuleKind::kAgentOnly})
-    if (s == rule_name(k)) return k;
-  throw std::runtime_error("method.rule: unknown rule '" + s + "'");
-}
-const char* noise_name(NoiseKind k) {
-  switch (k) {
-    case NoiseKind::kNone:
-      return "none";
-    case NoiseKind::kWhite:
-      return "white";
-    case NoiseKind::kRed:
-      return "red";
-  }
-  return "none";
-}
-NoiseKind noise_from(const std::string& s) {
-  for (NoiseKind k : {NoiseKind::kNone, NoiseKind::kWhite, NoiseKind::kRed})
-    if (s == noise_name(k)) return k;
-  throw std::runtime_error("method.noise: unknown noise '" + s + "'");
-}
-const char* activation_name(Activation a) {
-  switch (a) {
-    case Activation::kRelu:
-      return "relu";
-    case Activation::kTanh:
-      return "tanh";
-    case Activation::kElu:
-      return "elu";
-    case Activation::kSilu:
-      return "silu";
-  }
-  return "relu";
-}
-Activation activation_from(const std::string& s) {
-  for (Activation a : {Activation::kRelu, Activation::kTanh, Activation::kElu, Activation::kSilu})
-    if (s == activation_name(a)) return a;
-  throw std::runtime_error("policy.activation: unknown activation '" + s + "'");
+
+template <class E>
+E name_from(const std::string& s, const char* member) {
+  if (auto v = enum_from_name<E>(current_spelling(s))) return *v;
+  throw std::runtime_error(std::string(member) + ": unknown name '" + s +
+                           "' (known: " + enum_name_list<E>() + ")");
 }
 
 void read(const Json& j, const char* key, double& v, const std::string& where) {
-  if (j.has(key)) v = j[key].as_number(where + "." + key);
+  if (j.contains(key)) v = json_number(j[key], where + "." + key);
 }
 void read(const Json& j, const char* key, int& v, const std::string& where) {
-  if (j.has(key)) v = int(j[key].as_int(where + "." + key));
+  if (!j.contains(key)) return;
+  const std::int64_t i = json_int(j[key], where + "." + key);
+  if (i < std::numeric_limits<int>::min() || i > std::numeric_limits<int>::max())
+    throw std::runtime_error(where + "." + key + ": " + std::to_string(i) + " is out of range");
+  v = int(i);
 }
 void read(const Json& j, const char* key, float& v, const std::string& where) {
-  if (j.has(key)) v = float(j[key].as_number(where + "." + key));
+  if (j.contains(key)) v = float(json_number(j[key], where + "." + key));
 }
 void read(const Json& j, const char* key, bool& v, const std::string& where) {
-  if (j.has(key)) v = j[key].as_bool(where + "." + key);
+  if (j.contains(key)) v = json_bool(j[key], where + "." + key);
 }
 
 }  // namespace
 
 Json engine_config_json(const EngineConfig& c) {
-  Json policy = Json::object();
-  policy.set("state_dim", c.policy.state_dim)
-      .set("action_dim", c.policy.action_dim)
-      .set("heads", c.policy.heads)
-      .set("activation", activation_name(c.policy.activation))
-      .set("log_scale_min", double(c.policy.log_scale_min))
-      .set("log_scale_max", double(c.policy.log_scale_max));
-  Json hidden = Json::array();
-  for (int h : c.policy.hidden) hidden.push(h);
-  policy.set("hidden", hidden);
-
-  Json method = Json::object();
-  method.set("name", c.method.name)
-      .set("rule", rule_name(c.method.rule))
-      .set("controlled", c.method.controlled)
-      .set("noise", noise_name(c.method.noise))
-      .set("delta_bar", c.method.delta_bar)
-      .set("sigma_bar", c.method.sigma_bar)
-      .set("noise_time_constant_s", c.method.noise_time_constant_s)
-      .set("dagger_beta0", c.method.dagger_beta0)
-      .set("dagger_decay", c.method.dagger_decay)
-      .set("gate_norm", to_string(c.method.gate_norm))
-      .set("deployment", to_string(c.method.deployment));
-
-  Json opt = Json::object();
-  opt.set("kind", c.optimizer.kind == OptimizerKind::kAdam ? "adam" : "adaterm")
-      .set("lr", c.optimizer.lr)
-      .set("beta1", c.optimizer.beta1)
-      .set("beta2", c.optimizer.beta2)
-      .set("eps", c.optimizer.eps)
-      .set("k_dof", c.optimizer.k_dof)
-      .set("beta_dof", c.optimizer.beta_dof);
-
-  Json cons = Json::object();
-  cons.set("itp_budget", c.consensus.itp_budget).set("p_max", c.consensus.p_max);
-
-  Json j = Json::object();
-  j.set("policy", policy)
-      .set("method", method)
-      .set("optimizer", opt)
-      .set("consensus", cons)
-      .set("control_period_s", c.control_period_s)
-      .set("eps", c.eps)
-      .set("multiplier_lr_scale", c.multiplier_lr_scale)
-      .set("batch_size", c.batch_size)
-      .set("training", c.training == TrainingMode::kBackground ? "background" : "synchronous")
-      // Seeds are 64-bit: as a decimal string so that no bit is lost to a double.
-      .set("seed", std::to_string(c.seed));
-  return j;
+  Json policy = {{"state_dim", c.policy.state_dim},
+                 {"action_dim", c.policy.action_dim},
+                 {"heads", c.policy.heads},
+                 {"activation", to_string(c.policy.activation)},
+                 {"log_scale_min", json_value(double(c.policy.log_scale_min))},
+                 {"log_scale_max", json_value(double(c.policy.log_scale_max))},
+                 {"hidden", c.policy.hidden}};
+  Json method = {{"name", c.method.name},
+                 {"rule", to_string(c.method.rule)},
+                 {"controlled", c.method.controlled},
+                 {"noise", to_string(c.method.noise)},
+                 {"delta_bar", json_value(c.method.delta_bar)},
+                 {"sigma_bar", json_value(c.method.sigma_bar)},
+                 {"noise_time_constant_s", json_value(c.method.noise_time_constant_s)},
+                 {"dagger_beta0", json_value(c.method.dagger_beta0)},
+                 {"dagger_decay", json_value(c.method.dagger_decay)},
+                 {"gate_norm", to_string(c.method.gate_norm)},
+                 {"deployment", to_string(c.method.deployment)}};
+  Json opt = {
+      {"kind", to_string(c.optimizer.kind)},         {"lr", json_value(c.optimizer.lr)},
+      {"beta1", json_value(c.optimizer.beta1)},      {"beta2", json_value(c.optimizer.beta2)},
+      {"eps", json_value(c.optimizer.eps)},          {"k_dof", json_value(c.optimizer.k_dof)},
+      {"beta_dof", json_value(c.optimizer.beta_dof)}};
+  Json cons = {{"itp_budget", json_value(c.consensus.itp_budget)},
+               {"p_max", json_value(c.consensus.p_max)}};
+  return {{"policy", policy},
+          {"method", method},
+          {"optimizer", opt},
+          {"consensus", cons},
+          {"control_period_s", json_value(c.control_period_s)},
+          {"eps", json_value(c.eps)},
+          {"multiplier_lr_scale", json_value(c.multiplier_lr_scale)},
+          {"batch_size", c.batch_size},
+          {"training", c.training == TrainingMode::kBackground ? "background" : "synchronous"},
+          // Seeds are 64-bit: as a decimal string so that no reader loses a bit to a double.
+          {"seed", std::to_string(c.seed)}};
 }
 
 EngineConfig engine_config_from_json(const Json& j) {
-  j.as_object("engine configuration");
+  json_object(j, "engine configuration");
   EngineConfig c;
-  if (j.has("method")) {
+  if (j.contains("method")) {
     const Json& m = j["method"];
-    m.as_object("method");
-    if (m.has("name")) c.method = MethodConfig::by_name(m["name"].as_string("method.name"));
-    if (m.has("rule")) c.method.rule = rule_from(m["rule"].as_string("method.rule"));
+    json_object(m, "method");
+    if (m.contains("name")) c.method = MethodConfig::by_name(json_string(m["name"], "method.name"));
+    if (m.contains("rule"))
+      c.method.rule = name_from<RuleKind>(json_string(m["rule"], "method.rule"), "method.rule");
     read(m, "controlled", c.method.controlled, "method");
-    if (m.has("noise")) c.method.noise = noise_from(m["noise"].as_string("method.noise"));
+    if (m.contains("noise"))
+      c.method.noise =
+          name_from<NoiseKind>(json_string(m["noise"], "method.noise"), "method.noise");
     read(m, "delta_bar", c.method.delta_bar, "method");
     read(m, "sigma_bar", c.method.sigma_bar, "method");
     read(m, "noise_time_constant_s", c.method.noise_time_constant_s, "method");
     read(m, "dagger_beta0", c.method.dagger_beta0, "method");
     read(m, "dagger_decay", c.method.dagger_decay, "method");
     try {
-      if (m.has("gate_norm"))
-        c.method.gate_norm = gate_norm_from(m["gate_norm"].as_string("method.gate_norm"));
-      if (m.has("deployment"))
-        c.method.deployment = deployment_from(m["deployment"].as_string("method.deployment"));
+      if (m.contains("gate_norm"))
+        c.method.gate_norm = gate_norm_from(json_string(m["gate_norm"], "method.gate_norm"));
+      if (m.contains("deployment"))
+        c.method.deployment = deployment_from(json_string(m["deployment"], "method.deployment"));
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(std::string("method: ") + e.what());
     }
   }
-  if (j.has("policy")) {
+  if (j.contains("policy")) {
     const Json& p = j["policy"];
-    p.as_object("policy");
+    json_object(p, "policy");
     read(p, "state_dim", c.policy.state_dim, "policy");
     read(p, "action_dim", c.policy.action_dim, "policy");
     read(p, "heads", c.policy.heads, "policy");
-    if (p.has("activation"))
-      c.policy.activation = activation_from(p["activation"].as_string("policy.activation"));
+    if (p.contains("activation"))
+      c.policy.activation = name_from<Activation>(json_string(p["activation"], "policy.activation"),
+                                                  "policy.activation");
     read(p, "log_scale_min", c.policy.log_scale_min, "policy");
     read(p, "log_scale_max", c.policy.log_scale_max, "policy");
-    if (p.has("hidden")) {
+    if (p.contains("hidden")) {
       c.policy.hidden.clear();
-      for (const Json& h : p["hidden"].as_array("policy.hidden"))
-        c.policy.hidden.push_back(int(h.as_int("policy.hidden[]")));
+      for (const Json& h : json_array(p["hidden"], "policy.hidden"))
+        c.policy.hidden.push_back(int(json_int(h, "policy.hidden[]")));
     }
   }
-  if (j.has("optimizer")) {
+  if (j.contains("optimizer")) {
     const Json& o = j["optimizer"];
-    o.as_object("optimizer");
-    if (o.has("kind")) {
-      const std::string& k = o["kind"].as_string("optimizer.kind");
-      if (k == "adam")
-        c.optimizer.kind = OptimizerKind::kAdam;
-      else if (k == "adaterm")
-        c.optimizer.kind = OptimizerKind::kAdaTerm;
-      else
-        throw std::runtime_error("optimizer.kind: unknown optimiser '" + k + "'");
-    }
+    json_object(o, "optimizer");
+    if (o.contains("kind"))
+      c.optimizer.kind =
+          name_from<OptimizerKind>(json_string(o["kind"], "optimizer.kind"), "optimizer.kind");
     read(o, "lr", c.optimizer.lr, "optimizer");
     read(o, "beta1", c.optimizer.beta1, "optimizer");
     read(o, "beta2", c.optimizer.beta2, "optimizer");
@@ -192,9 +141,9 @@ EngineConfig engine_config_from_json(const Json& j) {
     read(o, "k_dof", c.optimizer.k_dof, "optimizer");
     read(o, "beta_dof", c.optimizer.beta_dof, "optimizer");
   }
-  if (j.has("consensus")) {
+  if (j.contains("consensus")) {
     const Json& k = j["consensus"];
-    k.as_object("consensus");
+    json_object(k, "consensus");
     read(k, "itp_budget", c.consensus.itp_budget, "consensus");
     read(k, "p_max", c.consensus.p_max, "consensus");
   }
@@ -202,8 +151,8 @@ EngineConfig engine_config_from_json(const Json& j) {
   read(j, "eps", c.eps, "configuration");
   read(j, "multiplier_lr_scale", c.multiplier_lr_scale, "configuration");
   read(j, "batch_size", c.batch_size, "configuration");
-  if (j.has("training")) {
-    const std::string& t = j["training"].as_string("training");
+  if (j.contains("training")) {
+    const std::string& t = json_string(j["training"], "training");
     if (t == "background")
       c.training = TrainingMode::kBackground;
     else if (t == "synchronous")
@@ -211,12 +160,23 @@ EngineConfig engine_config_from_json(const Json& j) {
     else
       throw std::runtime_error("training: unknown mode '" + t + "'");
   }
-  if (j.has("seed")) {
+  if (j.contains("seed")) {
     const Json& s = j["seed"];
-    if (s.type() == Json::Type::kString)
-      c.seed = std::stoull(s.as_string("seed"));
-    else
-      c.seed = std::uint64_t(s.as_int("seed"));
+    if (s.is_string()) {
+      const std::string& text = s.get_ref<const std::string&>();
+      std::size_t used = 0;
+      try {
+        c.seed = std::stoull(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != text.size())
+        throw std::runtime_error("seed: expected a decimal integer, found '" + text + "'");
+    } else if (s.is_number_unsigned()) {
+      c.seed = s.get<std::uint64_t>();
+    } else {
+      c.seed = std::uint64_t(json_int(s, "seed"));
+    }
   }
   return c;
 }
@@ -228,7 +188,7 @@ EpisodeInfo episode_info(std::int64_t episode, const std::string& task, const En
   e.task = task;
   e.method = mode == "deploy" ? std::string("Agent") : config.method.name;
   e.mode = mode;
-  e.params_json = engine_config_json(config).dump();
+  e.params_json = json_dump(engine_config_json(config));
   e.seed = config.seed;
   e.state_dim = config.policy.state_dim;
   e.action_dim = config.policy.action_dim;

@@ -93,7 +93,7 @@ EngineConfig config_of(const SessionStore& store, const EpisodeInfo& info) {
   if (!info.params_json.empty() && info.params_json != "{}") {
     try {
       return engine_config_from_json(
-          Json::parse(info.params_json, "parameters of episode " + std::to_string(info.episode)));
+          json_parse(info.params_json, "parameters of episode " + std::to_string(info.episode)));
     } catch (const SessionError&) {
       throw;
     } catch (const std::exception& e) {

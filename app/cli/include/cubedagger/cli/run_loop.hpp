@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -39,8 +40,8 @@ struct Departures {
   void apply(EngineConfig& config) const;
   /// Command-line arguments that reproduce the non-default choices (for the sweep's jobs).
   std::vector<std::string> args() const;
-  /// The choices as JSON object members (`"key": value` separated by ",\n  "), every one.
-  std::string json_members() const;
+  /// Add every choice to the JSON object `j` (run.json, study.json).
+  void add_json_members(nlohmann::json& j) const;
   /// true when every choice is the default.
   bool is_default() const { return args().empty(); }
 };

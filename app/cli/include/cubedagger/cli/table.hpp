@@ -43,7 +43,4 @@ std::string fmt(double v);
 void write_text_atomic(const std::filesystem::path& file, const std::string& text);
 std::string read_text(const std::filesystem::path& file);
 
-/// Escape a string for a JSON string literal.
-std::string json_escape(const std::string& s);
-
 }  // namespace cubedagger::cli

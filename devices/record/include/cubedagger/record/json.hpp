@@ -1,70 +1,40 @@
 #pragma once
-// A small JSON value with a writer and a strict parser, for the metadata of session files
-// (method parameters, robomimic env_args). Numbers are doubles written with 17 significant digits,
-// so that every parameter reads back bit for bit.
+// JSON for the metadata of session files, exports and run folders (method parameters, robomimic
+// env_args, run.json, study.json), through nlohmann::json (Debian's nlohmann-json3-dev): a strict
+// RFC 8259 parser and a writer whose numbers do not depend on the C locale and read back bit for
+// bit. Object keys are kept sorted. The helpers below add what the files need on top: errors that
+// name the file and the member, and the non-finite numbers JSON lacks.
 
 #include <cstdint>
-#include <map>
+#include <nlohmann/json.hpp>
 #include <string>
-#include <vector>
 
 namespace cubedagger::record {
 
-class Json {
- public:
-  enum class Type : std::uint8_t { kNull, kBool, kNumber, kString, kArray, kObject };
+using Json = nlohmann::json;
 
-  Json() = default;
-  Json(bool b) : type_(Type::kBool), bool_(b) {}                        // NOLINT
-  Json(double v) : type_(Type::kNumber), number_(v) {}                  // NOLINT
-  Json(int v) : type_(Type::kNumber), number_(v) {}                     // NOLINT
-  Json(std::int64_t v) : type_(Type::kNumber), number_(double(v)) {}    // NOLINT
-  Json(const char* s) : type_(Type::kString), string_(s) {}             // NOLINT
-  Json(std::string s) : type_(Type::kString), string_(std::move(s)) {}  // NOLINT
-  static Json array() {
-    Json j;
-    j.type_ = Type::kArray;
-    return j;
-  }
-  static Json object() {
-    Json j;
-    j.type_ = Type::kObject;
-    return j;
-  }
+/// Parse a whole text; throws std::runtime_error naming `origin` and the byte offset of the
+/// error. Rejects everything RFC 8259 rejects (hexadecimal or leading-zero numbers, infinities,
+/// control characters in strings, malformed or unpaired \u escapes, trailing text).
+Json json_parse(const std::string& text, const std::string& origin = "JSON text");
 
-  Type type() const { return type_; }
-  bool is_null() const { return type_ == Type::kNull; }
-  bool is_object() const { return type_ == Type::kObject; }
+/// Compact text (indent < 0) or text indented by `indent` spaces with a final newline. Strings
+/// that are not valid UTF-8 are written with U+FFFD in place of the bad bytes, never thrown on.
+std::string json_dump(const Json& value, int indent = -1);
 
-  /// Typed access; throws std::runtime_error naming `what` and the expected type on a mismatch.
-  bool as_bool(const std::string& what = "value") const;
-  double as_number(const std::string& what = "value") const;
-  std::int64_t as_int(const std::string& what = "value") const;
-  const std::string& as_string(const std::string& what = "value") const;
-  const std::vector<Json>& as_array(const std::string& what = "value") const;
-  const std::map<std::string, Json>& as_object(const std::string& what = "value") const;
+/// A number as JSON: finite values as numbers, infinities and NaN as the strings "inf", "-inf"
+/// and "nan", which json_number() reads back.
+Json json_value(double v);
 
-  /// Object members. set() turns a null value into an object.
-  Json& set(const std::string& key, Json value);
-  bool has(const std::string& key) const;
-  /// The member `key`, or a null value when it is absent.
-  const Json& operator[](const std::string& key) const;
-  /// Array append. push() turns a null value into an array.
-  Json& push(Json value);
+/// The member `key` of an object, or a null value when `value` is no object or lacks it.
+const Json& json_member(const Json& value, const std::string& key);
 
-  /// Compact text (object keys sorted).
-  std::string dump() const;
-  /// Parse a whole text; throws std::runtime_error naming `origin` and the offset of the error.
-  static Json parse(const std::string& text, const std::string& origin = "JSON text");
-
- private:
-  void dump_to(std::string& out) const;
-  Type type_ = Type::kNull;
-  bool bool_ = false;
-  double number_ = 0;
-  std::string string_;
-  std::vector<Json> array_;
-  std::map<std::string, Json> object_;
-};
+/// Typed reads; each throws std::runtime_error naming `what` and the expected type on a mismatch.
+double json_number(const Json& value, const std::string& what = "value");
+std::int64_t json_int(const Json& value, const std::string& what = "value");
+bool json_bool(const Json& value, const std::string& what = "value");
+const std::string& json_string(const Json& value, const std::string& what = "value");
+const Json& json_array(const Json& value, const std::string& what = "value");
+const Json& json_object(const Json& value, const std::string& what = "value");
 
 }  // namespace cubedagger::record
