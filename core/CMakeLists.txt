@@ -15,7 +15,9 @@ add_library(cubedagger_core STATIC
 )
 add_library(cubedagger::core ALIAS cubedagger_core)
 target_include_directories(cubedagger_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(cubedagger_core PUBLIC Eigen3::Eigen Threads::Threads)
+# zlib (CRC-32 of policy files) is private: the core's public interface stays Eigen-only.
+find_package(ZLIB REQUIRED)
+target_link_libraries(cubedagger_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ZLIB::ZLIB)
 target_compile_definitions(cubedagger_core PUBLIC
   CUBEDAGGER_VERSION="${PROJECT_VERSION}")
 cubedagger_target_defaults(cubedagger_core)

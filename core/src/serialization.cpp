@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <array>
 #include <cerrno>
@@ -19,16 +20,6 @@ namespace {
 constexpr char kMagic[8] = {'C', 'D', 'A', 'G', 'P', 'O', 'L', '1'};
 constexpr std::size_t kHeaderSize = 8 + 4 + 8;  // magic, version, payload size
 constexpr std::size_t kTrailerSize = 4;         // CRC-32
-
-std::array<std::uint32_t, 256> make_crc_table() {
-  std::array<std::uint32_t, 256> t{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[i] = c;
-  }
-  return t;
-}
 
 // Little-endian writer and bounds-checked reader of the payload.
 class Writer {
@@ -96,11 +87,8 @@ std::string errno_text() { return std::strerror(errno); }
 }  // namespace
 
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t seed) {
-  static const std::array<std::uint32_t, 256> table = make_crc_table();
-  const auto* p = static_cast<const std::uint8_t*>(data);
-  std::uint32_t c = ~seed;
-  for (std::size_t i = 0; i < size; ++i) c = table[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
-  return ~c;
+  // zlib's CRC-32 (IEEE 802.3); a running value continues with the next range like `seed`.
+  return std::uint32_t(::crc32_z(seed, static_cast<const Bytef*>(data), size));
 }
 
 std::vector<std::uint8_t> encode_policy(const PolicyFile& file) {

@@ -3,7 +3,8 @@
 add_library(cubedagger_link STATIC src/robot_link.cpp)
 add_library(cubedagger::link ALIAS cubedagger_link)
 target_include_directories(cubedagger_link PUBLIC ${PROJECT_SOURCE_DIR}/devices/include)
-target_link_libraries(cubedagger_link PUBLIC cubedagger::devices_common)
+find_package(ZLIB REQUIRED)
+target_link_libraries(cubedagger_link PUBLIC cubedagger::devices_common PRIVATE ZLIB::ZLIB)
 cubedagger_target_defaults(cubedagger_link)
 
 add_executable(cubedagger-robot-receiver tools/robot_receiver_main.cpp)

@@ -7,6 +7,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include <zlib.h>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -45,17 +46,6 @@ std::uint64_t get_u64(const std::uint8_t* p) {
   return v;
 }
 
-struct CrcTable {
-  std::uint32_t t[256];
-  CrcTable() {
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-  }
-};
-
 }  // namespace
 
 const char* to_string(DecodeError e) {
@@ -91,10 +81,7 @@ const char* to_string(RobotState s) {
 }
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
-  static const CrcTable table;
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < size; ++i) c = table.t[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
+  return std::uint32_t(::crc32_z(0, data, size));
 }
 
 std::array<std::uint8_t, kPacketSize> encode(const TargetPacket& p) {

@@ -40,7 +40,7 @@ struct TargetPacket {
 enum class DecodeError { kOk, kSize, kMagic, kVersion, kCrc };
 const char* to_string(DecodeError e);
 
-/// CRC-32 as in IEEE 802.3 / zlib (reflected polynomial 0xEDB88320, init and xor-out 0xFFFFFFFF).
+/// CRC-32 as in IEEE 802.3 (reflected polynomial 0xEDB88320, init and xor-out 0xFFFFFFFF), by zlib.
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size);
 std::array<std::uint8_t, kPacketSize> encode(const TargetPacket& p);
 DecodeError decode(const std::uint8_t* data, std::size_t size, TargetPacket& out);
