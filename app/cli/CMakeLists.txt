@@ -4,7 +4,6 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs freetype)
 # Reusable pieces (argument parsing, run loop, metrics CSV, study aggregation, plotting) and the
 # sub-commands, as a library so that tests link them.
 add_library(cubedagger_cli_lib STATIC
-  src/args.cpp
   src/table.cpp
   src/progress.cpp
   src/run_loop.cpp
@@ -39,7 +38,7 @@ target_include_directories(cubedagger_cli_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(nlohmann_json 3.11 REQUIRED)
 target_link_libraries(cubedagger_cli_lib
-  PUBLIC cubedagger::core cubedagger::sim nlohmann_json::nlohmann_json
+  PUBLIC cubedagger::core cubedagger::sim cubedagger::options nlohmann_json::nlohmann_json
   PRIVATE cubedagger::record opencv_core opencv_imgproc opencv_imgcodecs opencv_freetype)
 cubedagger_target_defaults(cubedagger_cli_lib)
 

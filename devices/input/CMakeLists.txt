@@ -27,6 +27,6 @@ cubedagger_target_defaults(cubedagger_input)
 
 # A console monitor for a real SpaceMouse: prints the shaped axes, buttons and status.
 add_executable(cubedagger-spacemouse-monitor tools/spacemouse_monitor.cpp)
-target_link_libraries(cubedagger-spacemouse-monitor PRIVATE cubedagger::input)
+target_link_libraries(cubedagger-spacemouse-monitor PRIVATE cubedagger::options cubedagger::input)
 cubedagger_target_defaults(cubedagger-spacemouse-monitor)
 install(TARGETS cubedagger-spacemouse-monitor RUNTIME DESTINATION bin)

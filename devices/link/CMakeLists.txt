@@ -8,6 +8,6 @@ target_link_libraries(cubedagger_link PUBLIC cubedagger::devices_common PRIVATE 
 cubedagger_target_defaults(cubedagger_link)
 
 add_executable(cubedagger-robot-receiver tools/robot_receiver_main.cpp)
-target_link_libraries(cubedagger-robot-receiver PRIVATE cubedagger::link)
+target_link_libraries(cubedagger-robot-receiver PRIVATE cubedagger::options cubedagger::link)
 cubedagger_target_defaults(cubedagger-robot-receiver)
 install(TARGETS cubedagger-robot-receiver RUNTIME DESTINATION bin)

@@ -21,12 +21,12 @@ cubedagger_target_defaults(cubedagger_scoop)
 
 # Renders the onboard camera to a PNG and prints the renderer's per-frame cost.
 add_executable(cubedagger-scoop-camera tools/scoop_camera.cpp)
-target_link_libraries(cubedagger-scoop-camera PRIVATE cubedagger::scoop opencv_imgcodecs)
+target_link_libraries(cubedagger-scoop-camera PRIVATE cubedagger::options cubedagger::scoop opencv_imgcodecs)
 cubedagger_target_defaults(cubedagger-scoop-camera)
 install(TARGETS cubedagger-scoop-camera RUNTIME DESTINATION bin)
 
 # Prints the scripted expert's and a random policy's scores per seed (docs/scooping.md).
 add_executable(cubedagger-scoop-score tools/scoop_score.cpp)
-target_link_libraries(cubedagger-scoop-score PRIVATE cubedagger::scoop)
+target_link_libraries(cubedagger-scoop-score PRIVATE cubedagger::options cubedagger::scoop)
 cubedagger_target_defaults(cubedagger-scoop-score)
 install(TARGETS cubedagger-scoop-score RUNTIME DESTINATION bin)

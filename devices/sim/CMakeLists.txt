@@ -23,12 +23,12 @@ cubedagger_target_defaults(cubedagger_sim)
 
 # Prints each expert's score over 21 seeds (the table in docs/tasks.md).
 add_executable(cubedagger-sim-score tools/sim_score.cpp)
-target_link_libraries(cubedagger-sim-score PRIVATE cubedagger::sim)
+target_link_libraries(cubedagger-sim-score PRIVATE cubedagger::options cubedagger::sim)
 cubedagger_target_defaults(cubedagger-sim-score)
 
 # Trains a linear expert by augmented random search (the command is in docs/tasks.md).
 add_executable(cubedagger-sim-ars tools/train_ars.cpp)
-target_link_libraries(cubedagger-sim-ars PRIVATE cubedagger::sim Threads::Threads)
+target_link_libraries(cubedagger-sim-ars PRIVATE cubedagger::options cubedagger::sim Threads::Threads)
 cubedagger_target_defaults(cubedagger-sim-ars)
 
 

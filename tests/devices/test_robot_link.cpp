@@ -422,10 +422,10 @@ TEST(RobotReceiverProgram, BadArgumentsAndBusyPortsAreExplained) {
   int code = 0;
   std::string out = run_capture(rx + " --port abc --log /dev/null", &code);
   EXPECT_EQ(code, 2);
-  EXPECT_NE(out.find("--port needs a number, got 'abc'"), std::string::npos) << out;
+  EXPECT_NE(out.find("--port expects an integer, got 'abc'"), std::string::npos) << out;
   out = run_capture(rx + " --log /dev/null", &code);
   EXPECT_EQ(code, 2);
-  EXPECT_NE(out.find("--port is required"), std::string::npos) << out;
+  EXPECT_NE(out.find("missing option --port"), std::string::npos) << out;
   out = run_capture(rx + " --port 0 --log /dev/null --hold-ms 600", &code);
   EXPECT_EQ(code, 2);
   EXPECT_NE(out.find("--hold-ms < --stop-ms"), std::string::npos) << out;

@@ -9,50 +9,45 @@
 #include <thread>
 
 #include "cubedagger/devices/spacemouse.hpp"
+#include "cubedagger/options.hpp"
 
 using namespace cubedagger::devices;
 
 int main(int argc, char** argv) {
-  std::string config_path;
-  double seconds = 0;  // 0 = until interrupted
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--config" && i + 1 < argc) {
-      config_path = argv[++i];
-    } else if (a == "--seconds" && i + 1 < argc) {
-      seconds = std::atof(argv[++i]);
-    } else {
-      std::fprintf(stderr,
-                   "usage: %s [--config FILE] [--seconds S]\n"
-                   "unknown argument '%s'\n",
-                   argv[0], a.c_str());
-      return 2;
+  cubedagger::options::ArgParser p(
+      "cubedagger-spacemouse-monitor",
+      "Prints the SpaceMouse state ten times a second, to check the device, the daemon and an\n"
+      "axis configuration without the GUI.");
+  p.option("config", "FILE", "axis configuration (default: the application's own settings)")
+      .option("seconds", "S", "stop after S seconds (0: until interrupted)", "0");
+  return cubedagger::options::run_main(p, argc, argv, [&] {
+    std::string config_path = p.get("config");
+    const double seconds = p.get_double("seconds", 0, 1e9);  // 0 = until interrupted
+    if (config_path.empty()) config_path = default_spacemouse_config_path();
+    std::printf("configuration: %s\n", config_path.empty() ? "(defaults)" : config_path.c_str());
+    std::string error;
+    const SpaceMouseConfig config = load_spacemouse_config_or_defaults(config_path, &error);
+    if (!error.empty()) std::fprintf(stderr, "%s\n", error.c_str());
+    SpaceMouse mouse(config);
+    mouse.start();
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string last_message;
+    while (seconds <= 0 ||
+           std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(seconds)) {
+      const InputState s = mouse.latest();
+      const DeviceStatus st = mouse.status();
+      if (st.message != last_message) {
+        std::printf("[%s] %s\n", to_string(st.health), st.message.c_str());
+        last_message = st.message;
+      }
+      std::printf(
+          "axes % .3f % .3f % .3f % .3f % .3f % .3f  buttons 0x%02x  deadman %s  events %lld\r",
+          s.axes[0], s.axes[1], s.axes[2], s.axes[3], s.axes[4], s.axes[5], s.buttons,
+          s.deadman_ok ? "ok" : "released", static_cast<long long>(s.events));
+      std::fflush(stdout);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-  }
-  if (config_path.empty()) config_path = default_spacemouse_config_path();
-  std::printf("configuration: %s\n", config_path.empty() ? "(defaults)" : config_path.c_str());
-  std::string error;
-  const SpaceMouseConfig config = load_spacemouse_config_or_defaults(config_path, &error);
-  if (!error.empty()) std::fprintf(stderr, "%s\n", error.c_str());
-  SpaceMouse mouse(config);
-  mouse.start();
-  const auto t0 = std::chrono::steady_clock::now();
-  std::string last_message;
-  while (seconds <= 0 ||
-         std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(seconds)) {
-    const InputState s = mouse.latest();
-    const DeviceStatus st = mouse.status();
-    if (st.message != last_message) {
-      std::printf("[%s] %s\n", to_string(st.health), st.message.c_str());
-      last_message = st.message;
-    }
-    std::printf(
-        "axes % .3f % .3f % .3f % .3f % .3f % .3f  buttons 0x%02x  deadman %s  events %lld\r",
-        s.axes[0], s.axes[1], s.axes[2], s.axes[3], s.axes[4], s.axes[5], s.buttons,
-        s.deadman_ok ? "ok" : "released", static_cast<long long>(s.events));
-    std::fflush(stdout);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  std::printf("\n");
-  return 0;
+    std::printf("\n");
+    return 0;
+  });
 }

@@ -23,6 +23,7 @@
 #include <string>
 
 #include "cubedagger/devices/robot_link.hpp"
+#include "cubedagger/options.hpp"
 
 using namespace cubedagger::devices::link;
 
@@ -37,70 +38,39 @@ std::int64_t now_ns() {
       .count();
 }
 
-int usage(const char* argv0, const std::string& problem) {
-  std::fprintf(stderr,
-               "%s\n"
-               "usage: %s --port P --log FILE [--bind ADDR] [--duration S] [--hold-ms MS] "
-               "[--stop-ms MS]\n"
-               "  --port P       UDP port to listen on (0: any free port, printed at start)\n"
-               "  --log FILE     where to write the log ('-' for standard output)\n"
-               "  --bind ADDR    numeric IPv4 address to listen on (default 127.0.0.1)\n"
-               "  --duration S   exit after S seconds (default: until SIGINT/SIGTERM)\n"
-               "  --hold-ms MS   hold the last target after MS without commands (default 100)\n"
-               "  --stop-ms MS   safe stop after MS without commands (default 500)\n",
-               problem.c_str(), argv0);
-  return 2;
-}
-
-bool parse_number(const char* s, double& out) {
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(s, &end);
-  return errno == 0 && end != s && *end == '\0';
-}
+int receive(const cubedagger::options::ArgParser& p);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  double port = -1, duration_s = 0;
-  std::string log_path, bind_addr = "127.0.0.1";
+  cubedagger::options::ArgParser p(
+      "cubedagger-robot-receiver",
+      "The reference robot side of the robot link: receives the target stream, logs every\n"
+      "datagram, detects gaps, reordering and duplicates, and holds the last target after\n"
+      "--hold-ms without commands, then stops safely after --stop-ms. Prints \"listening on\n"
+      "ADDR:PORT\" once bound and a summary line at the end (after --duration, SIGINT or\n"
+      "SIGTERM).");
+  p.option("port", "P", "UDP port to listen on (0: any free port, printed at start)", "", true)
+      .option("log", "FILE", "where to write the log ('-' for standard output)", "", true)
+      .option("bind", "ADDR", "numeric IPv4 address to listen on", "127.0.0.1")
+      .option("duration", "S", "exit after S seconds (0: until SIGINT/SIGTERM)", "0")
+      .option("hold-ms", "MS", "hold the last target after MS without commands", "100")
+      .option("stop-ms", "MS", "safe stop after MS without commands", "500");
+  return cubedagger::options::run_main(p, argc, argv, [&] { return receive(p); });
+}
+
+namespace {
+
+int receive(const cubedagger::options::ArgParser& p) {
+  using cubedagger::options::UsageError;
+  const auto port = int(p.get_int("port", 0, 65535));
+  const std::string log_path = p.get("log"), bind_addr = p.get("bind");
+  const double duration_s = p.get_double("duration", 0, 1e9);
   ReceiverLogic::Rule rule;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const char* v = nullptr;
-    if (a == "--port" || a == "--duration" || a == "--hold-ms" || a == "--stop-ms" ||
-        a == "--log" || a == "--bind") {
-      if (i + 1 >= argc) return usage(argv[0], "missing value after " + a);
-      v = argv[++i];
-    } else if (a == "--help" || a == "-h") {
-      usage(argv[0], "");
-      return 0;
-    } else {
-      return usage(argv[0], "unknown argument '" + a + "'");
-    }
-    double num = 0;
-    if (a == "--log") {
-      log_path = v;
-    } else if (a == "--bind") {
-      bind_addr = v;
-    } else if (!parse_number(v, num)) {
-      return usage(argv[0], a + " needs a number, got '" + v + "'");
-    } else if (a == "--port") {
-      if (num < 0 || num > 65535 || num != static_cast<int>(num))
-        return usage(argv[0], "--port must be an integer 0..65535, got '" + std::string(v) + "'");
-      port = num;
-    } else if (a == "--duration") {
-      duration_s = num;
-    } else if (a == "--hold-ms") {
-      rule.hold_after_ms = num;
-    } else if (a == "--stop-ms") {
-      rule.stop_after_ms = num;
-    }
-  }
-  if (port < 0) return usage(argv[0], "--port is required");
-  if (log_path.empty()) return usage(argv[0], "--log is required");
+  rule.hold_after_ms = p.get_double("hold-ms", 0, 1e9);
+  rule.stop_after_ms = p.get_double("stop-ms", 0, 1e9);
   if (!(rule.hold_after_ms > 0) || !(rule.stop_after_ms > rule.hold_after_ms))
-    return usage(argv[0], "need 0 < --hold-ms < --stop-ms");
+    throw UsageError("need 0 < --hold-ms < --stop-ms");
 
   FILE* log = log_path == "-" ? stdout : std::fopen(log_path.c_str(), "w");
   if (!log) {
@@ -113,7 +83,7 @@ int main(int argc, char** argv) {
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
   if (::inet_pton(AF_INET, bind_addr.c_str(), &addr.sin_addr) != 1)
-    return usage(argv[0], "--bind needs a numeric IPv4 address, got '" + bind_addr + "'");
+    throw UsageError("--bind needs a numeric IPv4 address, got '" + bind_addr + "'");
   const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     std::fprintf(stderr, "cannot listen on %s:%d: %s: choose another --port or --bind\n",
@@ -214,3 +184,5 @@ int main(int argc, char** argv) {
   ::close(fd);
   return 0;
 }
+
+}  // namespace

@@ -6,71 +6,67 @@
 #include <cstdlib>
 #include <string>
 
+#include "cubedagger/options.hpp"
 #include "cubedagger/random.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
 
 using namespace cubedagger;
 
 int main(int argc, char** argv) {
-  int seeds = 10;
-  int steps = 1800;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--seeds" && i + 1 < argc) {
-      seeds = std::atoi(argv[++i]);
-    } else if (a == "--steps" && i + 1 < argc) {
-      steps = std::atoi(argv[++i]);
-    } else {
-      std::fprintf(stderr, "usage: cubedagger-scoop-score [--seeds N] [--steps N]\n");
-      return 2;
-    }
-  }
-  try {
-    scoop::ScoopConfig cfg;
-    cfg.episode_steps = steps;
-    scoop::ScoopRobot robot(cfg);
-    scoop::ScoopExpert expert(robot);
-    VecF obs;
-    Vec a(6);
-    double expert_sum = 0, random_sum = 0, physics_s = 0;
-    long long physics_steps = 0;
-    int at_least_two = 0;
-    std::printf("seed  expert  (steps at which front/right/left counted)  random\n");
-    for (int seed = 0; seed < seeds; ++seed) {
-      robot.reset(std::uint64_t(seed), obs);
-      expert.reset();
-      int when[3] = {-1, -1, -1};
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int t = 0; t < steps; ++t) {
-        expert.act(obs, a);
-        robot.step(a, obs);
-        const auto p = robot.privileged();
-        for (int b = 0; b < scoop::kBalls; ++b) {
-          if (p.scooped[std::size_t(b)] && when[b] < 0) when[b] = t;
+  options::ArgParser p("cubedagger-scoop-score",
+                       "The scripted expert's and a random policy's scores on the scooping robot,\n"
+                       "one line per seed, then the means and the physics cost per control step.");
+  p.option("seeds", "N", "number of seeds", "10").option("steps", "N", "steps per episode", "1800");
+  return options::run_main(p, argc, argv, [&] {
+    const int seeds = int(p.get_int("seeds", 1, 100000));
+    const int steps = int(p.get_int("steps", 1, 10000000));
+    try {
+      scoop::ScoopConfig cfg;
+      cfg.episode_steps = steps;
+      scoop::ScoopRobot robot(cfg);
+      scoop::ScoopExpert expert(robot);
+      VecF obs;
+      Vec a(6);
+      double expert_sum = 0, random_sum = 0, physics_s = 0;
+      long long physics_steps = 0;
+      int at_least_two = 0;
+      std::printf("seed  expert  (steps at which front/right/left counted)  random\n");
+      for (int seed = 0; seed < seeds; ++seed) {
+        robot.reset(std::uint64_t(seed), obs);
+        expert.reset();
+        int when[3] = {-1, -1, -1};
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int t = 0; t < steps; ++t) {
+          expert.act(obs, a);
+          robot.step(a, obs);
+          const auto p = robot.privileged();
+          for (int b = 0; b < scoop::kBalls; ++b) {
+            if (p.scooped[std::size_t(b)] && when[b] < 0) when[b] = t;
+          }
         }
+        physics_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        physics_steps += steps;
+        const int e = robot.score();
+        Rng rng(Rng::derive(std::uint64_t(seed), 77));
+        robot.reset(std::uint64_t(seed), obs);
+        for (int t = 0; t < steps; ++t) {
+          for (int i = 0; i < 6; ++i) a[i] = rng.uniform(-1.0, 1.0);
+          robot.step(a, obs);
+        }
+        const int r = robot.score();
+        expert_sum += e;
+        random_sum += r;
+        at_least_two += e >= 2 ? 1 : 0;
+        std::printf("%4d  %6d  (%d %d %d)  %6d\n", seed, e, when[0], when[1], when[2], r);
       }
-      physics_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      physics_steps += steps;
-      const int e = robot.score();
-      Rng rng(Rng::derive(std::uint64_t(seed), 77));
-      robot.reset(std::uint64_t(seed), obs);
-      for (int t = 0; t < steps; ++t) {
-        for (int i = 0; i < 6; ++i) a[i] = rng.uniform(-1.0, 1.0);
-        robot.step(a, obs);
-      }
-      const int r = robot.score();
-      expert_sum += e;
-      random_sum += r;
-      at_least_two += e >= 2 ? 1 : 0;
-      std::printf("%4d  %6d  (%d %d %d)  %6d\n", seed, e, when[0], when[1], when[2], r);
+      std::printf("mean score: expert %.2f, random %.2f; expert >= 2 on %d of %d seeds\n",
+                  expert_sum / seeds, random_sum / seeds, at_least_two, seeds);
+      std::printf("expert episode cost: %.0f us per control step (wall, incl. expert)\n",
+                  1e6 * physics_s / double(physics_steps));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 1;
     }
-    std::printf("mean score: expert %.2f, random %.2f; expert >= 2 on %d of %d seeds\n",
-                expert_sum / seeds, random_sum / seeds, at_least_two, seeds);
-    std::printf("expert episode cost: %.0f us per control step (wall, incl. expert)\n",
-                1e6 * physics_s / double(physics_steps));
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

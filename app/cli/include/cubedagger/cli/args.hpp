@@ -1,79 +1,30 @@
 #pragma once
-// A small command-line parser for the sub-commands: `--name value`, `--name=value`, flags and
-// positional arguments, with generated --help text and errors that name the bad argument.
+// The sub-commands' view of the project's one option parser (cubedagger/options.hpp): usage
+// lines and messages start with "cubedagger <command>".
 
-#include <cstdint>
 #include <functional>
-#include <map>
-#include <stdexcept>
 #include <string>
-#include <vector>
+#include <utility>
+
+#include "cubedagger/options.hpp"
 
 namespace cubedagger::cli {
 
-/// A mistake in the command line (exit code 2). The message names the argument and the fix.
-class UsageError : public std::runtime_error {
+using options::parse_double;
+using options::parse_int;
+using options::UsageError;
+
+class ArgParser : public options::ArgParser {
  public:
-  using std::runtime_error::runtime_error;
-};
-
-class ArgParser {
- public:
-  ArgParser(std::string command, std::string summary);
-
-  /// An option taking a value. An empty default means "not set" unless `required`.
-  ArgParser& option(const std::string& name, const std::string& value_name, const std::string& help,
-                    const std::string& default_value = "", bool required = false);
-  /// A boolean flag (no value).
-  ArgParser& flag(const std::string& name, const std::string& help);
-  /// A positional argument, in order of declaration.
-  ArgParser& positional(const std::string& name, const std::string& help, bool required = true);
-  /// Free text printed after the option list in --help.
-  ArgParser& epilog(const std::string& text);
-
-  /// Parse; returns false when --help was asked for (the usage is then printed to stdout).
-  /// Throws UsageError on unknown options, missing values or missing required arguments.
-  bool parse(const std::vector<std::string>& args);
-
-  std::string usage() const;
-
-  /// True when the option was given on the command line or has a non-empty default.
-  bool has(const std::string& name) const;
-  /// True when the option was given explicitly on the command line.
-  bool given(const std::string& name) const;
-  bool flag_set(const std::string& name) const;
-  std::string get(const std::string& name) const;
-  /// Typed getters; throw UsageError naming the option when the value is not a number in range.
-  long long get_int(const std::string& name, long long min_value, long long max_value) const;
-  double get_double(const std::string& name, double min_value, double max_value) const;
-  /// Comma-separated list ("a,b,c"); empty entries are refused.
-  std::vector<std::string> get_list(const std::string& name) const;
-
- private:
-  struct Spec {
-    std::string name, value_name, help, default_value;
-    bool is_flag = false;
-    bool required = false;
-  };
-  struct Positional {
-    std::string name, help;
-    bool required = true;
-  };
-  const Spec* find(const std::string& name) const;
-
-  std::string command_, summary_, epilog_;
-  std::vector<Spec> specs_;
-  std::vector<Positional> positionals_;
-  std::map<std::string, std::string> values_;
-  std::map<std::string, bool> flags_;
+  /// `command` is the sub-command, e.g. "run".
+  ArgParser(const std::string& command, std::string summary)
+      : options::ArgParser("cubedagger " + command, std::move(summary)) {}
 };
 
 /// Run a sub-command body, turning exceptions into messages and exit codes: UsageError -> 2 with
 /// a hint to --help, any other std::exception -> 1. `command` is e.g. "run".
-int guarded(const std::string& command, const std::function<int()>& body);
-
-/// Parse a whole string as a number; false when it is not one (no partial parses).
-bool parse_int(const std::string& text, long long& out);
-bool parse_double(const std::string& text, double& out);
+inline int guarded(const std::string& command, const std::function<int()>& body) {
+  return options::guarded("cubedagger " + command, body);
+}
 
 }  // namespace cubedagger::cli

@@ -1,4 +1,4 @@
-#include "cubedagger/cli/args.hpp"
+#include "cubedagger/options.hpp"
 
 #include <cctype>
 #include <cerrno>
@@ -6,10 +6,10 @@
 #include <iostream>
 #include <sstream>
 
-namespace cubedagger::cli {
+namespace cubedagger::options {
 
-ArgParser::ArgParser(std::string command, std::string summary)
-    : command_(std::move(command)), summary_(std::move(summary)) {}
+ArgParser::ArgParser(std::string program, std::string summary)
+    : program_(std::move(program)), summary_(std::move(summary)) {}
 
 ArgParser& ArgParser::option(const std::string& name, const std::string& value_name,
                              const std::string& help, const std::string& default_value,
@@ -96,7 +96,7 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
 
 std::string ArgParser::usage() const {
   std::ostringstream o;
-  o << "Usage: cubedagger " << command_;
+  o << "Usage: " << program_;
   for (const auto& p : positionals_)
     o << (p.required ? " " : " [") << p.name << (p.required ? "" : "]");
   o << " [options]\n\n" << summary_ << "\n";
@@ -199,17 +199,22 @@ std::vector<std::string> ArgParser::get_list(const std::string& name) const {
   return out;
 }
 
-int guarded(const std::string& command, const std::function<int()>& body) {
+int guarded(const std::string& program, const std::function<int()>& body) {
   try {
     return body();
   } catch (const UsageError& e) {
-    std::cerr << "cubedagger " << command << ": error: " << e.what() << "\n"
-              << "Try 'cubedagger " << command << " --help'.\n";
+    std::cerr << program << ": error: " << e.what() << "\n"
+              << "Try '" << program << " --help'.\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "cubedagger " << command << ": error: " << e.what() << "\n";
+    std::cerr << program << ": error: " << e.what() << "\n";
     return 1;
   }
 }
 
-}  // namespace cubedagger::cli
+int run_main(ArgParser& p, int argc, char** argv, const std::function<int()>& body) {
+  const std::vector<std::string> args(argv + (argc > 0 ? 1 : 0), argv + argc);
+  return guarded(p.program(), [&] { return p.parse(args) ? body() : 0; });
+}
+
+}  // namespace cubedagger::options
