@@ -8,18 +8,21 @@
 # SIMD features) with the one recorded beside the committed tables, and says plainly when they
 # differ: the numbers are then not expected to match, and a mismatch is reported, not hidden.
 #
-# Usage: scripts/reproduce-quick-study.sh [--exe PATH] [--keep DIR]
+# Usage: scripts/reproduce-quick-study.sh [--exe PATH] [--keep DIR] [--fingerprint-only]
+#   --fingerprint-only  compare the fingerprints and stop (exit 0 same, 3 different)
 # Exit status: 0 reproduced exactly; 1 the tables differ although the fingerprint matches;
 # 3 the fingerprint differs (the comparison is still made and printed); 2 usage or setup error.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 exe="$here/build/app/cli/cubedagger"
 keep=""
+only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --exe) exe="$2"; shift 2 ;;
     --keep) keep="$2"; shift 2 ;;
-    -h|--help) sed -n 2,15p "$0"; exit 0 ;;
+    --fingerprint-only) only=1; shift ;;
+    -h|--help) sed -n 2,16p "$0"; exit 0 ;;
     *) echo "reproduce-quick-study: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -66,6 +69,14 @@ if [ "$ref_commit" != "$this_commit" ]; then
   echo "      a difference may come from the code as well"
 fi
 
+if [ "$only" = 1 ]; then
+  if [ "$fingerprint_ok" = 1 ]; then
+    echo "SAME FINGERPRINT as the committed quick study."
+    exit 0
+  fi
+  echo "FINGERPRINT DIFFERS from the committed quick study (above)."
+  exit 3
+fi
 echo "running: $exe sweep --preset quick --out $out --quiet"
 nice -n "${NICE:-0}" "$exe" sweep --preset quick --out "$out" --quiet > /dev/null
 "$exe" report "$out" > /dev/null 2>&1

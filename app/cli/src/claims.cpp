@@ -328,10 +328,10 @@ std::string claims_markdown(const std::vector<ClaimResult>& results) {
        "tests against the margin); Holm over all "
     << results.size() << " rows, family-wise alpha " << kClaimsAlpha
     << ". Margins: Retention 0.05, Robustness 0.10, Diff 0.01.\n\n";
-  std::string last;
+  std::vector<std::string> seen;
   for (const auto& c : paper_claims()) {
-    if (c.quote == last) continue;
-    last = c.quote;
+    if (std::find(seen.begin(), seen.end(), c.quote) != seen.end()) continue;
+    seen.push_back(c.quote);
     o << "- line " << c.lines << ": \"" << c.quote << "\"\n";
   }
   o << "\n| paper lines | claim | scope | n | a | b | diff [95 % CI] | p | p (Holm) | verdict |\n"

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Re-evaluate the trained policies of a study with other evaluation options, into a new study
+# directory that `cubedagger report` reads like any other: the training metrics are copied, each
+# policy is deployed again (same evaluation seeds, so the episodes pair with the original ones)
+# and the baselines are re-run with the same options. Measures the departures that only change
+# the evaluation: the disturbance mode (--disturbance add) and the deployment (--deploy).
+#
+# Usage: scripts/reevaluate-study.sh [--methods LIST] [--exe PATH] SRC DST -- EVAL-OPTIONS...
+#   --methods LIST  re-evaluate only these conditions (comma-separated); the others are copied
+#                   with their original evaluation
+# Example: scripts/reevaluate-study.sh study-quick study-quick-add -- --disturbance add
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+exe="$here/build/app/cli/cubedagger"
+methods=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --methods) methods="$2"; shift 2 ;;
+    --exe) exe="$2"; shift 2 ;;
+    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
+    --) break ;;
+    *) break ;;
+  esac
+done
+if [ $# -lt 3 ] || [ "$3" != "--" ]; then
+  echo "usage: scripts/reevaluate-study.sh [--methods LIST] [--exe PATH] SRC DST -- EVAL-OPTIONS" >&2
+  exit 2
+fi
+src="$1"; dst="$2"; shift 3
+[ -f "$src/study.json" ] || { echo "reevaluate-study: $src is not a study (no study.json)" >&2; exit 2; }
+[ -x "$exe" ] || { echo "reevaluate-study: no executable at $exe (build it first)" >&2; exit 2; }
+num() { sed -n "s/^ *\"$2\": \\([0-9]*\\).*/\\1/p" "$1" | head -n 1; }
+eval_episodes=$(num "$src/study.json" eval_episodes)
+baseline_episodes=$(num "$src/study.json" baseline_episodes)
+mkdir -p "$dst"
+cp "$src/study.json" "$dst/study.json"
+{ echo "re-evaluation of $src with: $*"; "$exe" build-info; } > "$dst/reevaluation.txt"
+selected() { [ -z "$methods" ] || [[ ",$methods," == *",$1,"* ]]; }
+
+for b in "$src"/baselines/*/; do
+  task=$(basename "$b")
+  for actor in expert zero; do
+    out="$dst/baselines/$task/$actor"
+    [ -f "$out/DONE" ] && continue
+    "$exe" eval --task "$task" --actor "$actor" --episodes "$baseline_episodes" --seed 1000 \
+      --out "$out" --force --quiet "$@" > /dev/null
+  done
+done
+for run in "$src"/runs/*/*/seed-*/; do
+  [ -f "$run/DONE" ] || continue
+  rel=${run#"$src"/}
+  method=$(basename "$(dirname "$run")")
+  out="$dst/$rel"
+  [ -f "$out/DONE" ] && continue
+  mkdir -p "$out"
+  cp "$run/metrics.csv" "$run/run.json" "$out/"
+  if selected "$method"; then
+    seed=$(num "$run/run.json" seed)
+    "$exe" eval --policy "$run/policy.cdp" --episodes "$eval_episodes" --seed "$seed" \
+      --out "$out/eval" --force --quiet "$@" > /dev/null
+    mv "$out/eval/eval.csv" "$out/eval.csv"
+    rm -rf "$out/eval"
+  else
+    cp "$run/eval.csv" "$out/eval.csv"
+  fi
+  echo finished > "$out/DONE"
+done
+"$exe" report "$dst" > /dev/null
+echo "wrote $dst (summary.md, claims.md)"
