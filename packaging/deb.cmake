@@ -1,8 +1,7 @@
 # The Debian package of CubeDAgger Studio (CPack's DEB generator): the GUI and command-line
-# programs built for the x86-64 baseline, the learning engine as a private shared library with
-# its faster x86-64-v2/v3/v4 builds in glibc-hwcaps/ (see core/CMakeLists.txt), a desktop entry,
-# AppStream metadata, manual pages, the copyright file and the changelog, and the models and
-# resources under share/cubedagger-studio, where the programs look (relative to their location).
+# programs and tools, a desktop entry, AppStream metadata, manual pages, the copyright file, the
+# changelog, and the models and resources under share/cubedagger-studio, where the programs
+# look (relative to their location).
 set(_cd_doc share/doc/cubedagger-studio)
 install(FILES ${CMAKE_CURRENT_LIST_DIR}/cubedagger-studio.desktop DESTINATION share/applications)
 install(FILES ${PROJECT_SOURCE_DIR}/resources/icons/cubedagger-studio.svg
