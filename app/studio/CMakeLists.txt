@@ -29,6 +29,21 @@ target_compile_definitions(cubedagger_studio PRIVATE
 if(TARGET cubedagger::sim)
   target_sources(cubedagger_studio PRIVATE src/scene_painter.cpp)
 endif()
+# The 3-D scene view: MuJoCo's renderer through EGL, as the scooping robot's camera.
+find_package(OpenGL COMPONENTS OpenGL EGL)
+if(TARGET cubedagger::sim AND TARGET OpenGL::EGL AND TARGET OpenGL::OpenGL)
+  target_sources(cubedagger_studio PRIVATE src/scene_renderer.hpp src/scene_renderer.cpp)
+  target_link_libraries(cubedagger_studio PRIVATE OpenGL::EGL OpenGL::OpenGL)
+  target_compile_definitions(cubedagger_studio PUBLIC CUBEDAGGER_STUDIO_HAS_SCENE3D=1)
+endif()
+if(TARGET cubedagger::scoop AND TARGET cubedagger::link AND TARGET cubedagger::camera)
+  # The real path: a robot over the UDP link and a camera through OpenCV.
+  target_sources(cubedagger_studio PRIVATE src/linked_robot.hpp src/linked_robot.cpp)
+  target_link_libraries(cubedagger_studio PUBLIC cubedagger::link cubedagger::camera)
+endif()
+if(TARGET cubedagger::record)
+  target_sources(cubedagger_studio PRIVATE src/session_recording.hpp src/session_recording.cpp)
+endif()
 cubedagger_target_defaults(cubedagger_studio)
 
 add_executable(cubedagger-studio src/main.cpp)

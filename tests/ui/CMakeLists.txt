@@ -24,10 +24,22 @@ cubedagger_add_qt_test(test_ui_main_window
   SOURCES test_main_window.cpp
   ENV QT_QPA_PLATFORM=offscreen
   TIMEOUT 120)
+set(CLI_EXE_ENV "")
+if(TARGET cubedagger)
+  set(CLI_EXE_ENV "CUBEDAGGER_CLI_EXE=$<TARGET_FILE:cubedagger>")
+endif()
 cubedagger_add_qt_test(test_ui_studio_cli
   SOURCES test_studio_cli.cpp
   ENV QT_QPA_PLATFORM=offscreen "CUBEDAGGER_STUDIO_EXE=$<TARGET_FILE:cubedagger-studio>"
+      ${CLI_EXE_ENV}
   TIMEOUT 120)
+if(TARGET cubedagger-scoop-server)
+  cubedagger_add_qt_test(test_ui_real_path
+    SOURCES test_real_path.cpp
+    ENV QT_QPA_PLATFORM=offscreen "CUBEDAGGER_STUDIO_EXE=$<TARGET_FILE:cubedagger-studio>"
+        "CUBEDAGGER_SCOOP_SERVER_EXE=$<TARGET_FILE:cubedagger-scoop-server>"
+    TIMEOUT 240)
+endif()
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   cubedagger_add_qt_test(test_ui_screenshot

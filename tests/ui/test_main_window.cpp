@@ -5,10 +5,12 @@
 
 #include "cubedagger/ui/device_panel.hpp"
 #include "cubedagger/ui/dimension_strip.hpp"
+#include "cubedagger/ui/image_view.hpp"
 #include "cubedagger/ui/keyboard_input.hpp"
 #include "cubedagger/ui/main_window.hpp"
 #include "cubedagger/ui/metrics_plot.hpp"
 #include "cubedagger/ui/weight_bars.hpp"
+#include "session_recording.hpp"
 #include "studio_factory.hpp"
 #include "test_support.hpp"
 
@@ -21,6 +23,8 @@ class MainWindowTest : public QObject {
   std::unique_ptr<QSettings> store_;
   std::unique_ptr<studio::StudioFactory> factory_;
   std::unique_ptr<ui::MainWindow> window_;
+  QStringList asked_;  // questions the window asked the operator
+  int answer_ = 0;     // the answer the test gives
 
   std::shared_ptr<const session::Snapshot> snap() const { return window_->loop()->snapshot(); }
 
@@ -31,6 +35,12 @@ class MainWindowTest : public QObject {
     window_ = std::make_unique<ui::MainWindow>(*factory_, *store_);
     window_->resize(1400, 860);
     window_->show();
+    asked_.clear();
+    answer_ = 0;
+    window_->set_question_handler([this](const QString&, const QString& text, const QStringList&) {
+      asked_ << text;
+      return answer_;
+    });
   }
   void cleanup() {
     window_.reset();
@@ -72,8 +82,7 @@ class MainWindowTest : public QObject {
     window_->end_episode();
     QTRY_VERIFY_WITH_TIMEOUT(window_->metrics()->episode_count() >= 1, 20000);
     QTRY_VERIFY_WITH_TIMEOUT(snap()->training.epoch >= 1, 20000);
-    window_->refresh();
-    QCOMPARE(window_->device_panel()->training_percent(), 100);
+    QTRY_COMPARE_WITH_TIMEOUT(window_->device_panel()->training_percent(), 100, 2000);
     QVERIFY(window_->frames() > 10);
   }
 
@@ -174,6 +183,125 @@ class MainWindowTest : public QObject {
     junk.close();
     QVERIFY(!window_->load_dataset_from(junk.fileName()));
     QVERIFY(window_->error_text().contains("not a CubeDAgger dataset"));
+  }
+
+  void savedFilesGetTheirExtensionAndLoadsReplaceOrAppend() {
+    auto s = test::small_pendulum();
+    s.auto_episodes = 1;
+    QVERIFY(window_->start_session(s));
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->phase == session::Phase::kFinished, 20000);
+    QVERIFY(window_->save_policy_to(dir_.filePath("policy")));
+    QVERIFY(window_->save_dataset_to(dir_.filePath("data")));
+    QVERIFY(QFileInfo::exists(dir_.filePath("policy.cdp")));
+    QVERIFY(QFileInfo::exists(dir_.filePath("data.cdd")));
+    QVERIFY(!QFileInfo::exists(dir_.filePath("data")));
+    QTRY_VERIFY_WITH_TIMEOUT(!snap()->training.running, 20000);
+    QVERIFY(window_->load_dataset_from(dir_.filePath("data.cdd"), /*replace=*/false));
+    QTRY_COMPARE_WITH_TIMEOUT(snap()->dataset_rows, 120, 5000);
+    QVERIFY(window_->load_dataset_from(dir_.filePath("data.cdd"), /*replace=*/true));
+    QTRY_COMPARE_WITH_TIMEOUT(snap()->dataset_rows, 60, 5000);
+    QVERIFY2(window_->error_text().isEmpty(), qPrintable(window_->error_text()));
+  }
+
+  void discardingASessionAsksFirst() {
+    auto s = test::small_pendulum();
+    s.auto_episodes = 1;
+    QVERIFY(window_->start_session(s));
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->phase == session::Phase::kFinished, 20000);
+    answer_ = 1;  // Cancel
+    QVERIFY(!window_->close());
+    QVERIFY(window_->isVisible());
+    QCOMPARE(asked_.size(), 1);
+    QVERIFY2(asked_[0].contains("60 dataset rows"), qPrintable(asked_[0]));
+    QVERIFY(window_->loop() != nullptr);
+    answer_ = 0;  // End the session
+    QVERIFY(window_->close());
+    QCOMPARE(asked_.size(), 2);
+  }
+
+  void recordsAndResumesASession() {
+    const QString file = dir_.filePath("taught.cdsession");
+    auto s = test::small_pendulum();
+    s.auto_episodes = 2;
+    s.auto_evaluate_every = 2;
+    s.record_path = file;
+    QVERIFY(window_->start_session(s));
+    QVERIFY(window_->findChild<QAction*>("recordSession")->isChecked());
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->phase == session::Phase::kFinished, 30000);
+    QTRY_VERIFY_WITH_TIMEOUT(!window_->metrics()->evaluation_text().isEmpty(), 5000);
+    QVERIFY2(window_->metrics()->evaluation_text().contains("agent alone"),
+             qPrintable(window_->metrics()->evaluation_text()));
+    const std::int64_t rows = snap()->dataset_rows;
+    QCOMPARE(rows, 120);
+    window_->end_session();
+    QVERIFY2(window_->error_text().isEmpty(), qPrintable(window_->error_text()));
+
+    // Resumed: the settings, the dataset and the policy come back; episodes follow on.
+    window_->set_question_handler(
+        [](const QString&, const QString&, const QStringList&) { return 0; });
+    QVERIFY2(window_->resume_from(file), qPrintable(window_->error_text()));
+    QCOMPARE(window_->settings().hidden, QStringLiteral("16,16"));
+    QCOMPARE(window_->settings().heads, 4);
+    QTRY_COMPARE_WITH_TIMEOUT(snap()->dataset_rows, rows, 5000);
+    QVERIFY(window_->findChild<QAction*>("recordSession")->isChecked());
+    window_->start_episode();  // the same automatic schedule: 2 taught, then an evaluation
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->phase == session::Phase::kFinished, 30000);
+    window_->end_session();
+    QVERIFY2(window_->error_text().isEmpty(), qPrintable(window_->error_text()));
+    const auto recorded = studio::read_recorded_session(file.toStdString());
+    QCOMPARE(recorded.episodes, 6);  // twice 2 taught and 1 evaluation, numbered on
+    QCOMPARE(recorded.next_episode, 6);
+    QCOMPARE(recorded.task, std::string("pendulum"));
+    QCOMPARE(recorded.config.policy.heads, 4);
+
+    // A new recording into a file that holds a session is refused with the way out.
+    auto again = test::small_pendulum();
+    again.record_path = file;
+    QVERIFY(!window_->start_session(again));
+    QVERIFY2(window_->error_text().contains("resume it"), qPrintable(window_->error_text()));
+  }
+
+  void recordingSwitchesOnBetweenEpisodes() {
+    auto s = test::small_pendulum();
+    QVERIFY(window_->start_session(s));
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 5, 10000);
+    const QString file = dir_.filePath("later");
+    QVERIFY(window_->record_to(file));  // from the next episode on
+    QVERIFY(window_->findChild<QAction*>("recordSession")->isChecked());
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->phase == session::Phase::kIdle, 20000);
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->episodes && snap()->episodes->size() >= 2, 20000);
+    window_->end_session();
+    const auto recorded = studio::read_recorded_session((file + ".cdsession").toStdString());
+    QCOMPARE(recorded.episodes, 1);
+  }
+
+  void everyTaskHasAThreeDimensionalSceneView() {
+    for (const char* task : {"pendulum", "pusher", "halfcheetah-headstand", "hexaant"}) {
+      auto s = test::small_pendulum();
+      s.task = task;
+      QVERIFY(window_->start_session(s));
+      window_->start_episode();
+      auto* view = window_->findChild<ui::ImageView*>("sceneView");
+      QVERIFY(view);
+      QTRY_VERIFY2_WITH_TIMEOUT(view->has_image(), qPrintable(view->placeholder()), 15000);
+      const ui::SceneViewStats st = window_->factory().scene_stats();
+      QVERIFY2(st.three_d && st.error.isEmpty(), qPrintable(st.error));
+      // Orbiting renders a new view.
+      const QImage before = view->grab().toImage();
+      const std::int64_t frames = window_->factory().scene_stats().frames;
+      window_->toggle_pause();
+      emit view->camera_moved(0, 0.3, 0.1);
+      QTRY_VERIFY_WITH_TIMEOUT(window_->factory().scene_stats().frames > frames, 5000);
+      QTest::qWait(100);
+      window_->refresh();
+      QVERIFY2(view->grab().toImage() != before, task);
+      window_->end_session();
+    }
   }
 
   void settingsPersistBetweenRuns() {

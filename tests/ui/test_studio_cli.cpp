@@ -1,6 +1,7 @@
 // The cubedagger-studio program itself: an unattended offscreen session runs to its end and
 // prints a summary; bad options fail with a message that names them.
 
+#include <QLockFile>
 #include <QProcess>
 #include <QtTest>
 
@@ -56,6 +57,78 @@ class StudioCliTest : public QObject {
     QVERIFY2(p.exitCode() == 0, qPrintable(p.readAllStandardOutput() + p.readAllStandardError()));
     QVERIFY2(QFileInfo(file).size() > 30 * 100,
              qPrintable(QString::number(QFileInfo(file).size())));
+  }
+
+  void helpAndVersionNeedNoDisplay() {
+    // No display and Qt's X11 platform asked for: a GUI start would abort, --help must not.
+    QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
+    env.remove("DISPLAY");
+    env.remove("WAYLAND_DISPLAY");
+    env.insert("QT_QPA_PLATFORM", "xcb");
+    QProcess p;
+    p.setProcessEnvironment(env);
+    p.start(exe(), {"--help"});
+    QVERIFY(p.waitForFinished(20000));
+    QCOMPARE(p.exitCode(), 0);
+    const QString help = QString::fromUtf8(p.readAllStandardOutput());
+    QVERIFY2(help.contains("--task <NAME>") && help.contains("--measure"), qPrintable(help));
+    p.start(exe(), {"--version"});
+    QVERIFY(p.waitForFinished(20000));
+    QCOMPARE(p.exitCode(), 0);
+    QVERIFY(QString(p.readAllStandardOutput()).startsWith("cubedagger-studio "));
+    p.start(exe(), {"--frobnicate"});
+    QVERIFY(p.waitForFinished(20000));
+    QCOMPARE(p.exitCode(), 2);
+  }
+
+  void optionsTakeTheirValueAfterAnEqualsSign() {
+    QTemporaryDir dir;
+    QProcess p;
+    p.start(exe(),
+            {"--offscreen", "--settings=" + dir.filePath("s.ini"), "--task=pusher", "--episodes=1",
+             "--evaluate-every=0", "--rate=0", "--steps=20", "--heads=2", "--hidden=8"});
+    QVERIFY(p.waitForFinished(90000));
+    const QString out = QString::fromUtf8(p.readAllStandardOutput());
+    QVERIFY2(p.exitCode() == 0, qPrintable(out + p.readAllStandardError()));
+    QVERIFY2(out.contains("task pusher"), qPrintable(out));
+  }
+
+  void aSecondStudioOnTheSameSettingsIsRefused() {
+    QTemporaryDir dir;
+    const QString settings = dir.filePath("s.ini");
+    QLockFile first(settings + ".instance");  // as a running studio holds it
+    QVERIFY(first.tryLock());
+    QProcess p;
+    p.start(exe(), {"--offscreen", "--settings", settings, "--task", "pendulum"});
+    QVERIFY(p.waitForFinished(20000));
+    QCOMPARE(p.exitCode(), 1);
+    const QString err = QString::fromUtf8(p.readAllStandardError());
+    QVERIFY2(err.contains("another CubeDAgger Studio") && err.contains("--settings"),
+             qPrintable(err));
+  }
+
+  void aGuiSessionResumesFromTheCommandLine() {
+    QTemporaryDir dir;
+    const QString file = dir.filePath("gui.cdsession");
+    QProcess p;
+    p.start(exe(), {"--offscreen", "--settings", dir.filePath("s.ini"),
+                    "--task",      "pendulum",   "--method",
+                    "C3",          "--seed",     "3",
+                    "--episodes",  "2",          "--evaluate-every",
+                    "0",           "--rate",     "0",
+                    "--steps",     "40",         "--heads",
+                    "4",           "--hidden",   "8",
+                    "--record",    file});
+    QVERIFY(p.waitForFinished(90000));
+    QVERIFY2(p.exitCode() == 0, qPrintable(p.readAllStandardOutput() + p.readAllStandardError()));
+    const QString cli = qEnvironmentVariable("CUBEDAGGER_CLI_EXE");
+    if (cli.isEmpty()) QSKIP("the command-line program is not part of this build");
+    p.start(cli,
+            {"run", "--resume", file, "--episodes", "3", "--quiet", "--out", dir.filePath("run")});
+    QVERIFY(p.waitForFinished(120000));
+    const QString out = QString::fromUtf8(p.readAllStandardOutput() + p.readAllStandardError());
+    QVERIFY2(p.exitCode() == 0, qPrintable(out));
+    QVERIFY2(out.contains("resumed") && out.contains("80 dataset rows"), qPrintable(out));
   }
 
   void badOptionsNameTheProblem() {

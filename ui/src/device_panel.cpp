@@ -161,12 +161,20 @@ void DevicePanel::set_snapshot(const session::Snapshot& s) {
     training_->setValue(tr_.epoch > 0 ? 100 : 0);
     training_->setFormat(tr_.epoch > 0 ? tr("epoch %1 done").arg(tr_.epoch) : tr("no epoch yet"));
   }
+  // The training loss, named: per dataset row, the Gaussian negative log-likelihood of the
+  // expert's action summed over the K heads and the action dimensions, plus the uncertainty
+  // constraint of the controlled methods (zero for the others).
   training_text_->setText(
-      tr("loss <b>%1</b> &middot; last epoch %2 s &middot; %3 rows &middot; policy v%4")
-          .arg(tr_.last_loss, 0, 'g', 4)
-          .arg(tr_.last_epoch_s, 0, 'f', 2)
-          .arg(s.dataset_rows)
-          .arg(tr_.policy_version));
+      tr_.epoch == 0
+          ? tr("no epoch yet &middot; %1 rows").arg(s.dataset_rows)
+          : tr("loss <b>%1</b> per row = NLL of a summed over %2 heads &times; %3 dims + "
+               "uncertainty constraint<br>last epoch %4 s &middot; %5 rows &middot; policy v%6")
+                .arg(tr_.last_loss, 0, 'g', 4)
+                .arg(s.record.candidates.rows())
+                .arg(s.record.candidates.cols())
+                .arg(tr_.last_epoch_s, 0, 'f', 2)
+                .arg(s.dataset_rows)
+                .arg(tr_.policy_version));
 }
 
 }  // namespace cubedagger::ui

@@ -17,6 +17,26 @@ QString format_p(double p) {
   return QString::number(p, 'f', 2);
 }
 
+namespace {
+
+// `line` without the points inside level stretches (within a quarter pixel of both neighbours'
+// height): the same picture with far fewer segments to stroke when an action holds still.
+QPolygonF simplified(const QPolygonF& line) {
+  if (line.size() < 3) return line;
+  QPolygonF out;
+  out.reserve(line.size());
+  out.append(line.front());
+  for (qsizetype i = 1; i + 1 < line.size(); ++i) {
+    const double y = line[i].y();
+    if (std::abs(y - out.back().y()) < 0.25 && std::abs(line[i + 1].y() - y) < 0.25) continue;
+    out.append(line[i]);
+  }
+  out.append(line.back());
+  return out;
+}
+
+}  // namespace
+
 DimensionStrip::DimensionStrip(int dimension, const StepHistory* history, QWidget* parent)
     : QWidget(parent), dim_(dimension), history_(history) {
   setObjectName(QStringLiteral("dimension%1").arg(dimension));
@@ -37,8 +57,9 @@ void DimensionStrip::refresh() {
 }
 
 void DimensionStrip::paintEvent(QPaintEvent*) {
+  // Frames, grid and the candidates are drawn without antialiasing (crisp 1 px lines, and far
+  // cheaper); only the two series on top and the sparkline are antialiased.
   QPainter p(this);
-  p.setRenderHint(QPainter::Antialiasing);
   p.fillRect(rect(), palette().window());
   const QRectF area = QRectF(rect()).adjusted(4, 3, -4, -3);
   const double readoutW = 150;
@@ -65,30 +86,59 @@ void DimensionStrip::paintEvent(QPaintEvent*) {
   p.setPen(theme::text_dim());
   p.drawText(readout.adjusted(6, readout.height() * 0.40, -6, 0), Qt::AlignRight | Qt::AlignTop,
              QStringLiteral("rho ") + rho_text_);
-  const QRectF spark(readout.left() + 6, readout.top() + readout.height() * 0.66,
-                     readout.width() - 12, readout.height() * 0.30);
+  // The p_i history on a log scale fitted to what it shows (at least a factor of 2, so that a
+  // steady p stays readable), with its range written beside it.
+  const QRectF spark_box(readout.left() + 6, readout.top() + readout.height() * 0.62,
+                         readout.width() - 12, readout.height() * 0.36);
   const int n = history_->size();
   if (n >= 2) {
-    QPainterPath path;
-    bool first = true;
+    double lo = 1e300, hi = -1e300;
     for (int i = 0; i < n; ++i) {
       const auto& s = history_->at(i);
-      if (s.p.size() <= dim_) continue;
-      const double v = std::clamp(std::log10(std::max(1.0, s.p[dim_])) / 3.0, 0.0, 1.0);
-      const QPointF pt(spark.left() + spark.width() * i / (n - 1),
-                       spark.bottom() - v * spark.height());
-      if (first) {
-        path.moveTo(pt);
-        first = false;
-      } else {
-        path.lineTo(pt);
-      }
+      if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
+      const double v = std::log10(std::clamp(s.p[dim_], 1.0, 1e6));
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
     }
-    p.setPen(theme::grid());
-    const double y2 = spark.bottom() - spark.height() * std::log10(2.0) / 3.0;  // p = 2: the mean
-    p.drawLine(QPointF(spark.left(), y2), QPointF(spark.right(), y2));
-    p.setPen(QPen(theme::agent_mean(), 1.4));
-    p.drawPath(path);
+    if (lo <= hi) {
+      const double min_span = std::log10(2.0);
+      if (hi - lo < min_span) {
+        const double mid = 0.5 * (hi + lo);
+        lo = std::max(0.0, mid - min_span / 2);
+        hi = lo + min_span;
+      }
+      p.setFont(small);
+      const QFontMetricsF sm(small);
+      const QString top = format_p(std::pow(10.0, hi)), bottom = format_p(std::pow(10.0, lo));
+      const double labelW = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
+      const QRectF spark = spark_box.adjusted(labelW, 1, 0, -1);
+      p.setPen(theme::text_dim());
+      p.drawText(QRectF(spark_box.left(), spark_box.top() - 2, labelW - 3, sm.height()),
+                 Qt::AlignRight | Qt::AlignTop, top);
+      p.drawText(
+          QRectF(spark_box.left(), spark_box.bottom() - sm.height() + 2, labelW - 3, sm.height()),
+          Qt::AlignRight | Qt::AlignBottom, bottom);
+      p.setPen(theme::grid());
+      p.drawRect(spark);
+      const double l2 = std::log10(2.0);  // p = 2: the arithmetic mean
+      if (l2 > lo && l2 < hi) {
+        const double y2 = spark.bottom() - spark.height() * (l2 - lo) / (hi - lo);
+        p.drawLine(QPointF(spark.left(), y2), QPointF(spark.right(), y2));
+      }
+      QPolygonF line;
+      line.reserve(n);
+      for (int i = 0; i < n; ++i) {
+        const auto& s = history_->at(i);
+        if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
+        const double v = (std::log10(std::clamp(s.p[dim_], 1.0, 1e6)) - lo) / (hi - lo);
+        line.append(QPointF(spark.left() + spark.width() * i / (n - 1),
+                            spark.bottom() - v * spark.height()));
+      }
+      p.setPen(QPen(theme::agent_mean(), 1.4));
+      p.setRenderHint(QPainter::Antialiasing, true);
+      p.drawPolyline(simplified(line));
+      p.setRenderHint(QPainter::Antialiasing, false);
+    }
   }
 
   // Trace: candidates (thin blue), the expert (orange), a^c (thick dark) in [-1, 1].
@@ -121,31 +171,29 @@ void DimensionStrip::paintEvent(QPaintEvent*) {
         if (s.candidates.rows() <= k || s.candidates.cols() <= dim_) continue;
         poly.append(QPointF(xmap(i), ymap(s.candidates(k, dim_))));
       }
-      QColor c = theme::agent(k, heads);
-      c.setAlpha(110);
-      p.setPen(QPen(c, 1.0));
-      p.drawPolyline(poly);
+      // The candidate's colour at 43 % over the panel, opaque: no blending per pixel.
+      const QColor c = theme::agent(k, heads), bg = theme::panel();
+      const auto mix = [](int a, int b) { return (a * 110 + b * 145) / 255; };
+      p.setPen(
+          QPen(QColor(mix(c.red(), bg.red()), mix(c.green(), bg.green()), mix(c.blue(), bg.blue())),
+               1.0));
+      p.drawPolyline(simplified(poly));
     }
     p.setRenderHint(QPainter::Antialiasing, true);
+    // A series is drawn as polylines (one per run of valid samples) without the points inside
+    // level stretches, which change nothing on screen.
     auto series = [&](auto value, auto valid, const QPen& pen) {
-      QPainterPath path;
-      bool pen_down = false;
-      for (int i = 0; i < n; ++i) {
-        const auto& s = history_->at(i);
-        if (!valid(s)) {
-          pen_down = false;
+      p.setPen(pen);
+      QPolygonF run;
+      run.reserve(n);
+      for (int i = 0; i <= n; ++i) {
+        if (i < n && valid(history_->at(i))) {
+          run.append(QPointF(xmap(i), ymap(value(history_->at(i)))));
           continue;
         }
-        const QPointF pt(xmap(i), ymap(value(s)));
-        if (!pen_down) {
-          path.moveTo(pt);
-          pen_down = true;
-        } else {
-          path.lineTo(pt);
-        }
+        if (run.size() >= 2) p.drawPolyline(simplified(run));
+        run.clear();
       }
-      p.setPen(pen);
-      p.drawPath(path);
     };
     const int d = dim_;
     // a^c under a, so that both stay visible when the expert steers alone.

@@ -1,6 +1,8 @@
 #include "cubedagger/ui/image_view.hpp"
 
+#include <QMouseEvent>
 #include <QPainter>
+#include <QWheelEvent>
 
 #include "cubedagger/ui/theme.hpp"
 
@@ -12,12 +14,52 @@ ImageView::ImageView(const QString& title, QWidget* parent) : QWidget(parent), t
 
 void ImageView::set_image(const QImage& image, const QString& caption) {
   // Scale once per new image (not on every paint); smooth scaling only when shrinking a little.
-  const QSize fit = image.size().scaled(size(), Qt::KeepAspectRatio);
+  const QSize fit = image.size().scaled(size() * image.devicePixelRatio(), Qt::KeepAspectRatio);
   image_ = fit.isValid() && fit != image.size() && !fit.isEmpty()
                ? image.scaled(fit, Qt::KeepAspectRatio, Qt::SmoothTransformation)
                : image;
   caption_ = caption;
   placeholder_.clear();
+  update();
+}
+
+void ImageView::set_interactive(bool on) {
+  interactive_ = on;
+  setCursor(on ? Qt::OpenHandCursor : Qt::ArrowCursor);
+  setToolTip(on ? tr("Left drag: rotate \u00b7 right drag: move \u00b7 wheel or middle drag: zoom "
+                     "\u00b7 double click: reset the view")
+                : QString());
+}
+
+void ImageView::mousePressEvent(QMouseEvent* e) {
+  last_mouse_ = e->position();
+  QWidget::mousePressEvent(e);
+}
+
+void ImageView::mouseMoveEvent(QMouseEvent* e) {
+  if (!interactive_ || e->buttons() == Qt::NoButton) return QWidget::mouseMoveEvent(e);
+  const QPointF d = e->position() - last_mouse_;
+  last_mouse_ = e->position();
+  const double h = std::max(1, height());
+  const int action = (e->buttons() & Qt::LeftButton) && !(e->modifiers() & Qt::ShiftModifier) ? 0
+                     : (e->buttons() & Qt::MiddleButton)                                      ? 2
+                                                                                              : 1;
+  emit camera_moved(action, d.x() / h, d.y() / h);
+}
+
+void ImageView::mouseDoubleClickEvent(QMouseEvent* e) {
+  if (interactive_) emit camera_moved(-1, 0, 0);
+  QWidget::mouseDoubleClickEvent(e);
+}
+
+void ImageView::wheelEvent(QWheelEvent* e) {
+  if (!interactive_) return QWidget::wheelEvent(e);
+  emit camera_moved(2, 0, -0.05 * e->angleDelta().y() / 120.0);
+}
+
+void ImageView::set_caption(const QString& caption) {
+  if (caption == caption_) return;
+  caption_ = caption;
   update();
 }
 

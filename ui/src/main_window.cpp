@@ -9,13 +9,17 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QMenuBar>
+#include <QMessageBox>
 #include <QPainter>
+#include <QPushButton>
 #include <QScrollArea>
 #include <QSplitter>
 #include <QStatusBar>
 #include <QToolBar>
 #include <QToolButton>
 #include <QVBoxLayout>
+
+#include <opencv2/imgproc.hpp>
 
 #include "cubedagger/serialization.hpp"
 #include "cubedagger/session/dataset_io.hpp"
@@ -31,20 +35,40 @@
 namespace cubedagger::ui {
 namespace {
 
-QImage to_qimage(const cv::Mat& bgr) {
+// A camera frame as an image that fits `box` (shrunk by OpenCV's bilinear filter, which costs a
+// fraction of QImage's smooth scaling on the GUI thread).
+QImage to_qimage(const cv::Mat& bgr, QSize box, cv::Mat& scratch) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return {};
-  return QImage(bgr.data, bgr.cols, bgr.rows, int(bgr.step), QImage::Format_BGR888).copy();
+  const QSize fit = QSize(bgr.cols, bgr.rows).scaled(box, Qt::KeepAspectRatio);
+  const cv::Mat* src = &bgr;
+  if (fit.isValid() && !fit.isEmpty() && fit.width() < bgr.cols) {
+    cv::resize(bgr, scratch, cv::Size(fit.width(), fit.height()), 0, 0, cv::INTER_LINEAR);
+    src = &scratch;
+  }
+  return QImage(src->data, src->cols, src->rows, int(src->step), QImage::Format_BGR888).copy();
 }
 
-// A small legend: coloured swatches for the trace series.
+// A small legend: coloured swatches for the trace series, aligned with the traces when there is
+// room and wrapped onto a second row when there is not.
 class Legend : public QWidget {
  public:
-  explicit Legend(QWidget* parent) : QWidget(parent) { setFixedHeight(20); }
+  explicit Legend(QWidget* parent) : QWidget(parent) { setFixedHeight(kRow); }
 
  protected:
+  void resizeEvent(QResizeEvent*) override {
+    const int rows = layout_items(nullptr);
+    if (height() != rows * kRow) setFixedHeight(rows * kRow);
+  }
   void paintEvent(QPaintEvent*) override {
     QPainter p(this);
     p.setRenderHint(QPainter::Antialiasing);
+    layout_items(&p);
+  }
+
+ private:
+  static constexpr int kRow = 20;
+  // Lays the items out (and paints them when `p` is given); returns the rows used.
+  int layout_items(QPainter* p) const {
     struct Item {
       QString text;
       QColor color;
@@ -53,16 +77,30 @@ class Legend : public QWidget {
     const Item items[] = {{tr("expert a"), theme::expert(), 2.5},
                           {tr("agent candidates"), theme::agent(2, 5), 1.2},
                           {tr("executed a^c"), theme::executed(), 3.4},
-                          {tr("p history (log 1..1000)"), theme::agent_mean(), 1.4}};
-    double x = 156;
+                          {tr("p history (log scale)"), theme::agent_mean(), 1.4}};
     const QFontMetricsF fm(font());
+    double total = 0;
+    for (const auto& it : items) total += 40 + fm.horizontalAdvance(it.text);
+    // Under the traces (they start 158 px in) when everything fits there.
+    const double start = total + 156 <= width() ? 156 : 4;
+    double x = start;
+    int row = 0;
     for (const auto& it : items) {
-      p.setPen(QPen(it.color, it.width));
-      p.drawLine(QPointF(x, height() / 2.0), QPointF(x + 22, height() / 2.0));
-      p.setPen(theme::text_dim());
-      p.drawText(QPointF(x + 27, height() / 2.0 + fm.ascent() / 2 - 1), it.text);
-      x += 40 + fm.horizontalAdvance(it.text);
+      const double w = 40 + fm.horizontalAdvance(it.text);
+      if (x > start && x + w - 13 > width()) {
+        x = start;
+        ++row;
+      }
+      if (p) {
+        const double y = row * kRow + kRow / 2.0;
+        p->setPen(QPen(it.color, it.width));
+        p->drawLine(QPointF(x, y), QPointF(x + 22, y));
+        p->setPen(theme::text_dim());
+        p->drawText(QPointF(x + 27, y + fm.ascent() / 2 - 1), it.text);
+      }
+      x += w;
     }
+    return row + 1;
   }
 };
 
@@ -75,6 +113,19 @@ MainWindow::MainWindow(SessionFactory& factory, QSettings& settings_store, QWidg
   settings_ = SessionSettings::load(store_);
   keyboard_ = std::make_shared<KeyboardInput>();
   qApp->installEventFilter(keyboard_.get());
+  ask_ = [this](const QString& title, const QString& text, const QStringList& answers) {
+    QMessageBox box(QMessageBox::Question, title, text, QMessageBox::NoButton, this);
+    std::vector<QAbstractButton*> buttons;
+    for (int i = 0; i < answers.size(); ++i) {
+      buttons.push_back(box.addButton(
+          answers[i], i + 1 == answers.size() ? QMessageBox::RejectRole : QMessageBox::AcceptRole));
+    }
+    if (!buttons.empty()) box.setDefaultButton(static_cast<QPushButton*>(buttons.back()));
+    box.exec();
+    for (std::size_t i = 0; i < buttons.size(); ++i)
+      if (box.clickedButton() == buttons[i]) return int(i);
+    return -1;
+  };
   build_actions();
   build_layout();
   if (!restoreGeometry(store_.value("window/geometry").toByteArray())) resize(1500, 900);
@@ -131,9 +182,19 @@ void MainWindow::build_actions() {
       make(tr("Save dataset..."), "saveDataset", QKeySequence(), &MainWindow::save_dataset);
   load_data_act_ =
       make(tr("Load dataset..."), "loadDataset", QKeySequence(), &MainWindow::load_dataset);
+  resume_act_ = make(tr("Resume recorded session..."), "resumeSession", QKeySequence(),
+                     &MainWindow::resume_session);
+  record_act_ = new QAction(tr("Record"), this);
+  record_act_->setObjectName("recordSession");
+  record_act_->setCheckable(true);
+  record_act_->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_R));
+  record_act_->setToolTip(
+      tr("Record every step, the episodes and policy snapshots into a session file (from the next "
+         "episode on); the file can be resumed here or by cubedagger run --resume"));
+  connect(record_act_, &QAction::triggered, this, &MainWindow::toggle_recording);
   auto* quit = make(tr("Quit"), "quit", QKeySequence::Quit, &MainWindow::close);
 
-  file->addActions({new_act_});
+  file->addActions({new_act_, resume_act_, record_act_});
   file->addSeparator();
   file->addActions({start_act_, pause_act_, end_act_, eval_act_, stop_act_});
   file->addSeparator();
@@ -142,6 +203,7 @@ void MainWindow::build_actions() {
   file->addAction(quit);
 
   tb->addAction(new_act_);
+  tb->addAction(record_act_);
   tb->addSeparator();
   tb->addActions({start_act_, pause_act_, end_act_, eval_act_});
   tb->addSeparator();
@@ -185,6 +247,9 @@ void MainWindow::build_layout() {
   scene_view_->setObjectName("sceneView");
   camera_view_->set_placeholder(tr("No session"));
   scene_view_->set_placeholder(tr("No session"));
+  scene_view_->set_interactive(true);
+  connect(scene_view_, &ImageView::camera_moved, this,
+          [this](int action, double dx, double dy) { factory_.scene_mouse(action, dx, dy); });
 
   // Middle: who is steering, and each action dimension.
   auto* middle = new QWidget(split);
@@ -277,15 +342,28 @@ bool MainWindow::start_session(const SessionSettings& settings) {
   settings_.save(store_);
   history_.clear();
   last_version_ = 0;
+  camera_frame_ = devices::Frame{};
   rebuild_strips(loop_->action_dim(), loop_->heads());
   weights_->clear();
   metrics_->set_episodes(nullptr);
+  metrics_->set_current(false, 0, 0, 0, false);
   camera_view_->set_placeholder(tr("Waiting for the first frame"));
   camera_view_->setVisible(loop_->camera() != nullptr);
-  scene_view_->set_placeholder(tr("No scene view for this session"));
+  scene_view_->set_placeholder(tr("Waiting for the scene"));
   loop_->start();
+  QString prepared;
+  try {
+    prepared = factory_.prepare(*loop_);
+  } catch (const std::exception& e) {
+    const QString why = QString::fromStdString(e.what());
+    end_session();
+    show_error(tr("The session could not start: %1").arg(why));
+    return false;
+  }
   session_label_->setText(tr("<b>%1</b> &middot; %2 &middot; teacher: %3")
                               .arg(settings.task, settings.method, settings.teacher));
+  record_act_->setChecked(!factory_.recording_path().isEmpty());
+  if (!prepared.isEmpty()) show_info(prepared);
   update_actions(nullptr);
   emit session_started();
   return true;
@@ -294,14 +372,110 @@ bool MainWindow::start_session(const SessionSettings& settings) {
 void MainWindow::end_session() {
   if (!loop_) return;
   loop_->stop();
+  const QString problem = factory_.session_stopped(*loop_);
   loop_.reset();
   factory_.session_closed();
+  if (record_act_) record_act_->setChecked(false);
+  if (!problem.isEmpty()) show_error(problem);
   update_actions(nullptr);
+}
+
+bool MainWindow::confirm_discard(const QString& what) {
+  if (!loop_) return true;
+  const std::int64_t rows = loop_->engine().dataset().size();
+  const auto s = loop_->snapshot();
+  const bool taught = rows > 0 || (s && s->episodes && !s->episodes->empty());
+  if (!taught) return true;
+  const QString recorded = factory_.recording_path();
+  const QString text =
+      recorded.isEmpty()
+          ? tr("%1 ends this session: its %2 dataset rows and its policy are not saved and will "
+               "be lost. Save the policy or the dataset first, or record the session.")
+                .arg(what)
+                .arg(rows)
+          : tr("%1 ends this session. It is recorded in %2 and can be resumed later "
+               "(Session > Resume recorded session...).")
+                .arg(what, recorded);
+  return ask_(tr("End the session?"), text, {tr("End the session"), tr("Cancel")}) == 0;
 }
 
 void MainWindow::new_session() {
   SessionDialog d(settings_, factory_.tasks(), factory_.teachers(), this);
-  if (d.exec() == QDialog::Accepted) start_session(d.settings());
+  if (d.exec() != QDialog::Accepted) return;
+  if (!confirm_discard(tr("Starting a new session"))) return;
+  start_session(d.settings());
+}
+
+void MainWindow::resume_session() {
+  const QString path =
+      QFileDialog::getOpenFileName(this, tr("Resume recorded session"), file_dir("session"),
+                                   tr("CubeDAgger session (*.cdsession);;All files (*)"));
+  if (path.isEmpty()) return;
+  if (!confirm_discard(tr("Resuming a recorded session"))) return;
+  if (resume_from(path)) store_.setValue("files/session", QFileInfo(path).absolutePath());
+}
+
+bool MainWindow::resume_from(const QString& path) {
+  SessionSettings s;
+  try {
+    s = factory_.recorded_settings(path);
+  } catch (const std::exception& e) {
+    show_error(tr("The session cannot be resumed: %1").arg(QString::fromStdString(e.what())));
+    return false;
+  }
+  s.teacher = settings_.teacher;
+  s.rate_hz = settings_.rate_hz;
+  s.episode_steps = settings_.task == s.task ? settings_.episode_steps : 0;
+  s.auto_episodes = settings_.auto_episodes;
+  s.auto_evaluate_every = settings_.auto_evaluate_every;
+  return start_session(s);
+}
+
+void MainWindow::toggle_recording(bool on) {
+  if (!on) {
+    record_to(QString());
+    return;
+  }
+  const QString path =
+      QFileDialog::getSaveFileName(this, tr("Record the session into"), file_dir("session"),
+                                   tr("CubeDAgger session (*.cdsession);;All files (*)"));
+  if (path.isEmpty() || !record_to(path)) {
+    record_act_->setChecked(!factory_.recording_path().isEmpty());
+    return;
+  }
+  store_.setValue("files/session", QFileInfo(path).absolutePath());
+}
+
+bool MainWindow::record_to(const QString& path_in) {
+  if (!loop_) {
+    show_error(tr("No session: start one before recording it"));
+    record_act_->setChecked(false);
+    return false;
+  }
+  const QString path = path_in.isEmpty() ? QString() : with_suffix(path_in, "cdsession");
+  try {
+    factory_.set_recording(path);
+  } catch (const std::exception& e) {
+    show_error(tr("Recording could not start: %1").arg(QString::fromStdString(e.what())));
+    record_act_->setChecked(!factory_.recording_path().isEmpty());
+    return false;
+  }
+  record_act_->setChecked(!path.isEmpty());
+  const auto s = loop_->snapshot();
+  const bool in_ep =
+      s && (s->phase == session::Phase::kTeaching || s->phase == session::Phase::kPaused ||
+            s->phase == session::Phase::kEvaluating);
+  if (path.isEmpty()) {
+    show_info(in_ep ? tr("Recording stops at the end of this episode") : tr("Recording stopped"));
+  } else {
+    show_info(
+        tr("Recording into %1 from the %2 episode on").arg(path, in_ep ? tr("next") : tr("first")));
+  }
+  return true;
+}
+
+QString MainWindow::with_suffix(const QString& path, const QString& suffix) {
+  return QFileInfo(path).suffix().isEmpty() ? path + '.' + suffix : path;
 }
 
 void MainWindow::start_episode() {
@@ -363,11 +537,24 @@ void MainWindow::load_dataset() {
   const QString path =
       QFileDialog::getOpenFileName(this, tr("Load dataset"), file_dir("dataset"),
                                    tr("CubeDAgger dataset (*.cdd);;All files (*)"));
-  if (!path.isEmpty() && load_dataset_from(path))
+  if (path.isEmpty() || !loop_) return;
+  bool replace = false;
+  if (const std::int64_t rows = loop_->engine().dataset().size(); rows > 0) {
+    const int answer = ask_(tr("Load dataset"),
+                            tr("The session's dataset holds %1 rows. Replace them with the rows "
+                               "of %2, or append these to them?")
+                                .arg(rows)
+                                .arg(QFileInfo(path).fileName()),
+                            {tr("Replace"), tr("Append"), tr("Cancel")});
+    if (answer < 0 || answer == 2) return;
+    replace = answer == 0;
+  }
+  if (load_dataset_from(path, replace))
     store_.setValue("files/dataset", QFileInfo(path).absolutePath());
 }
 
-bool MainWindow::save_policy_to(const QString& path) {
+bool MainWindow::save_policy_to(const QString& path_in) {
+  const QString path = with_suffix(path_in, "cdp");
   if (!loop_) {
     show_error(tr("No session: start one before saving its policy"));
     return false;
@@ -410,7 +597,8 @@ bool MainWindow::load_policy_from(const QString& path) {
   return true;
 }
 
-bool MainWindow::save_dataset_to(const QString& path) {
+bool MainWindow::save_dataset_to(const QString& path_in) {
+  const QString path = with_suffix(path_in, "cdd");
   if (!loop_) {
     show_error(tr("No session: start one before saving its dataset"));
     return false;
@@ -425,7 +613,7 @@ bool MainWindow::save_dataset_to(const QString& path) {
   return true;
 }
 
-bool MainWindow::load_dataset_from(const QString& path) {
+bool MainWindow::load_dataset_from(const QString& path, bool replace) {
   if (!loop_) {
     show_error(tr("No session: start one of the same task before loading a dataset"));
     return false;
@@ -438,18 +626,35 @@ bool MainWindow::load_dataset_from(const QString& path) {
     show_error(tr("Loading the dataset failed: %1").arg(QString::fromStdString(e.what())));
     return false;
   }
+  const qint64 n = rows->rows;
   loop_->run_between_episodes(
-      [rows](Engine& e) { session::append_rows(*rows, e.dataset()); },
-      [this, path](const std::string& error) {
-        QMetaObject::invokeMethod(this, [this, path, error] {
+      [rows, replace](Engine& e) {
+        if (replace) {
+          // The training thread reads the dataset while an epoch runs: replace only between
+          // epochs (the loop must not wait for one).
+          if (e.training_progress().running)
+            throw std::runtime_error(
+                "an epoch is training on the current dataset: replace it once the training bar "
+                "is idle");
+          e.dataset().clear();
+        }
+        session::append_rows(*rows, e.dataset());
+      },
+      [this, path, replace, n](const std::string& error) {
+        QMetaObject::invokeMethod(this, [this, path, replace, n, error] {
           if (error.empty()) {
-            show_info(tr("Dataset loaded from %1").arg(path));
+            show_info((replace ? tr("Dataset replaced by the %1 rows of %2")
+                               : tr("%1 rows of %2 appended to the dataset"))
+                          .arg(n)
+                          .arg(path));
           } else {
             show_error(tr("Loading the dataset failed: %1").arg(QString::fromStdString(error)));
           }
         });
       });
-  show_info(tr("Dataset %1 will be added when no episode runs").arg(path));
+  show_info((replace ? tr("Dataset %1 will replace the session's when no episode runs")
+                     : tr("Dataset %1 will be appended when no episode runs"))
+                .arg(path));
   return true;
 }
 
@@ -481,6 +686,8 @@ void MainWindow::update_actions(const session::Snapshot* s) {
   load_policy_act_->setEnabled(have);
   save_data_act_->setEnabled(have);
   load_data_act_->setEnabled(have);
+  record_act_->setEnabled(have && factory_.can_record());
+  resume_act_->setEnabled(factory_.can_record());
 }
 
 void MainWindow::refresh() {
@@ -492,32 +699,63 @@ void MainWindow::refresh() {
   if (!snap) return;
   const session::Snapshot& s = *snap;
   ++frames_;
-  history_.add(s);
+  // The traces are redrawn when a step was added (a paused or idle loop adds none).
+  const bool stepped = history_.add(s);
   if (s.has_record)
     weights_->set_step(s.record.weights, s.record.has_expert, s.record.source, s.protective_stop);
-  for (auto* strip : strips_) strip->refresh();
+  if (stepped)
+    for (auto* strip : strips_) strip->refresh();
   using session::Phase;
   const bool in_ep =
       s.phase == Phase::kTeaching || s.phase == Phase::kPaused || s.phase == Phase::kEvaluating;
   metrics_->set_episodes(s.episodes);
-  metrics_->set_current(in_ep, s.episode, s.episode_score, s.episode_diff,
-                        s.phase == Phase::kEvaluating);
-  devices_->set_snapshot(s);
+  // Text panels (device status, status bar) change their numbers every step; set at 4 Hz (and at
+  // once when the phase changes) they stay readable and cost a fraction of a relayout per frame.
+  const bool texts = !text_clock_.isValid() || text_clock_.elapsed() >= 250 ||
+                     s.phase != last_phase_ || s.protective_stop != last_stop_;
+  if (texts) {
+    text_clock_.restart();
+    last_phase_ = s.phase;
+    last_stop_ = s.protective_stop;
+    devices_->set_snapshot(s);
+    metrics_->set_current(in_ep, s.episode, s.episode_score, s.episode_diff,
+                          s.phase == Phase::kEvaluating);
+  }
 
   // Camera feed and scene.
   if (const auto& cam = loop_->camera()) {
+    // The caption follows the measured rate even while no new frame arrives (a stalled camera
+    // shows its falling rate, not the last good one).
+    const QString caption =
+        tr("frame %1 \u00b7 %2 fps").arg(camera_frame_.index).arg(s.camera_fps, 0, 'f', 1);
     if (cam->latest(camera_frame_)) {
       camera_view_->set_image(
-          to_qimage(camera_frame_.image),
+          to_qimage(camera_frame_.image, camera_view_->size(), camera_scaled_),
           tr("frame %1 \u00b7 %2 fps").arg(camera_frame_.index).arg(s.camera_fps, 0, 'f', 1));
     } else if (!s.camera_status.ok()) {
       camera_view_->set_placeholder(QString::fromStdString(s.camera_status.message));
+    } else if (camera_view_->has_image()) {
+      camera_view_->set_caption(caption);
     }
   }
-  const QImage scene = factory_.render_scene(s, scene_view_->size());
-  if (!scene.isNull())
-    scene_view_->set_image(scene, tr("step %1 / %2").arg(s.episode_step).arg(s.episode_steps));
+  // The scene: the 3-D view renders on its own thread and hands back its newest image.
+  const QImage scene = factory_.render_scene(s, scene_view_->size() * devicePixelRatioF());
+  if (!scene.isNull()) {
+    QImage shown = scene;
+    shown.setDevicePixelRatio(devicePixelRatioF());
+    scene_view_->set_image(shown, tr("step %1 / %2").arg(s.episode_step).arg(s.episode_steps));
+  } else if (!scene_view_->has_image()) {
+    const QString why = factory_.scene_status();
+    if (!why.isEmpty() && why != scene_view_->placeholder()) scene_view_->set_placeholder(why);
+  } else {
+    scene_view_->set_caption(tr("step %1 / %2").arg(s.episode_step).arg(s.episode_steps));
+  }
 
+  if (s.phase == Phase::kFault) show_error(QString::fromStdString(s.environment_status.message));
+  if (!texts) {
+    emit snapshot_drawn(s.tick);
+    return;
+  }
   // Status bar.
   QString phase;
   switch (s.phase) {
@@ -559,12 +797,15 @@ void MainWindow::refresh() {
                 .arg(s.training.epoch + 1)
                 .arg(100 * s.training.batches_done / s.training.batches_total)
           : tr("%1 epochs \u00b7 %2 rows  \u2502").arg(s.training.epoch).arg(s.dataset_rows));
-  if (s.phase == Phase::kFault) show_error(QString::fromStdString(s.environment_status.message));
   update_actions(&s);
   emit snapshot_drawn(s.tick);
 }
 
 void MainWindow::closeEvent(QCloseEvent* e) {
+  if (!confirm_discard(tr("Closing the window"))) {
+    e->ignore();
+    return;
+  }
   store_.setValue("window/geometry", saveGeometry());
   settings_.save(store_);
   end_session();

@@ -31,6 +31,22 @@ void MetricsPlot::set_current(bool active, std::int64_t episode, double score, d
   update();
 }
 
+QString MetricsPlot::evaluation_text() const {
+  if (!episodes_) return {};
+  const session::EpisodeSummary* last = nullptr;
+  int n = 0;
+  for (const auto& e : *episodes_) {
+    if (!e.evaluation) continue;
+    last = &e;
+    ++n;
+  }
+  if (!last) return {};
+  return tr("agent alone, episode %1: score %2 (evaluation %3)")
+      .arg(last->episode)
+      .arg(last->score, 0, 'g', 4)
+      .arg(n);
+}
+
 void MetricsPlot::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.setRenderHint(QPainter::Antialiasing);
@@ -38,7 +54,8 @@ void MetricsPlot::paintEvent(QPaintEvent*) {
   const QRectF a = QRectF(rect()).adjusted(4, 2, -6, -2);
   const double h = a.height() / 2;
   draw_panel(p, QRectF(a.left(), a.top(), a.width(), h - 4), tr("|a - a^c| per episode"), false);
-  draw_panel(p, QRectF(a.left(), a.top() + h + 4, a.width(), h - 4), tr("Score per episode"), true);
+  const QRectF lower(a.left(), a.top() + h + 4, a.width(), h - 4);
+  draw_panel(p, lower, tr("Score per episode"), true);
 }
 
 void MetricsPlot::draw_panel(QPainter& p, const QRectF& r, const QString& title, bool score) {
@@ -132,6 +149,17 @@ void MetricsPlot::draw_panel(QPainter& p, const QRectF& r, const QString& title,
     const QColor c = q.eval ? theme::evaluation() : teach;
     p.setPen(QPen(c, 1.6));
     p.setBrush(q.hollow ? QBrush(Qt::NoBrush) : QBrush(c));
+    if (q.eval && !q.hollow) {
+      p.setPen(theme::evaluation().darker(130));
+      p.setFont(small);
+      const QString v = QString::number(q.y, 'g', 3);
+      const double w = sm.horizontalAdvance(v);
+      const double x = std::clamp(pt.x() - w / 2, plot.left() + 1, plot.right() - w - 1);
+      const double y =
+          pt.y() - 7 - sm.height() < plot.top() ? pt.y() + 7 : pt.y() - 7 - sm.height();
+      p.drawText(QRectF(x, y, w + 1, sm.height()), Qt::AlignCenter, v);
+      p.setPen(QPen(c, 1.6));
+    }
     if (q.eval) {
       QPolygonF diamond(
           {pt + QPointF(0, -5), pt + QPointF(5, 0), pt + QPointF(0, 5), pt + QPointF(-5, 0)});
@@ -141,6 +169,18 @@ void MetricsPlot::draw_panel(QPainter& p, const QRectF& r, const QString& title,
     }
   }
   p.setBrush(Qt::NoBrush);
+  if (score) {
+    // The newest evaluation of the agent alone as text, inside the plot's top left corner (the
+    // diamonds alone are easy to miss).
+    const QString eval = evaluation_text();
+    if (!eval.isEmpty()) {
+      p.setFont(small);
+      p.setPen(theme::evaluation().darker(140));
+      const QRectF box = plot.adjusted(6, 3, -6, 0);
+      p.drawText(QRectF(box.left(), box.top(), box.width(), sm.height()),
+                 Qt::AlignLeft | Qt::AlignTop, sm.elidedText(eval, Qt::ElideRight, box.width()));
+    }
+  }
 }
 
 }  // namespace cubedagger::ui

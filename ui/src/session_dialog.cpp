@@ -3,6 +3,7 @@
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDoubleSpinBox>
+#include <QFileDialog>
 #include <QFormLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
@@ -63,6 +64,33 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   wf->addRow(tr("Seed"), seed_);
   layout->addWidget(what);
 
+  // The real path of the scooping robot: a robot over the UDP link, a camera through OpenCV and
+  // the image encoder.
+  auto* real = new QGroupBox(tr("Robot and camera (scooping robot)"), this);
+  auto* rf = new QFormLayout(real);
+  robot_ = new QLineEdit(real);
+  robot_->setObjectName("robot");
+  robot_->setPlaceholderText(tr("simulated in this program; or HOST:PORT of the robot link"));
+  camera_ = new QLineEdit(real);
+  camera_->setObjectName("camera");
+  camera_->setPlaceholderText(tr("the robot's simulated camera; or 0, /dev/video0, a file, a URL"));
+  encoder_ = new QLineEdit(real);
+  encoder_->setObjectName("encoder");
+  encoder_->setPlaceholderText(tr("builtin, or the path of an ONNX file"));
+  auto* browse = new QPushButton(tr("ONNX file..."), real);
+  connect(browse, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, tr("Image encoder"), QString(),
+                                                      tr("ONNX model (*.onnx);;All files (*)"));
+    if (!path.isEmpty()) encoder_->setText(path);
+  });
+  auto* enc_row = new QHBoxLayout;
+  enc_row->addWidget(encoder_, 1);
+  enc_row->addWidget(browse);
+  rf->addRow(tr("Robot (UDP link)"), robot_);
+  rf->addRow(tr("Camera"), camera_);
+  rf->addRow(tr("Image encoder"), enc_row);
+  layout->addWidget(real);
+
   auto* params = new QGroupBox(tr("Parameters (paper defaults)"), this);
   auto* pf = new QFormLayout(params);
   heads_ = ispin(params, 1, 64, "heads");
@@ -122,6 +150,9 @@ void SessionDialog::set_settings(const SessionSettings& s) {
   rate_->setValue(s.rate_hz);
   steps_->setValue(s.episode_steps);
   seed_->setValue(s.seed);
+  robot_->setText(s.robot);
+  camera_->setText(s.camera);
+  encoder_->setText(s.encoder);
   heads_->setValue(s.heads);
   hidden_->setText(s.hidden);
   lr_->setValue(s.learning_rate);
@@ -141,6 +172,10 @@ SessionSettings SessionDialog::settings() const {
   s.rate_hz = rate_->value();
   s.episode_steps = steps_->value();
   s.seed = seed_->value();
+  s.robot = robot_->text().trimmed();
+  s.camera = camera_->text().trimmed();
+  s.encoder =
+      encoder_->text().trimmed().isEmpty() ? QStringLiteral("builtin") : encoder_->text().trimmed();
   s.heads = heads_->value();
   s.hidden = hidden_->text();
   s.learning_rate = lr_->value();

@@ -61,6 +61,20 @@ void SessionSettings::validate() const {
   range("batch size", batch_size, 1, 100000);
   range("control rate (Hz)", rate_hz, 0, 2000);
   range("episode steps", episode_steps, 0, 10000000);
+  if (!robot.isEmpty()) robot_address();
+  if (encoder.trimmed().isEmpty())
+    throw std::invalid_argument("encoder: give 'builtin' or the path of an ONNX file");
+}
+
+std::pair<QString, int> SessionSettings::robot_address() const {
+  const QString host = robot.section(':', 0, -2).trimmed();
+  bool ok = false;
+  const int port = robot.section(':', -1).toInt(&ok);
+  if (host.isEmpty() || !ok || port < 1 || port > 65535)
+    throw std::invalid_argument("robot '" + robot.toStdString() +
+                                "': give the robot's numeric address and UDP port as HOST:PORT, "
+                                "e.g. 192.168.1.20:7700");
+  return {host, port};
 }
 
 EngineConfig SessionSettings::engine_config() const {
@@ -108,6 +122,9 @@ void SessionSettings::save(QSettings& s) const {
   s.setValue("seed", seed);
   s.setValue("rate_hz", rate_hz);
   s.setValue("episode_steps", episode_steps);
+  s.setValue("robot", robot);
+  s.setValue("camera", camera);
+  s.setValue("encoder", encoder);
   s.endGroup();
 }
 
@@ -129,6 +146,9 @@ SessionSettings SessionSettings::load(QSettings& s) {
   d.seed = s.value("seed", d.seed).toInt();
   d.rate_hz = s.value("rate_hz", d.rate_hz).toDouble();
   d.episode_steps = s.value("episode_steps", d.episode_steps).toInt();
+  d.robot = s.value("robot", d.robot).toString();
+  d.camera = s.value("camera", d.camera).toString();
+  d.encoder = s.value("encoder", d.encoder).toString();
   s.endGroup();
   // A stored value the program no longer accepts falls back to the defaults instead of
   // refusing to start.

@@ -22,6 +22,10 @@ void WeightBars::clear() {
 }
 
 void WeightBars::set_step(const Vec& weights, bool has_expert, ActionSource source, bool stopped) {
+  // Unchanged (the expert steering alone, a paused episode): nothing to redraw.
+  if (valid_ && weights.size() == weights_.size() && weights == weights_ &&
+      has_expert == has_expert_ && source == source_ && stopped == stopped_)
+    return;
   weights_ = weights;
   has_expert_ = has_expert;
   source_ = source;
@@ -49,8 +53,7 @@ void WeightBars::set_step(const Vec& weights, bool has_expert, ActionSource sour
 
 void WeightBars::paintEvent(QPaintEvent*) {
   ++paints_;
-  QPainter p(this);
-  p.setRenderHint(QPainter::Antialiasing);
+  QPainter p(this);  // antialiased only for the banner's round corners
   p.fillRect(rect(), palette().window());
   const QRectF area = QRectF(rect()).adjusted(6, 4, -6, -4);
 
@@ -70,7 +73,9 @@ void WeightBars::paintEvent(QPaintEvent*) {
   const QRectF bannerRect(area.left(), area.top(), area.width(), 34);
   QPainterPath bp;
   bp.addRoundedRect(bannerRect, 5, 5);
+  p.setRenderHint(QPainter::Antialiasing, true);
   p.fillPath(bp, banner);
+  p.setRenderHint(QPainter::Antialiasing, false);
   QFont bf = font();
   bf.setBold(true);
   bf.setPointSizeF(bf.pointSizeF() * 1.35);

@@ -1,34 +1,31 @@
 // cubedagger-studio: the operator GUI for teaching sessions.
 
 #include <QApplication>
+#include <QLockFile>
+#include <QMessageBox>
 #include <QSettings>
 #include <QStyleFactory>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <memory>
 
 #include "offscreen.hpp"
 #include "studio_factory.hpp"
 
 int main(int argc, char** argv) {
-  // --offscreen chooses Qt's offscreen platform before the application starts.
-  bool offscreen = false;
-  for (int i = 1; i < argc; ++i) offscreen |= std::strcmp(argv[i], "--offscreen") == 0;
-  if (offscreen) qputenv("QT_QPA_PLATFORM", "offscreen");
-
-  QApplication app(argc, argv);
-  QApplication::setOrganizationName("CubeDAgger");
-  QApplication::setApplicationName("CubeDAgger Studio");
-  QApplication::setApplicationVersion(CUBEDAGGER_VERSION);
-  QApplication::setStyle(QStyleFactory::create("Fusion"));
-
+  // The options are read before any window system is touched: --help, --version and a bad
+  // option answer without a display, and --offscreen chooses Qt's offscreen platform. Options of
+  // Qt itself (-platform, -style, ...) are taken by QApplication and read again below.
+  QStringList args;
+  for (int i = 0; i < argc; ++i) args << QString::fromLocal8Bit(argv[i]);
   cubedagger::studio::StudioOptions options;
   try {
-    options = cubedagger::studio::parse_options(QApplication::arguments());
+    options = cubedagger::studio::parse_options(args);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "cubedagger-studio: %s\n", e.what());
-    return 2;
+    if (!cubedagger::studio::has_qt_option(args)) {
+      std::fprintf(stderr, "cubedagger-studio: %s\n", e.what());
+      return 2;
+    }
   }
   if (options.help) {
     std::printf("%s", qPrintable(cubedagger::studio::usage()));
@@ -38,18 +35,56 @@ int main(int argc, char** argv) {
     std::printf("cubedagger-studio %s\n", CUBEDAGGER_VERSION);
     return 0;
   }
+  if (options.offscreen || args.contains("--offscreen")) qputenv("QT_QPA_PLATFORM", "offscreen");
+
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("CubeDAgger");
+  QApplication::setApplicationName("CubeDAgger Studio");
+  QApplication::setApplicationVersion(CUBEDAGGER_VERSION);
+  QApplication::setStyle(QStyleFactory::create("Fusion"));
+  try {
+    options = cubedagger::studio::parse_options(QApplication::arguments());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cubedagger-studio: %s\n", e.what());
+    return 2;
+  }
   // QT_QPA_PLATFORM=offscreen alone also means an unattended run (there is nobody to click).
-  const bool unattended = offscreen || options.unattended || options.measure_s > 0 ||
+  const bool unattended = options.offscreen || options.unattended || options.measure_s > 0 ||
                           QApplication::platformName() == "offscreen";
 
   std::unique_ptr<QSettings> store =
       options.settings_file.isEmpty()
           ? std::make_unique<QSettings>()
           : std::make_unique<QSettings>(options.settings_file, QSettings::IniFormat);
+  // One studio per settings file: a second one would drive the same devices and overwrite the
+  // first one's settings. (QSettings keeps its own FILE.lock for writing; this one is held for
+  // the whole run.)
+  QLockFile lock(store->fileName() + QStringLiteral(".instance"));
+  lock.setStaleLockTime(0);  // a crashed studio's lock is recognised by its dead process id
+  if (!lock.tryLock(200)) {
+    qint64 pid = 0;
+    QString host, name;
+    lock.getLockInfo(&pid, &host, &name);
+    const QString text =
+        QStringLiteral(
+            "another CubeDAgger Studio (process %1 on %2) is running on the settings %3: switch to "
+            "that window, or start this one with --settings OTHER.ini")
+            .arg(pid)
+            .arg(host, store->fileName());
+    std::fprintf(stderr, "cubedagger-studio: %s\n", qPrintable(text));
+    if (!unattended) QMessageBox::critical(nullptr, QStringLiteral("CubeDAgger Studio"), text);
+    return 1;
+  }
   cubedagger::studio::StudioFactory factory;
+  factory.set_scene_fps(options.scene_fps);
   cubedagger::ui::MainWindow window(factory, *store);
   window.show();
-  if (unattended) return cubedagger::studio::run_unattended(window, options);
+  if (unattended) {
+    // Nobody is there to answer: questions take their first answer.
+    window.set_question_handler(
+        [](const QString&, const QString&, const QStringList&) { return 0; });
+    return cubedagger::studio::run_unattended(window, options);
+  }
 
   // Interactive: start with the saved (or command-line) session.
   const cubedagger::ui::SessionSettings s =

@@ -2,6 +2,7 @@
 
 #include <time.h>
 
+#include <QCommandLineParser>
 #include <QCoreApplication>
 #include <QDir>
 #include <QElapsedTimer>
@@ -9,6 +10,7 @@
 #include <QTimer>
 #include <cstdio>
 #include <stdexcept>
+#include <type_traits>
 
 #include "cubedagger/ui/weight_bars.hpp"
 
@@ -27,13 +29,14 @@ double process_cpu_s() {
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-double number(const QStringList& args, int& i, const QString& name, double lo, double hi) {
-  if (i + 1 >= args.size()) throw std::invalid_argument((name + " needs a value").toStdString());
+// A number option's value, in [lo, hi]; throws naming the option and the range.
+double number(const QCommandLineParser& parser, const QString& name, double lo, double hi) {
+  const QString text = parser.value(name);
   bool ok = false;
-  const double v = args[++i].toDouble(&ok);
-  if (!ok || v < lo || v > hi) {
-    throw std::invalid_argument(QStringLiteral("%1 %2: give a number between %3 and %4")
-                                    .arg(name, args[i])
+  const double v = text.toDouble(&ok);
+  if (!ok || !(v >= lo && v <= hi)) {
+    throw std::invalid_argument(QStringLiteral("--%1 %2: give a number between %3 and %4")
+                                    .arg(name, text)
                                     .arg(lo)
                                     .arg(hi)
                                     .toStdString());
@@ -41,101 +44,134 @@ double number(const QStringList& args, int& i, const QString& name, double lo, d
   return v;
 }
 
-QString text(const QStringList& args, int& i, const QString& name) {
-  if (i + 1 >= args.size()) throw std::invalid_argument((name + " needs a value").toStdString());
-  return args[++i];
+// The studio's options, one table for parsing and for --help.
+void add_options(QCommandLineParser& parser) {
+  parser.setApplicationDescription(
+      QStringLiteral("CubeDAgger Studio: teach a robot or a simulated task interactively."));
+  parser.setSingleDashWordOptionMode(QCommandLineParser::ParseAsLongOptions);
+  const auto flag = [&](const QString& name, const QString& help) {
+    parser.addOption(QCommandLineOption(name, help));
+  };
+  const auto value = [&](const QString& name, const QString& help, const QString& value_name) {
+    parser.addOption(QCommandLineOption(name, help, value_name));
+  };
+  flag("offscreen", "run a whole session unattended (simulated expert), print a summary");
+  flag("unattended", "the same on the current display (demos, screenshots under Xvfb)");
+  value("task", "simulated task or robot (default: the last one used)", "NAME");
+  value("method", "EV1 EV2 C1 C2 C3 or a baseline (BC DAgger HG-DAgger)", "NAME");
+  value("teacher", "expert | human | spacemouse | keyboard", "NAME");
+  value("episodes", "unattended: teaching episodes (default 5)", "N");
+  value("evaluate-every",
+        "unattended: evaluate the agent alone after every N (default 5, 0 = never)", "N");
+  value("rate", "control-loop rate (default 30; 0 = as fast as possible)", "HZ");
+  value("steps", "steps per episode (default: the task's)", "N");
+  value("heads", "ensemble size (default 10)", "K");
+  value("hidden", "hidden layers (default 100,100; 512,256 on the scooping robot)", "A,B");
+  value("seed", "seed of the session", "N");
+  value("measure", "run this long, then print GUI frame rate, loop jitter, GUI and process CPU",
+        "SECONDS");
+  value("screenshot", "write PNGs of the main window into DIR during the run", "DIR");
+  value("screenshot-every", "seconds between screenshots (default 5)", "S");
+  value("display-rate", "GUI redraw rate (default 60)", "HZ");
+  value("scene-fps", "frame rate of the 3-D scene view at most (default 30; 0 = no 3-D view)",
+        "HZ");
+  value("timeout", "unattended runs fail after this long (default 1800)", "SECONDS");
+  value("robot", "scooping robot over the UDP robot link at HOST:PORT (the real path)",
+        "HOST:PORT");
+  value("camera", "camera: device index (0), /dev/videoN, a video file or a stream URL", "SOURCE");
+  value("encoder", "image encoder: builtin or the path of an ONNX file", "SPEC");
+  value("record", "record every step into the session file FILE (see docs/sessions.md)", "FILE");
+  value("settings", "read and write settings in FILE instead of the user's", "FILE");
+  parser.addHelpOption();
+  parser.addVersionOption();
 }
 
 }  // namespace
 
 QString usage() {
-  return QStringLiteral(
-      "usage: cubedagger-studio [options]\n"
-      "  --offscreen            run a whole session unattended (simulated expert), print a "
-      "summary\n"
-      "  --unattended           the same on the current display (demos, screenshots under Xvfb)\n"
-      "  --task NAME            simulated task or robot (default: the last one used)\n"
-      "  --method NAME          EV1 EV2 C1 C2 C3 or a baseline (BC DAgger HG-DAgger)\n"
-      "  --teacher NAME         expert | human | spacemouse | keyboard\n"
-      "  --episodes N           unattended: teaching episodes (default 5)\n"
-      "  --evaluate-every N     unattended: evaluate the agent alone after every N (default 5, 0 = "
-      "never)\n"
-      "  --rate HZ              control-loop rate (default 30; 0 = as fast as possible)\n"
-      "  --steps N              steps per episode (default: the task's)\n"
-      "  --heads K              ensemble size (default 10)\n"
-      "  --hidden A,B           hidden layers (default 100,100)\n"
-      "  --seed N               seed of the session\n"
-      "  --measure SECONDS      run this long, then print GUI frame rate, loop jitter, GUI CPU\n"
-      "  --screenshot DIR       write PNGs of the main window into DIR during the run\n"
-      "  --screenshot-every S   seconds between screenshots (default 5)\n"
-      "  --display-rate HZ      GUI redraw rate (default 60)\n"
-      "  --timeout SECONDS      unattended runs fail after this long (default 1800)\n"
-      "  --record FILE          record every step into the session file FILE (see "
-      "docs/sessions.md)\n"
-      "  --settings FILE        read and write settings in FILE instead of the user's\n"
-      "  --version, --help\n");
+  QCommandLineParser parser;
+  add_options(parser);
+  // Read before any QCoreApplication exists: Qt cannot name the program then.
+  return parser.helpText().replace(QStringLiteral("<executable_name>"),
+                                   QStringLiteral("cubedagger-studio"));
+}
+
+bool has_qt_option(const QStringList& args) {
+  static const QStringList qt = {"platform",        "platformpluginpath",
+                                 "platformtheme",   "plugin",
+                                 "qwindowgeometry", "qwindowicon",
+                                 "qwindowtitle",    "reverse",
+                                 "session",         "display",
+                                 "geometry",        "style",
+                                 "stylesheet",      "widgetcount",
+                                 "qmljsdebugger",   "nograb",
+                                 "dograb",          "sync"};
+  for (const QString& a : args.mid(1)) {
+    QString name = a;
+    while (name.startsWith('-')) name.remove(0, 1);
+    name = name.section('=', 0, 0);
+    if (a.startsWith('-') && qt.contains(name)) return true;
+  }
+  return false;
 }
 
 StudioOptions parse_options(const QStringList& args) {
-  StudioOptions o;
-  for (int i = 1; i < args.size(); ++i) {
-    const QString& a = args[i];
-    if (a == "--offscreen") {
-      o.offscreen = true;
-    } else if (a == "--unattended") {
-      o.unattended = true;
-    } else if (a == "--help" || a == "-h") {
-      o.help = true;
-    } else if (a == "--version") {
-      o.version = true;
-    } else if (a == "--task") {
-      o.session.task = text(args, i, a);
-      o.overridden << "task";
-    } else if (a == "--method") {
-      o.session.method = text(args, i, a);
-      o.overridden << "method";
-    } else if (a == "--teacher") {
-      o.session.teacher = text(args, i, a);
-      o.overridden << "teacher";
-    } else if (a == "--episodes") {
-      o.episodes = int(number(args, i, a, 1, 1e6));
-    } else if (a == "--evaluate-every") {
-      o.evaluate_every = int(number(args, i, a, 0, 1e6));
-    } else if (a == "--rate") {
-      o.session.rate_hz = number(args, i, a, 0, 2000);
-      o.overridden << "rate_hz";
-    } else if (a == "--steps") {
-      o.session.episode_steps = int(number(args, i, a, 1, 1e7));
-      o.overridden << "episode_steps";
-    } else if (a == "--heads") {
-      o.session.heads = int(number(args, i, a, 1, 64));
-      o.overridden << "heads";
-    } else if (a == "--hidden") {
-      o.session.hidden = text(args, i, a);
-      o.overridden << "hidden";
-    } else if (a == "--seed") {
-      o.session.seed = int(number(args, i, a, 0, 1e9));
-      o.overridden << "seed";
-    } else if (a == "--measure") {
-      o.measure_s = number(args, i, a, 1, 86400);
-    } else if (a == "--screenshot") {
-      o.screenshot_dir = text(args, i, a);
-    } else if (a == "--screenshot-every") {
-      o.screenshot_every_s = number(args, i, a, 0.1, 3600);
-    } else if (a == "--display-rate") {
-      o.display_hz = number(args, i, a, 1, 240);
-    } else if (a == "--timeout") {
-      o.timeout_s = number(args, i, a, 1, 1e6);
-    } else if (a == "--record") {
-      o.session.record_path = text(args, i, a);
-      o.overridden << "record_path";
-    } else if (a == "--settings") {
-      o.settings_file = text(args, i, a);
-    } else {
+  QCommandLineParser parser;
+  add_options(parser);
+  if (!parser.parse(args)) {
+    const QStringList unknown = parser.unknownOptionNames();
+    if (!unknown.isEmpty()) {
+      const QString name = unknown.first();
       throw std::invalid_argument(
-          QStringLiteral("unknown option '%1': see cubedagger-studio --help").arg(a).toStdString());
+          QStringLiteral("unknown option '%1%2': see cubedagger-studio --help")
+              .arg(name.size() == 1 ? "-" : "--", name)
+              .toStdString());
     }
+    throw std::invalid_argument(
+        (parser.errorText() + QStringLiteral(": see cubedagger-studio --help")).toStdString());
   }
+  if (!parser.positionalArguments().isEmpty()) {
+    throw std::invalid_argument(
+        QStringLiteral("unexpected argument '%1': options start with -- (see --help)")
+            .arg(parser.positionalArguments().first())
+            .toStdString());
+  }
+  StudioOptions o;
+  o.help = parser.isSet("help");
+  o.version = parser.isSet("version");
+  o.offscreen = parser.isSet("offscreen");
+  o.unattended = parser.isSet("unattended");
+  auto text = [&](const char* name, QString& out, const char* field) {
+    if (!parser.isSet(name)) return;
+    out = parser.value(name);
+    if (field) o.overridden << field;
+  };
+  auto num = [&](const char* name, auto& out, double lo, double hi, const char* field) {
+    if (!parser.isSet(name)) return;
+    out = static_cast<std::remove_reference_t<decltype(out)>>(number(parser, name, lo, hi));
+    if (field) o.overridden << field;
+  };
+  text("task", o.session.task, "task");
+  text("method", o.session.method, "method");
+  text("teacher", o.session.teacher, "teacher");
+  num("episodes", o.episodes, 1, 1e6, nullptr);
+  num("evaluate-every", o.evaluate_every, 0, 1e6, nullptr);
+  num("rate", o.session.rate_hz, 0, 2000, "rate_hz");
+  num("steps", o.session.episode_steps, 1, 1e7, "episode_steps");
+  num("heads", o.session.heads, 1, 64, "heads");
+  text("hidden", o.session.hidden, "hidden");
+  num("seed", o.session.seed, 0, 1e9, "seed");
+  num("measure", o.measure_s, 1, 86400, nullptr);
+  text("screenshot", o.screenshot_dir, nullptr);
+  num("screenshot-every", o.screenshot_every_s, 0.1, 3600, nullptr);
+  num("display-rate", o.display_hz, 1, 240, nullptr);
+  num("timeout", o.timeout_s, 1, 1e6, nullptr);
+  num("scene-fps", o.scene_fps, 0, 240, nullptr);
+  text("robot", o.session.robot, "robot");
+  text("camera", o.session.camera, "camera");
+  text("encoder", o.session.encoder, "encoder");
+  text("record", o.session.record_path, "record_path");
+  text("settings", o.settings_file, nullptr);
   return o;
 }
 
@@ -160,6 +196,9 @@ ui::SessionSettings with_command_line(ui::SessionSettings s, const StudioOptions
     if (f == "hidden") s.hidden = o.session.hidden;
     if (f == "seed") s.seed = o.session.seed;
     if (f == "record_path") s.record_path = o.session.record_path;
+    if (f == "robot") s.robot = o.session.robot;
+    if (f == "camera") s.camera = o.session.camera;
+    if (f == "encoder") s.encoder = o.session.encoder;
   }
   return s;
 }
@@ -193,6 +232,7 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
   clock.start();
   const double cpu0 = thread_cpu_s(), proc0 = process_cpu_s();
   const std::int64_t frames0 = window.frames();
+  const ui::SceneViewStats scene0 = window.factory().scene_stats();
   int shots = 0;
   double next_shot = 1.0;
   int code = 0;
@@ -234,6 +274,7 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
   const double wall = double(clock.nsecsElapsed()) * 1e-9;
   const double gui_cpu = thread_cpu_s() - cpu0, proc_cpu = process_cpu_s() - proc0;
   const std::int64_t frames = window.frames() - frames0;
+  const ui::SceneViewStats scene1 = window.factory().scene_stats();
   if (!o.screenshot_dir.isEmpty()) {
     const QString path =
         QDir(o.screenshot_dir)
@@ -271,6 +312,15 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
       "gui: %.1f frames/s over %.1f s (display timer %.0f Hz), GUI thread CPU %.1f %%, process CPU "
       "%.1f %%\n",
       double(frames) / wall, wall, o.display_hz, 100.0 * gui_cpu / wall, 100.0 * proc_cpu / wall);
+  if (scene1.three_d && scene1.error.isEmpty()) {
+    std::printf(
+        "scene view: 3-D (MuJoCo on %s), %.1f frames/s, render thread CPU %.1f %%, last frame "
+        "%.1f ms\n",
+        qPrintable(scene1.renderer), double(scene1.frames - scene0.frames) / wall,
+        100.0 * (scene1.render_cpu_s - scene0.render_cpu_s) / wall, scene1.last_render_ms);
+  } else if (!scene1.error.isEmpty()) {
+    std::printf("scene view: %s\n", qPrintable(scene1.error));
+  }
   if (!o.screenshot_dir.isEmpty())
     std::printf("screenshots: %d in %s\n", shots, qPrintable(o.screenshot_dir));
   std::printf("steering at the end: %s\n", qPrintable(window.weight_bars()->steering_text()));

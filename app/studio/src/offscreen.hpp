@@ -23,6 +23,7 @@ struct StudioOptions {
   QString screenshot_dir;       ///< write PNGs of the main window here during the run
   double screenshot_every_s = 5;
   double display_hz = 60;
+  double scene_fps = 30;    ///< the 3-D scene view's frame rate at most (0: off)
   double timeout_s = 1800;  ///< unattended runs give up after this long
   QString settings_file;    ///< an INI file instead of the user's settings
 };
@@ -31,6 +32,9 @@ struct StudioOptions {
 /// option and the fix.
 StudioOptions parse_options(const QStringList& args);
 QString usage();
+/// Whether `args` hold an option of Qt itself (-platform, -style, ...), which QApplication
+/// takes out of the arguments.
+bool has_qt_option(const QStringList& args);
 
 /// The session settings `saved` with every option given on the command line put over them. An
 /// unknown method keeps its name and the saved thresholds: starting the session then reports it.

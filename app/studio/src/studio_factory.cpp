@@ -1,26 +1,33 @@
 #include "studio_factory.hpp"
 
 #include <chrono>
+#include <future>
 #include <stdexcept>
 
 #include "cubedagger/ui/keyboard_input.hpp"
 #include "scene_painter.hpp"
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+#include "scene_renderer.hpp"
+#endif
 
 #ifdef CUBEDAGGER_STUDIO_HAS_SIM
 #include "cubedagger/sim/tasks.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
+#include "cubedagger/devices/video_camera.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 #include "cubedagger/scoop/sim_camera.hpp"
 #include "cubedagger/session/camera_visual_state.hpp"
 #include "cubedagger/vision/encoder.hpp"
+#include "linked_robot.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_SIM
 #include "cubedagger/sim/mujoco_task.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
-#include "cubedagger/record/recorder.hpp"
+#include "cubedagger/record/session_tools.hpp"
+#include "session_recording.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
 #include "cubedagger/devices/simulated_human.hpp"
@@ -64,8 +71,13 @@ class SimulatedHumanTeacher final : public session::Teacher {
 }  // namespace
 
 struct StudioFactory::Scene {
-  std::unique_ptr<ScenePainter> painter;
+  std::unique_ptr<ScenePainter> painter;   // 2-D fallback where no 3-D view can be made
   std::shared_ptr<const void> keep_alive;  // the model the painter reads (scooping robot)
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+  std::unique_ptr<SceneRenderer> renderer;
+#endif
+  std::uint64_t serial = 0;
+  QImage last;
 };
 
 StudioFactory::StudioFactory() = default;
@@ -93,31 +105,71 @@ QStringList StudioFactory::teachers() const {
 
 std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     const ui::SessionSettings& settings, std::shared_ptr<ui::KeyboardInput> keyboard) {
-  const EngineConfig engine = settings.engine_config();  // validates
-  const session::LoopConfig loop = settings.loop_config();
+  EngineConfig engine = settings.engine_config();  // validates
+  session::LoopConfig loop = settings.loop_config();
   const std::string task = settings.task.toStdString();
   session::SessionParts parts;
   parts.task_name = task;
   std::function<std::unique_ptr<Expert>()> make_expert;
   if (task == "scoop") {
 #ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
-    // The simulated scooping robot: its onboard camera renders on a thread of its own, the
-    // visual state is encoded on another, the loop only copies the newest one.
+    // The scooping robot: simulated in this process, or a robot over the UDP link. Its camera
+    // (the simulated robot's onboard camera, or a device, file or stream through OpenCV) delivers
+    // frames on a thread of its own, the visual state is encoded on another, the loop only
+    // copies the newest one.
     auto robot = std::make_unique<scoop::ScoopRobot>();
     const scoop::ScoopRobot* r = robot.get();
-    auto camera = std::make_shared<scoop::SimCamera>(*r);
+    std::shared_ptr<devices::Camera> camera;
+    if (!settings.camera.isEmpty()) {
+      camera = std::make_shared<devices::VideoCamera>(settings.camera.toStdString());
+    } else if (settings.robot.isEmpty()) {
+      camera = std::make_shared<scoop::SimCamera>(*r);
+    } else {
+      throw std::invalid_argument(
+          "a robot over the link needs its camera: give the camera's device index, file or "
+          "stream URL (--camera, or Camera in the session dialog)");
+    }
     parts.camera = camera;
     parts.state = std::make_unique<session::CameraVisualState>(
-        camera, std::make_unique<vision::VisualStatePipeline>(vision::make_encoder("builtin")));
-    parts.scene_probe = [r](std::vector<double>& qpos) {
-      scoop::PhysicsSnapshot snap;
-      if (r->wait_snapshot(snap, -1, 0)) qpos = std::move(snap.qpos);
-    };
-    make_expert = [r] { return std::make_unique<scoop::ScoopExpert>(*r); };
-    scene_ = std::make_unique<Scene>();
-    scene_->keep_alive = r->model();
-    scene_->painter = make_scoop_painter(r->model().get());
-    parts.environment = std::move(robot);
+        camera, std::make_unique<vision::VisualStatePipeline>(
+                    vision::make_encoder(settings.encoder.toStdString())));
+    if (settings.robot.isEmpty()) {
+      parts.scene_probe = [r](std::vector<double>& qpos) {
+        scoop::PhysicsSnapshot snap;
+        if (r->wait_snapshot(snap, -1, 0)) qpos = std::move(snap.qpos);
+      };
+      make_expert = [r] { return std::make_unique<scoop::ScoopExpert>(*r); };
+      scene_ = std::make_unique<Scene>();
+      scene_->keep_alive = r->model();
+      scene_->painter = make_scoop_painter(r->model().get());
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+      // The arena is the middle of a large floor: closer than the whole model.
+      if (scene_fps_ > 0)
+        scene_->renderer = std::make_unique<SceneRenderer>(r->model().get(), -1, 0.55, scene_fps_);
+#endif
+      parts.environment = std::move(robot);
+    } else {
+      // The real path: targets in the simulated robot's pose bounds, from its home pose.
+      const auto [host, port] = settings.robot_address();
+      LinkedRobotConfig lc;
+      lc.host = host.toStdString();
+      lc.port = port;
+      lc.episode_steps = robot->episode_steps();
+      lc.control_period_s = robot->control_period_s();
+      lc.lower = robot->pose_lower();
+      lc.upper = robot->pose_upper();
+      VecF home_obs;
+      robot->reset(0, home_obs);
+      const Vec home = robot->target();
+      for (int i = 0; i < 6; ++i) lc.home[std::size_t(i)] = home[i];
+      make_expert = []() -> std::unique_ptr<Expert> {
+        throw std::invalid_argument(
+            "the scripted expert and the simulated human read the simulated robot's true state; "
+            "teach a robot over the link with the SpaceMouse or the keyboard");
+      };
+      scene_.reset();
+      parts.environment = std::make_unique<LinkedRobot>(lc);
+    }
 #else
     throw std::runtime_error(
         "this build has no scooping robot (it needs MuJoCo, EGL and OpenCV at build time)");
@@ -134,6 +186,14 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
       parts.scene_probe = [m](std::vector<double>& qpos) {
         qpos.assign(m->data()->qpos, m->data()->qpos + m->model()->nq);
       };
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+      // Robots that run about are followed by the camera; the others are seen whole.
+      const bool runs = task == "halfcheetah-headstand" || task == "hexaant";
+      if (!scene_) scene_ = std::make_unique<Scene>();
+      if (scene_fps_ > 0)
+        scene_->renderer = std::make_unique<SceneRenderer>(
+            m->model(), runs ? 1 : -1, task == "pusher" ? 2.2 : 1.5, scene_fps_);
+#endif
     }
     make_expert = [task] { return sim::make_expert(task); };
 #else
@@ -166,54 +226,200 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     throw std::invalid_argument("unknown teacher '" + teacher + "': choose one of " +
                                 teachers().join(", ").toStdString());
   }
-  auto result = std::make_unique<session::TeachingLoop>(std::move(parts), engine, loop);
-  if (!settings.record_path.isEmpty()) {
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
-    // Every step goes to the recorder's ring (wait-free); its writer thread commits to disk.
-    record::RecorderConfig rc;
-    rc.state_dim = result->engine().state_dim();
-    rc.action_dim = result->action_dim();
-    rc.heads = result->heads();
-    auto recorder = std::make_shared<record::Recorder>(settings.record_path.toStdString(), rc);
-    const std::int64_t first = recorder->first_free_episode();
-    const std::string method = settings.method.toStdString();
-    const auto seed = std::uint64_t(settings.seed);
-    const int sd = rc.state_dim, ad = rc.action_dim, heads = rc.heads;
-    result->set_episode_start_sink(
-        [recorder, first, task, method, seed, sd, ad, heads](std::int64_t e, bool eval) {
-          record::EpisodeInfo info;
-          info.episode = first + e;
-          info.task = task;
-          info.method = eval ? "Agent" : method;
-          info.mode = eval ? "deploy" : "teach";
-          info.seed = seed;
-          info.start_unix_s = double(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                         std::chrono::system_clock::now().time_since_epoch())
-                                         .count()) /
-                              1000.0;
-          info.state_dim = sd;
-          info.action_dim = ad;
-          info.heads = heads;
-          recorder->begin_episode(info);
-        });
-    result->set_step_sink(
-        [recorder, stop = result.get()](const StepRecord& rec, const Vec&, double reward) {
-          recorder->push(rec, reward, rec.has_expert && !stop->stopped());
-        });
-    result->set_episode_sink([recorder, first](const session::EpisodeSummary& s) {
-      recorder->end_episode(first + s.episode, s.terminated ? "failure" : "truncated", s.score);
-    });
+  // Resuming a recorded session: its engine configuration, and episode e of this run continues
+  // the file's episodes (its index and its seed follow on).
+  const std::string path = settings.record_path.toStdString();
+  if (settings.resume) {
+    if (path.empty()) throw std::invalid_argument("resume needs the session file to continue");
+    const RecordedSession recorded = read_recorded_session(path);
+    if (recorded.task != task)
+      throw std::invalid_argument("'" + path + "' was recorded on '" + recorded.task +
+                                  "', not on '" + task + "'");
+    EngineConfig from_file = recorded.config;
+    from_file.training = TrainingMode::kBackground;
+    from_file.policy.state_dim = 0;  // the loop fills in the sizes of this session's parts
+    from_file.policy.action_dim = 0;
+    engine = from_file;
+    loop.seed += std::uint64_t(recorded.next_episode);
+  }
+#endif
+  auto result = std::make_unique<session::TeachingLoop>(std::move(parts), engine, loop);
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  recording_ = std::make_shared<SessionRecording>(task, result->engine().config());
+  recording_->install(*result);
+  if (!path.empty()) recording_->switch_to(path, settings.resume);
+  resume_path_ = settings.resume ? path : std::string();
 #else
+  if (!settings.record_path.isEmpty())
     throw std::runtime_error(
         "this build cannot record sessions (SQLite was not found at build time)");
 #endif
-  }
   return result;
 }
 
+QString StudioFactory::prepare(session::TeachingLoop& loop) {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  if (resume_path_.empty()) return {};
+  // The dataset, the newest policy with its optimiser state and the episode counter come back
+  // from the file before the first episode (the loop runs the job at its first tick).
+  auto promise = std::make_shared<std::promise<std::string>>();
+  std::future<std::string> done = promise->get_future();
+  auto message = std::make_shared<std::string>();
+  const std::string path = resume_path_;
+  loop.run_between_episodes(
+      [path, message](Engine& e) { *message = record::resume_session(path, e).message; },
+      [promise, message](const std::string& error) {
+        promise->set_value(error.empty() ? *message : "!" + error);
+      });
+  if (done.wait_for(std::chrono::seconds(120)) != std::future_status::ready)
+    throw std::runtime_error("resuming '" + path + "' did not finish within 120 s");
+  const std::string result = done.get();
+  if (!result.empty() && result[0] == '!') throw std::runtime_error(result.substr(1));
+  return QString::fromStdString(result);
+#else
+  (void)loop;
+  return {};
+#endif
+}
+
+bool StudioFactory::can_record() const {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  return true;
+#else
+  return false;
+#endif
+}
+
+void StudioFactory::set_recording(const QString& path) {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  if (!recording_) throw std::runtime_error("no session: start one before recording");
+  recording_->switch_to(path.toStdString());
+#else
+  (void)path;
+  throw std::runtime_error(
+      "this build cannot record sessions (SQLite was not found at build time)");
+#endif
+}
+
+QString StudioFactory::recording_path() const {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  return recording_ ? QString::fromStdString(recording_->path()) : QString();
+#else
+  return {};
+#endif
+}
+
+QString StudioFactory::recording_problem() const {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  if (!recording_) return {};
+  const record::RecorderStatus st = recording_->status();
+  return st.ok ? QString() : QString::fromStdString(st.message);
+#else
+  return {};
+#endif
+}
+
+ui::SessionSettings StudioFactory::recorded_settings(const QString& path) {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  const RecordedSession r = read_recorded_session(path.toStdString());
+  ui::SessionSettings s;
+  s.task = QString::fromStdString(r.task);
+  s.method = QString::fromStdString(r.method);
+  const EngineConfig& c = r.config;
+  s.heads = c.policy.heads;
+  QStringList hidden;
+  for (int h : c.policy.hidden) hidden << QString::number(h);
+  s.hidden = hidden.join(',');
+  s.learning_rate = c.optimizer.lr;
+  s.delta_bar = c.method.delta_bar;
+  s.sigma_bar = c.method.sigma_bar;
+  s.noise_time_constant_s = c.method.noise_time_constant_s;
+  s.eps = c.eps;
+  s.itp_budget = c.consensus.itp_budget;
+  s.batch_size = c.batch_size;
+  s.seed = int(r.seed);
+  s.record_path = path;
+  s.resume = true;
+  return s;
+#else
+  (void)path;
+  throw std::runtime_error("this build cannot read sessions (SQLite was not found at build time)");
+#endif
+}
+
+QString StudioFactory::session_stopped(const session::TeachingLoop& loop) {
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  if (!recording_) return {};
+  const std::string problem = recording_->finish(loop);
+  recording_.reset();
+  return QString::fromStdString(problem);
+#else
+  (void)loop;
+  return {};
+#endif
+}
+
 QImage StudioFactory::render_scene(const session::Snapshot& snapshot, QSize size) {
-  if (!scene_ || !scene_->painter) return {};
+  if (!scene_) return {};
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+  if (scene_->renderer && scene_->renderer->stats().error.empty()) {
+    // Hand over the state and the size; the image comes back when the render thread is done.
+    scene_->renderer->set_size(size);
+    scene_->renderer->set_state(snapshot.scene);
+    return scene_->renderer->take_image(&scene_->serial);
+  }
+#endif
+  if (!scene_->painter) return {};
   return scene_->painter->paint(snapshot.scene, size);
+}
+
+QString StudioFactory::scene_status() const {
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+  if (scene_ && scene_->renderer) {
+    const std::string error = scene_->renderer->stats().error;
+    if (!error.empty())
+      return QString::fromStdString(error) +
+             (scene_->painter ? QStringLiteral(" (2-D view instead)") : QString());
+  }
+  if (scene_ && scene_->renderer) return {};
+#endif
+  if (!scene_ || !scene_->painter) return QStringLiteral("No scene view for this session");
+  return {};
+}
+
+void StudioFactory::scene_mouse(int action, double dx, double dy) {
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+  if (!scene_ || !scene_->renderer) return;
+  if (action < 0) {
+    scene_->renderer->reset_camera();
+    return;
+  }
+  scene_->renderer->move_camera(action == 0   ? SceneRenderer::Mouse::kRotate
+                                : action == 1 ? SceneRenderer::Mouse::kMove
+                                              : SceneRenderer::Mouse::kZoom,
+                                dx, dy);
+#else
+  (void)action;
+  (void)dx;
+  (void)dy;
+#endif
+}
+
+ui::SceneViewStats StudioFactory::scene_stats() const {
+  ui::SceneViewStats out;
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+  if (scene_ && scene_->renderer) {
+    const SceneRenderer::Stats st = scene_->renderer->stats();
+    out.three_d = true;
+    out.frames = st.frames;
+    out.render_cpu_s = st.render_cpu_s;
+    out.last_render_ms = st.last_render_ms;
+    out.renderer = QString::fromStdString(st.gl_renderer);
+    out.error = QString::fromStdString(st.error);
+  }
+#endif
+  return out;
 }
 
 void StudioFactory::session_closed() { scene_.reset(); }

@@ -5,25 +5,44 @@
 
 #include <QImage>
 #include <memory>
+#include <string>
 
 #include "cubedagger/ui/main_window.hpp"
 
 namespace cubedagger::studio {
 
+class SessionRecording;
+
 class StudioFactory final : public ui::SessionFactory {
  public:
   StudioFactory();
   ~StudioFactory() override;
+  /// Frames per second of the 3-D scene view at most (0: no 3-D view; the 2-D drawing where
+  /// there is one).
+  void set_scene_fps(double fps) { scene_fps_ = fps; }
   QStringList tasks() const override;
   QStringList teachers() const override;
   std::unique_ptr<session::TeachingLoop> create(
       const ui::SessionSettings& settings, std::shared_ptr<ui::KeyboardInput> keyboard) override;
   QImage render_scene(const session::Snapshot& snapshot, QSize size) override;
+  QString scene_status() const override;
+  void scene_mouse(int action, double dx, double dy) override;
+  ui::SceneViewStats scene_stats() const override;
   void session_closed() override;
+  QString prepare(session::TeachingLoop& loop) override;
+  QString session_stopped(const session::TeachingLoop& loop) override;
+  bool can_record() const override;
+  void set_recording(const QString& path) override;
+  QString recording_path() const override;
+  QString recording_problem() const override;
+  ui::SessionSettings recorded_settings(const QString& path) override;
 
  private:
   struct Scene;
   std::unique_ptr<Scene> scene_;
+  std::shared_ptr<SessionRecording> recording_;
+  std::string resume_path_;
+  double scene_fps_ = 30;
 };
 
 }  // namespace cubedagger::studio

@@ -3,11 +3,14 @@
 // threads; this window draws the loop's newest snapshot from a display-rate timer and never waits
 // for either of them.
 
+#include <QElapsedTimer>
 #include <QImage>
 #include <QMainWindow>
 #include <QStringList>
 #include <QTimer>
+#include <functional>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "cubedagger/session/teaching_loop.hpp"
@@ -28,6 +31,15 @@ class KeyboardInput;
 class MetricsPlot;
 class WeightBars;
 
+/// What the scene view has cost so far (for --measure).
+struct SceneViewStats {
+  bool three_d = false;  ///< rendered by MuJoCo on a thread of its own
+  std::int64_t frames = 0;
+  double render_cpu_s = 0;  ///< CPU time of the render thread
+  double last_render_ms = 0;
+  QString renderer, error;
+};
+
 /// Builds sessions from settings: the program decides which tasks, robots and devices exist.
 class SessionFactory {
  public:
@@ -45,9 +57,53 @@ class SessionFactory {
     (void)size;
     return {};
   }
+  /// Why the scene view shows no image (empty while it renders).
+  virtual QString scene_status() const { return QStringLiteral("No scene view for this session"); }
+  /// Mouse over the scene view: action 0 rotates, 1 moves, 2 zooms (dx, dy as fractions of the
+  /// view's height); -1 resets the camera.
+  virtual void scene_mouse(int action, double dx, double dy) {
+    (void)action;
+    (void)dx;
+    (void)dy;
+  }
+  virtual SceneViewStats scene_stats() const { return {}; }
   /// Called when a session ends (the factory may release what it made for it).
   virtual void session_closed() {}
+  /// Called once the session's loop runs, before its first episode (e.g. to resume a recorded
+  /// session into it). Returns a message for the status bar; throws std::exception on failure.
+  virtual QString prepare(session::TeachingLoop& loop) {
+    (void)loop;
+    return {};
+  }
+  /// Called after the session's loop stopped, before it is destroyed (e.g. to store the last
+  /// policy and close the session file). Returns a problem to show, or an empty string.
+  virtual QString session_stopped(const session::TeachingLoop& loop) {
+    (void)loop;
+    return {};
+  }
+  /// Recording of the running session into a session file (see docs/sessions.md).
+  virtual bool can_record() const { return false; }
+  /// Record into `path` from the next episode on; empty: stop at the end of the running one.
+  /// Throws std::exception with a message a person can act on.
+  virtual void set_recording(const QString& path) {
+    (void)path;
+    throw std::runtime_error("this build cannot record sessions");
+  }
+  virtual QString recording_path() const { return {}; }
+  /// What is wrong with the recording (empty when it is fine or off).
+  virtual QString recording_problem() const { return {}; }
+  /// The settings of a recorded session, to resume it (resume = true, record_path = path).
+  /// Throws std::exception naming the problem.
+  virtual SessionSettings recorded_settings(const QString& path) {
+    (void)path;
+    throw std::runtime_error("this build cannot read sessions");
+  }
 };
+
+/// How the window asks the operator a question: returns the index of the chosen answer in
+/// `answers`, or -1 when the question was dismissed. Tests and unattended runs install their own.
+using QuestionHandler =
+    std::function<int(const QString& title, const QString& text, const QStringList& answers)>;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -74,13 +130,25 @@ class MainWindow : public QMainWindow {
 
   /// Display-rate frames drawn so far (a frame = one timer tick that found a new snapshot).
   std::int64_t frames() const { return frames_; }
+  SessionFactory& factory() const { return factory_; }
   /// File operations without dialogs (the menu actions ask for a path and call these). Errors go
   /// to the banner; the return value says whether it worked (loads complete between episodes).
   bool save_policy_to(const QString& path);
   bool load_policy_from(const QString& path);
   bool save_dataset_to(const QString& path);
-  bool load_dataset_from(const QString& path);
+  /// `replace`: the loaded rows take the place of the session's dataset; otherwise they are
+  /// appended to it.
+  bool load_dataset_from(const QString& path, bool replace = false);
+  /// Start recording into `path` (empty: stop recording). Errors go to the banner.
+  bool record_to(const QString& path);
+  /// Start a session that continues the recorded session in `path`.
+  bool resume_from(const QString& path);
   void set_display_rate(double hz);
+  void set_question_handler(QuestionHandler handler) { ask_ = std::move(handler); }
+  /// Whether the running session may be thrown away (asks when it holds unsaved work).
+  bool confirm_discard(const QString& what);
+  /// `path` with `suffix` added when it has none (saved files then show in the load dialogs).
+  static QString with_suffix(const QString& path, const QString& suffix);
 
  public slots:
   void new_session();
@@ -93,6 +161,8 @@ class MainWindow : public QMainWindow {
   void load_policy();
   void save_dataset();
   void load_dataset();
+  void resume_session();
+  void toggle_recording(bool on);
   /// Read the newest snapshot and redraw (the display timer calls it).
   void refresh();
 
@@ -122,6 +192,10 @@ class MainWindow : public QMainWindow {
   std::uint64_t last_version_ = 0;
   std::int64_t frames_ = 0;
   devices::Frame camera_frame_;
+  cv::Mat camera_scaled_;
+  QElapsedTimer text_clock_;  // the text panels are set at 4 Hz
+  session::Phase last_phase_ = session::Phase::kIdle;
+  bool last_stop_ = false;
 
   WeightBars* weights_ = nullptr;
   MetricsPlot* metrics_ = nullptr;
@@ -139,6 +213,8 @@ class MainWindow : public QMainWindow {
 
   QAction *new_act_, *start_act_, *pause_act_, *end_act_, *eval_act_, *stop_act_;
   QAction *save_policy_act_, *load_policy_act_, *save_data_act_, *load_data_act_;
+  QAction *record_act_ = nullptr, *resume_act_ = nullptr;
+  QuestionHandler ask_;
 };
 
 }  // namespace cubedagger::ui

@@ -20,6 +20,9 @@ class MetricsPlot : public QWidget {
   void set_current(bool active, std::int64_t episode, double score, double diff, bool evaluation);
   QSize sizeHint() const override { return {380, 300}; }
   int episode_count() const { return episodes_ ? int(episodes_->size()) : 0; }
+  /// The newest evaluation of the agent alone as text ("agent alone, episode 5: score 123"), or
+  /// empty before the first one. Shown above the score panel.
+  QString evaluation_text() const;
 
  protected:
   void paintEvent(QPaintEvent*) override;

@@ -34,7 +34,7 @@ class SessionDialog : public QDialog {
  private:
   QComboBox *task_, *method_, *teacher_;
   QSpinBox *heads_, *itp_, *batch_, *seed_, *steps_;
-  QLineEdit* hidden_;
+  QLineEdit *hidden_, *robot_, *camera_, *encoder_;
   QDoubleSpinBox *lr_, *delta_, *sigma_, *noise_t_, *eps_, *rate_;
   QLabel* error_;
 };

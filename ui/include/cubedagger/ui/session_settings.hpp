@@ -5,6 +5,7 @@
 #include <QSettings>
 #include <QString>
 #include <QStringList>
+#include <utility>
 
 #include "cubedagger/engine.hpp"
 #include "cubedagger/session/teaching_loop.hpp"
@@ -29,7 +30,15 @@ struct SessionSettings {
   int episode_steps = 0;  ///< 0: the task's own
   int auto_episodes = 0;  ///< offscreen runs: episodes to teach (0 = operator drives)
   int auto_evaluate_every = 0;
+  /// The real path (scooping robot): "HOST:PORT" of a robot over the UDP robot link (empty: the
+  /// simulated robot in this process), the camera (a device index such as "0", a video file or
+  /// a stream URL; empty: the simulated robot's onboard camera) and the image encoder ("builtin"
+  /// or the path of an ONNX file).
+  QString robot;
+  QString camera;
+  QString encoder = QStringLiteral("builtin");
   QString record_path;  ///< record every step into this session file (empty: do not)
+  bool resume = false;  ///< record_path holds a session to continue (dataset, policy, episodes)
 
   /// Reset the method's own parameters (Delta_bar, sigma_bar, T) to the paper's values.
   void apply_method_defaults();
@@ -39,6 +48,8 @@ struct SessionSettings {
   /// Throws std::invalid_argument naming the bad field and its range.
   void validate() const;
   EngineConfig engine_config() const;
+  /// `robot` split into host and port; throws std::invalid_argument naming the form to use.
+  std::pair<QString, int> robot_address() const;
   session::LoopConfig loop_config() const;
 
   void save(QSettings& s) const;

@@ -1,0 +1,58 @@
+#include "linked_robot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace cubedagger::studio {
+namespace {
+
+std::uint16_t checked_port(int port) {
+  if (port < 1 || port > 65535)
+    throw std::invalid_argument("robot port " + std::to_string(port) +
+                                ": give the UDP port the robot listens on (1 .. 65535)");
+  return static_cast<std::uint16_t>(port);
+}
+
+}  // namespace
+
+LinkedRobot::LinkedRobot(LinkedRobotConfig config)
+    : config_(std::move(config)),
+      sender_(config_.host, checked_port(config_.port)),
+      target_(config_.home) {}
+
+LinkedRobot::~LinkedRobot() { sender_.send(target_, devices::link::kFlagEndOfStream); }
+
+void LinkedRobot::observe(VecF& observation) const {
+  observation.resize(6);
+  for (int i = 0; i < 6; ++i) {
+    const double lo = config_.lower[std::size_t(i)], hi = config_.upper[std::size_t(i)];
+    observation[i] = float(hi > lo ? 2.0 * (target_[std::size_t(i)] - lo) / (hi - lo) - 1.0 : 0.0);
+  }
+}
+
+void LinkedRobot::reset(std::uint64_t seed, VecF& observation) {
+  (void)seed;  // the robot's scene is set up on its side
+  target_ = config_.home;
+  observe(observation);
+}
+
+Environment::StepResult LinkedRobot::step(const Vec& action, VecF& observation) {
+  if (action.size() != 6)
+    throw std::invalid_argument("the robot takes 6 action dimensions, got " +
+                                std::to_string(action.size()));
+  for (int i = 0; i < 6; ++i) {
+    if (!std::isfinite(action[i]))
+      throw std::runtime_error("a non-finite action was not sent to the robot");
+    const double a = std::clamp(action[i], -1.0, 1.0);
+    const double lo = config_.lower[std::size_t(i)], hi = config_.upper[std::size_t(i)];
+    target_[std::size_t(i)] = lo + 0.5 * (a + 1.0) * (hi - lo);
+  }
+  // Never blocks: a full socket buffer or a missing receiver shows in status(), the robot side
+  // sees the gap and holds.
+  sender_.send(target_);
+  observe(observation);
+  return {};
+}
+
+}  // namespace cubedagger::studio

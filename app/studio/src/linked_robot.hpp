@@ -1,0 +1,57 @@
+#pragma once
+// A robot over the UDP robot link (docs/devices.md, "Robot link"): each control step's normalised
+// action is sent as the 6-D target pose in physical units, one datagram per step, without ever
+// waiting for the network. The robot side holds the last target after 100 ms without a datagram
+// and stops safely after 500 ms, so a pause, an idle loop between episodes or a lost studio never
+// leaves the robot moving. The observation is the target pose sent last, normalised (what the
+// simulated scooping robot observes too); a real robot reports no reward.
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "cubedagger/devices/robot_link.hpp"
+#include "cubedagger/devices/status.hpp"
+#include "cubedagger/environment.hpp"
+
+namespace cubedagger::studio {
+
+struct LinkedRobotConfig {
+  std::string name = "scoop";
+  std::string host = "127.0.0.1";  ///< numeric IPv4 address of the robot
+  int port = 0;
+  int episode_steps = 1800;
+  double control_period_s = 1.0 / 30.0;
+  /// Physical pose bounds that the normalised [-1, 1] action maps to (x y z in m, rx ry rz rad).
+  std::array<double, 6> lower{}, upper{};
+  /// The pose the robot starts an episode from (physical units).
+  std::array<double, 6> home{};
+};
+
+class LinkedRobot final : public Environment {
+ public:
+  /// Throws std::invalid_argument for a bad address or port (naming it and the fix).
+  explicit LinkedRobot(LinkedRobotConfig config);
+  /// Sends the end-of-stream datagram: the robot stops at once instead of after the time-out.
+  ~LinkedRobot() override;
+
+  std::string name() const override { return config_.name; }
+  int observation_dim() const override { return 6; }
+  int action_dim() const override { return 6; }
+  double control_period_s() const override { return config_.control_period_s; }
+  int episode_steps() const override { return config_.episode_steps; }
+  void reset(std::uint64_t seed, VecF& observation) override;
+  StepResult step(const Vec& action, VecF& observation) override;
+
+  /// The link's health (the receiver's host reports nobody listening, ...).
+  devices::DeviceStatus status() const { return sender_.status(); }
+  std::int64_t sent() const { return sender_.sent(); }
+
+ private:
+  void observe(VecF& observation) const;
+  LinkedRobotConfig config_;
+  devices::link::RobotLinkSender sender_;
+  std::array<double, 6> target_{};
+};
+
+}  // namespace cubedagger::studio

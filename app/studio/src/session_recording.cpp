@@ -1,0 +1,163 @@
+#include "session_recording.hpp"
+
+#include <filesystem>
+#include <stdexcept>
+
+#include "cubedagger/record/session_config.hpp"
+#include "cubedagger/record/session_store.hpp"
+#include "cubedagger/record/session_tools.hpp"
+
+namespace cubedagger::studio {
+namespace {
+
+double unix_now_s() { return double(record::unix_time_ns()) * 1e-9; }
+
+}  // namespace
+
+RecordedSession read_recorded_session(const std::string& path) {
+  record::SessionStore store(path, record::OpenMode::kReadOnly);
+  RecordedSession r;
+  const auto episodes = store.episodes();
+  r.episodes = std::int64_t(episodes.size());
+  r.next_episode = store.next_episode();
+  if (episodes.empty())
+    throw std::runtime_error("'" + path +
+                             "' holds no episode yet: there is nothing to resume (start a new "
+                             "session recording into it instead)");
+  r.config = record::session_engine_config(store);
+  r.seed = r.config.seed;
+  r.method = r.config.method.name;
+  for (const auto& e : episodes) {
+    if (e.mode == "teach") {
+      r.task = e.task;
+      r.method = e.method;
+    }
+  }
+  if (r.task.empty()) r.task = episodes.back().task;
+  return r;
+}
+
+void refuse_used_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  record::SessionStore store(path, record::OpenMode::kReadOnly);
+  const std::int64_t n = store.next_episode();
+  if (n > 0)
+    throw std::invalid_argument("the session file '" + path + "' already holds " +
+                                std::to_string(n) +
+                                " episodes: resume it (Session > Resume session...) or record to "
+                                "a new file");
+}
+
+SessionRecording::SessionRecording(std::string task, EngineConfig config)
+    : task_(std::move(task)), config_(std::move(config)) {}
+
+SessionRecording::~SessionRecording() = default;
+
+void SessionRecording::install(session::TeachingLoop& loop) {
+  const session::TeachingLoop* l = &loop;
+  loop.set_episode_start_sink(
+      [this, l](std::int64_t e, bool evaluation) { on_episode_start(*l, e, evaluation); });
+  loop.set_step_sink([this, l](const StepRecord& rec, const Vec&, double reward) {
+    std::int64_t episode = step_episode_;
+    if (ended_episode_ >= 0) {
+      if (rec.step != 0) episode = ended_episode_;
+      ended_episode_ = -1;
+    }
+    if (!active_ || episode < 0) return;
+    step_ = rec;  // same sizes every step: no allocation
+    step_.episode = episode;
+    // While the protective stop holds, nothing enters the dataset (the engine records nothing).
+    active_->push(step_, reward, rec.has_expert && !l->stopped());
+  });
+  loop.set_episode_sink([this](const session::EpisodeSummary& s) { on_episode_end(s); });
+}
+
+void SessionRecording::switch_to(const std::string& path, bool resume) {
+  std::shared_ptr<record::Recorder> recorder;
+  if (!path.empty()) {
+    if (!resume) refuse_used_file(path);
+    record::RecorderConfig rc;
+    rc.state_dim = config_.policy.state_dim;
+    rc.action_dim = config_.policy.action_dim;
+    rc.heads = config_.policy.heads;
+    recorder = std::make_shared<record::Recorder>(path, rc);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  requested_ = {std::move(recorder), path};
+  changed_ = true;
+}
+
+std::string SessionRecording::path() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return requested_.path;
+}
+
+record::RecorderStatus SessionRecording::status() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return requested_.recorder ? requested_.recorder->status() : record::RecorderStatus{};
+}
+
+void SessionRecording::save_policy_if_new(const Engine& engine) {
+  if (!active_) return;
+  const std::int64_t version = engine.training_progress().policy_version;
+  if (version == saved_version_) return;
+  active_->save_policy(engine.policy_file(), engine.episode(), version);
+  saved_version_ = version;
+}
+
+void SessionRecording::on_episode_start(const session::TeachingLoop& loop, std::int64_t e,
+                                        bool evaluation) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (changed_) {
+      active_ = requested_.recorder;
+      step_episode_ = -1;
+      first_ = active_ ? active_->first_free_episode() : 0;
+      base_episode_ = e;
+      saved_version_ = -1;
+      changed_ = false;
+    }
+  }
+  if (!active_) return;
+  // The policy that acts in this episode, with its optimiser state, when training published a
+  // new one since the last snapshot.
+  save_policy_if_new(loop.engine());
+  record::EpisodeInfo info = record::episode_info(first_ + e - base_episode_, task_, config_,
+                                                  evaluation ? "deploy" : "teach");
+  info.start_unix_s = unix_now_s();
+  active_->begin_episode(info);
+  open_episode_ = step_episode_ = info.episode;
+}
+
+void SessionRecording::on_episode_end(const session::EpisodeSummary& s) {
+  if (active_ && open_episode_ >= 0)
+    active_->end_episode(first_ + s.episode - base_episode_, s.terminated ? "failure" : "truncated",
+                         s.score);
+  ended_episode_ = open_episode_;
+  open_episode_ = -1;  // the recorder switches at the next episode start, if asked to
+}
+
+std::string SessionRecording::finish(const session::TeachingLoop& loop) {
+  // The loop has stopped: its thread no longer calls the hand-offs.
+  std::shared_ptr<record::Recorder> rec = active_;
+  if (!rec) return {};
+  if (open_episode_ >= 0) {
+    const auto snap = loop.snapshot();
+    rec->end_episode(open_episode_, "aborted", snap ? snap->episode_score : 0.0);
+    open_episode_ = -1;
+  }
+  save_policy_if_new(loop.engine());  // the policy after the last epoch
+  const bool complete = rec->close(5.0);
+  const record::RecorderStatus st = rec->status();
+  active_.reset();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    requested_ = {};
+    changed_ = false;
+  }
+  if (complete && st.ok) return {};
+  return "recording to '" + rec->path() + "' is incomplete: " + st.message;
+}
+
+}  // namespace cubedagger::studio
