@@ -10,6 +10,7 @@ set(_cd_man_programs
   "cubedagger|run the CubeDAgger simulation study and handle recorded sessions"
   "cubedagger-studio|operator GUI for teaching robots by interactive imitation learning"
   "cubedagger-robot-receiver|reference receiver of the CubeDAgger robot link"
+  "cubedagger-scoop-server|the simulated scooping robot behind the CubeDAgger robot link"
   "cubedagger-spacemouse-monitor|show the SpaceMouse state as CubeDAgger Studio reads it"
   "cubedagger-sim-score|score the simulated experts of CubeDAgger Studio"
   "cubedagger-scoop-score|score the scripted expert of the simulated scooping robot"

@@ -55,7 +55,7 @@ std::int64_t now_ns() {
 }
 
 int usage(const char* argv0, const std::string& problem) {
-  std::fprintf(stderr,
+  std::fprintf(problem.empty() ? stdout : stderr,
                "%s%s"
                "usage: %s --port P [--camera-port Q] [--bind ADDR] [--log FILE] [--seed N]\n"
                "          [--duration S] [--hold-ms MS] [--stop-ms MS]\n"

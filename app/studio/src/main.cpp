@@ -1,6 +1,8 @@
 // cubedagger-studio: the operator GUI for teaching sessions.
 
 #include <QApplication>
+#include <QDir>
+#include <QFileInfo>
 #include <QLockFile>
 #include <QMessageBox>
 #include <QSettings>
@@ -59,9 +61,10 @@ int main(int argc, char** argv) {
   // One studio per settings file: a second one would drive the same devices and overwrite the
   // first one's settings. (QSettings keeps its own FILE.lock for writing; this one is held for
   // the whole run.)
+  QDir().mkpath(QFileInfo(store->fileName()).absolutePath());  // a first start
   QLockFile lock(store->fileName() + QStringLiteral(".instance"));
   lock.setStaleLockTime(0);  // a crashed studio's lock is recognised by its dead process id
-  if (!lock.tryLock(200)) {
+  if (!lock.tryLock(200) && lock.error() == QLockFile::LockFailedError) {
     qint64 pid = 0;
     QString host, name;
     lock.getLockInfo(&pid, &host, &name);
