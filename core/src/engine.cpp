@@ -37,8 +37,13 @@ void validate(const EngineConfig& c) {
   if (c.policy.action_dim <= 0) err << "action_dim must be positive; ";
   if (c.policy.heads < 1) err << "heads (K) must be at least 1; ";
   if (c.batch_size < 1) err << "batch_size must be at least 1; ";
+  if (c.epochs_per_episode < 1) err << "epochs_per_episode must be at least 1; ";
   if (!(c.control_period_s > 0)) err << "control_period_s must be positive; ";
   if (!(c.eps > 0 && c.eps < 0.5)) err << "eps must lie in (0, 0.5); ";
+  if (!(c.multiplier_lr_scale > 0) || !std::isfinite(c.multiplier_lr_scale))
+    err << "multiplier_lr_scale must be finite and positive; ";
+  if (!(c.normalization_std_floor > 0) || !std::isfinite(c.normalization_std_floor))
+    err << "normalization_std_floor must be finite and positive; ";
   if (c.consensus.itp_budget < 1) err << "the ITP budget must be at least 1; ";
   const std::string s = err.str();
   if (!s.empty()) throw std::invalid_argument("Engine configuration: " + s.substr(0, s.size() - 2));
@@ -68,6 +73,27 @@ std::string describe(const PolicyConfig& c) {
 }
 
 }  // namespace
+
+const char* to_string(InputNormalization n) {
+  switch (n) {
+    case InputNormalization::kEveryEpoch:
+      return "every-epoch";
+    case InputNormalization::kFirstEpoch:
+      return "first-epoch";
+    case InputNormalization::kNone:
+      return "none";
+  }
+  return "unknown";
+}
+
+InputNormalization input_normalization_from_string(const std::string& name) {
+  for (auto n : {InputNormalization::kEveryEpoch, InputNormalization::kFirstEpoch,
+                 InputNormalization::kNone}) {
+    if (name == to_string(n)) return n;
+  }
+  throw std::invalid_argument("unknown input normalisation '" + name +
+                              "': use every-epoch, first-epoch or none");
+}
 
 Engine::Engine(const EngineConfig& config)
     : config_((validate(config), config)),
@@ -252,7 +278,7 @@ void Engine::end_episode() {
   const std::int64_t rows = dataset_.size();
   if (rows == 0) return;
   if (config_.training == TrainingMode::kSynchronous) {
-    train_epoch(rows);
+    for (int k = 0; k < config_.epochs_per_episode; ++k) train_epoch(rows);
     return;
   }
   {
@@ -281,7 +307,7 @@ void Engine::training_thread_main() {
       pending_rows_ = -1;
       busy_ = true;
     }
-    train_epoch(rows);
+    for (int k = 0; k < config_.epochs_per_episode && !stop_.load(); ++k) train_epoch(rows);
     {
       std::lock_guard<std::mutex> lock(work_mutex_);
       busy_ = false;
@@ -304,11 +330,18 @@ void Engine::train_epoch(std::int64_t rows) {
   const EnsemblePolicy before = *training_policy_;
   const std::vector<double> optimizer_before = trainer_->optimizer().state();
 
-  VecF mean, stddev;
-  dataset_.state_moments(rows, mean, stddev);
-  VecF inv_std(stddev.size());
-  for (Eigen::Index i = 0; i < stddev.size(); ++i) inv_std[i] = 1.0f / std::max(stddev[i], 1e-3f);
-  training_policy_->set_input_normalization(mean, inv_std);
+  const bool fit =
+      config_.normalization == InputNormalization::kEveryEpoch ||
+      (config_.normalization == InputNormalization::kFirstEpoch && !normalization_fitted_);
+  if (fit) {
+    VecF mean, stddev;
+    dataset_.state_moments(rows, mean, stddev);
+    VecF inv_std(stddev.size());
+    const float floor = float(config_.normalization_std_floor);
+    for (Eigen::Index i = 0; i < stddev.size(); ++i) inv_std[i] = 1.0f / std::max(stddev[i], floor);
+    training_policy_->set_input_normalization(mean, inv_std);
+    normalization_fitted_ = true;
+  }
 
   // Every row once, in uniformly random order (Fisher-Yates with the session's shuffle stream).
   std::vector<std::int64_t> order(static_cast<std::size_t>(rows));
@@ -396,6 +429,8 @@ void Engine::load_policy(const PolicyFile& file) {
   }
   wait_for_training();
   *training_policy_ = file.policy;
+  // A loaded policy brings its normalisation; a first-epoch fit keeps it.
+  normalization_fitted_ = file.episodes > 0;
   training_policy_->set_slack_domain(float(loss_config_of(config_).domain()));
   std::vector<double> state = file.optimizer_state;
   if (!state.empty()) {

@@ -10,6 +10,23 @@
 
 namespace cubedagger {
 
+const char* to_string(BiasCorrection b) {
+  switch (b) {
+    case BiasCorrection::kStep:
+      return "step";
+    case BiasCorrection::kAdaptive:
+      return "adaptive";
+  }
+  return "unknown";
+}
+
+BiasCorrection bias_correction_from_string(const std::string& name) {
+  if (name == "step") return BiasCorrection::kStep;
+  if (name == "adaptive") return BiasCorrection::kAdaptive;
+  throw std::invalid_argument("unknown bias correction '" + name +
+                              "': use step (the paper's AdaTerm) or adaptive (adabias_corr)");
+}
+
 OptimizerConfig OptimizerConfig::adaterm(double lr) {
   OptimizerConfig c;
   c.kind = OptimizerKind::kAdaTerm;
@@ -58,10 +75,16 @@ void check_config(const OptimizerConfig& c) {
 struct TensorState {
   ArrF m, v;
   double nu = 0;  // AdaTerm degrees of freedom (unused by Adam)
+  // Accumulated bias corrections of BiasCorrection::kAdaptive (unused otherwise).
+  double c1 = 0, c2 = 0;
 };
 
 /// Common bookkeeping: the state layout and its (de)serialisation.
-/// state() = [kind + 1, t, N, then per tensor: size, nu, m[size], v[size]].
+/// state() = [kind + 1, t, N, then per tensor: size, nu, m[size], v[size]]; with the adaptive
+/// bias correction the first entry is kind + 1 + kAdaptiveTag and each tensor's nu is followed
+/// by its two accumulated corrections.
+constexpr double kAdaptiveTag = 16;
+
 class OptimizerBase : public Optimizer {
  public:
   explicit OptimizerBase(const OptimizerConfig& c) : config_(c) { check_config(c); }
@@ -70,15 +93,21 @@ class OptimizerBase : public Optimizer {
 
   std::vector<double> state() const override {
     std::vector<double> s;
+    const bool adaptive = adaptive_correction();
     std::size_t n = 3;
-    for (const auto& ts : tensors_) n += 2 + 2 * static_cast<std::size_t>(ts.m.size());
+    for (const auto& ts : tensors_)
+      n += 2 + (adaptive ? 2 : 0) + 2 * static_cast<std::size_t>(ts.m.size());
     s.reserve(n);
-    s.push_back(static_cast<double>(config_.kind) + 1.0);
+    s.push_back(kind_tag());
     s.push_back(static_cast<double>(t_));
     s.push_back(static_cast<double>(tensors_.size()));
     for (const auto& ts : tensors_) {
       s.push_back(static_cast<double>(ts.m.size()));
       s.push_back(ts.nu);
+      if (adaptive) {
+        s.push_back(ts.c1);
+        s.push_back(ts.c2);
+      }
       s.insert(s.end(), ts.m.data(), ts.m.data() + ts.m.size());
       s.insert(s.end(), ts.v.data(), ts.v.data() + ts.v.size());
     }
@@ -96,28 +125,36 @@ class OptimizerBase : public Optimizer {
                                "; train from a fresh optimiser (drop the saved state) instead");
     };
     if (s.size() < 3) fail("the state is too short (" + std::to_string(s.size()) + " values)");
-    const double kind = static_cast<double>(config_.kind) + 1.0;
-    if (s[0] != kind)
-      fail(std::string("it belongs to another optimiser than ") + to_string(config_.kind));
+    const bool adaptive = adaptive_correction();
+    if (s[0] != kind_tag())
+      fail(std::string("it belongs to another optimiser than ") + to_string(config_.kind) +
+           " with the " + to_string(config_.bias_correction) + " bias correction");
+    const std::size_t extra = adaptive ? 2 : 0;
     if (!(s[1] >= 0) || s[1] != std::floor(s[1])) fail("the step counter is invalid");
     if (!(s[2] >= 0) || s[2] != std::floor(s[2]) || s[2] > double(s.size()))
       fail("the tensor count is invalid");
     std::vector<TensorState> ts(static_cast<std::size_t>(s[2]));
     std::size_t o = 3;
     for (auto& t : ts) {
-      if (o + 2 > s.size()) fail("the state is truncated");
+      if (o + 2 + extra > s.size()) fail("the state is truncated");
       const double sz = s[o];
-      if (!(sz >= 0) || sz != std::floor(sz) || o + 2 + 2 * static_cast<std::size_t>(sz) > s.size())
+      if (!(sz >= 0) || sz != std::floor(sz) ||
+          o + 2 + extra + 2 * static_cast<std::size_t>(sz) > s.size())
         fail("the state is truncated or a tensor size is invalid");
       const auto n = static_cast<Eigen::Index>(sz);
       t.nu = s[o + 1];
+      if (adaptive) {
+        t.c1 = s[o + 2];
+        t.c2 = s[o + 3];
+      }
+      const std::size_t base = o + 2 + extra;
       t.m.resize(n);
       t.v.resize(n);
       for (Eigen::Index j = 0; j < n; ++j) {
-        t.m(j) = static_cast<float>(s[o + 2 + static_cast<std::size_t>(j)]);
-        t.v(j) = static_cast<float>(s[o + 2 + static_cast<std::size_t>(n + j)]);
+        t.m(j) = static_cast<float>(s[base + static_cast<std::size_t>(j)]);
+        t.v(j) = static_cast<float>(s[base + static_cast<std::size_t>(n + j)]);
       }
-      o += 2 + 2 * static_cast<std::size_t>(n);
+      o = base + 2 * static_cast<std::size_t>(n);
     }
     if (o != s.size()) fail("the state has " + std::to_string(s.size() - o) + " values too many");
     tensors_ = std::move(ts);
@@ -146,6 +183,13 @@ class OptimizerBase : public Optimizer {
   }
 
  protected:
+  bool adaptive_correction() const {
+    return config_.kind == OptimizerKind::kAdaTerm &&
+           config_.bias_correction == BiasCorrection::kAdaptive;
+  }
+  double kind_tag() const {
+    return static_cast<double>(config_.kind) + 1.0 + (adaptive_correction() ? kAdaptiveTag : 0);
+  }
   virtual void init_tensor(TensorState& ts, Eigen::Index n) const = 0;
   virtual void update_tensor(TensorState& ts, const ParamView& p, double bc1, double bc2) = 0;
 
@@ -207,6 +251,14 @@ class AdaTerm final : public OptimizerBase {
       ts.nu = (1.0 - tau_nu) * nu + tau_nu * nu_target;
       d_scalar = static_cast<float>(D);
       inv_nu_d = 1.0 / nu;
+    }
+    if (adaptive_correction()) {
+      // The reference code's adabias_corr: corrections that accumulate the taus taken.
+      ts.c1 = ts.c1 * (1.0 - tau1) + tau1;
+      ts.c2 = ts.c2 * (1.0 - tau2) + tau2;
+      // A tau that underflowed to 0 took nothing in: m stays 0 and the step is 0, not 0 / 0.
+      bc1 = std::max(ts.c1, 1e-30);
+      bc2 = std::max(ts.c2, 1e-30);
     }
     const float t1 = static_cast<float>(tau1), t2 = static_cast<float>(tau2);
     const float step_size = static_cast<float>(lr / bc1);

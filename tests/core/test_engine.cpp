@@ -215,5 +215,38 @@ TEST(Engine, RejectsABadConfiguration) {
   EXPECT_THROW(Engine{c}, std::invalid_argument);
 }
 
+// Every epoch re-fits the input normalisation (the acting function changes even where the
+// weights did not); first-epoch fits once and keeps it; none is the identity (the paper).
+TEST(Engine, InputNormalizationModes) {
+  auto config = [](InputNormalization n) {
+    EngineConfig c = small_config("BC", TrainingMode::kSynchronous, 3);
+    c.optimizer.lr = 0;  // weights never move: only the normalisation can change the output
+    c.normalization = n;
+    return c;
+  };
+  auto output_after = [&](InputNormalization n, int episodes) {
+    Engine e(config(n));
+    run(e, episodes, 60, 8);
+    const float s[kS] = {0.3f, -0.2f, 0.5f, 0.1f};
+    return e.deploy_step(s).agent_action;
+  };
+  const Vec every2 = output_after(InputNormalization::kEveryEpoch, 2);
+  const Vec every3 = output_after(InputNormalization::kEveryEpoch, 3);
+  const Vec first1 = output_after(InputNormalization::kFirstEpoch, 1);
+  const Vec first3 = output_after(InputNormalization::kFirstEpoch, 3);
+  const Vec none0 = output_after(InputNormalization::kNone, 0);
+  const Vec none3 = output_after(InputNormalization::kNone, 3);
+  EXPECT_NE(every2, every3);
+  EXPECT_EQ(first1, first3);
+  EXPECT_EQ(none0, none3);
+  EXPECT_NE(first1, none3);
+  EXPECT_EQ(input_normalization_from_string("first-epoch"), InputNormalization::kFirstEpoch);
+  EXPECT_EQ(std::string(to_string(InputNormalization::kNone)), "none");
+  EXPECT_THROW(input_normalization_from_string("batch"), std::invalid_argument);
+  EngineConfig bad = config(InputNormalization::kNone);
+  bad.normalization_std_floor = 0;
+  EXPECT_THROW(Engine{bad}, std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cubedagger

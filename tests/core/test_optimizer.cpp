@@ -244,5 +244,40 @@ TEST(AdaTerm, InfiniteDegreesOfFreedomIsAdamLike) {
   EXPECT_NEAR(theta[0], 1.0 - 0.01 * 0.5 / std::sqrt(v / 0.1), 1e-6);
 }
 
+// The faithful start: v = eps^2 makes the first gradients look like outliers, tau ~ 0 and the
+// step tiny. The adaptive bias correction (the reference code's adabias_corr) divides by the taus
+// actually taken, so the first step is a sizeable fraction of lr (here 0.3 lr: eps^2 / tau2 still
+// weighs in the corrected second moment).
+TEST(AdaTerm, AdaptiveBiasCorrectionTakesFullFirstSteps) {
+  OptimizerConfig step = OptimizerConfig::adaterm(1e-3);
+  OptimizerConfig adaptive = step;
+  adaptive.bias_correction = BiasCorrection::kAdaptive;
+  EXPECT_EQ(OptimizerConfig::adaterm().bias_correction, BiasCorrection::kStep);
+  std::vector<float> g(100, 0.5f);
+  std::vector<float> a(100, 0.0f), b(100, 0.0f);
+  auto oa = make_optimizer(step), ob = make_optimizer(adaptive);
+  oa->step(one_tensor(a, g));
+  ob->step(one_tensor(b, g));
+  EXPECT_LT(std::abs(a[0]), 1e-6);
+  EXPECT_LT(b[0], -2e-4);
+  for (int i = 0; i < 20; ++i) {
+    oa->step(one_tensor(a, g));
+    ob->step(one_tensor(b, g));
+  }
+  EXPECT_LT(std::abs(a[0]), 0.2 * std::abs(b[0]));
+  // The state keeps the accumulated corrections and is refused by the other correction.
+  auto oc = make_optimizer(adaptive);
+  oc->set_state(ob->state());
+  std::vector<float> c = b;
+  ob->step(one_tensor(b, g));
+  oc->step(one_tensor(c, g));
+  EXPECT_EQ(b, c);
+  auto od = make_optimizer(step);
+  EXPECT_THROW(od->set_state(ob->state()), std::runtime_error);
+  EXPECT_EQ(bias_correction_from_string("adaptive"), BiasCorrection::kAdaptive);
+  EXPECT_EQ(std::string(to_string(BiasCorrection::kStep)), "step");
+  EXPECT_THROW(bias_correction_from_string("adam"), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cubedagger

@@ -28,6 +28,18 @@ enum class TrainingMode : std::uint8_t {
                      ///< the new policy is swapped in between two steps when the epoch finishes
 };
 
+/// How the policy's input normalisation (per-dimension mean and inverse std of the states) is set.
+/// The paper does not normalise its inputs; the normalisation is this project's addition.
+enum class InputNormalization : std::uint8_t {
+  kEveryEpoch = 0,  ///< re-fitted to the whole dataset before every epoch: the acting policy's
+                    ///< function changes at each episode even where its weights did not move
+  kFirstEpoch = 1,  ///< fitted once, to the dataset of the first epoch, then kept
+  kNone = 2,        ///< identity (mean 0, inverse std 1): the paper's setting
+};
+const char* to_string(InputNormalization n);
+/// "every-epoch", "first-epoch", "none"; throws std::invalid_argument naming the known values.
+InputNormalization input_normalization_from_string(const std::string& name);
+
 struct EngineConfig {
   PolicyConfig policy;
   MethodConfig method = MethodConfig::by_name("C3");
@@ -38,6 +50,11 @@ struct EngineConfig {
   /// Learning rate of the lambda and delta heads relative to the policy's (LossConfig).
   double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
   int batch_size = 50;
+  /// Passes over the whole dataset at the end of every episode (the paper: 1).
+  int epochs_per_episode = 1;
+  InputNormalization normalization = InputNormalization::kEveryEpoch;
+  /// Smallest std the normalisation divides by (a near-constant input is not blown up).
+  double normalization_std_floor = 1e-3;
   TrainingMode training = TrainingMode::kSynchronous;
   std::uint64_t seed = 0;
 };
@@ -144,6 +161,7 @@ class Engine {
   std::vector<double> published_optimizer_state_;    // guarded by publish_mutex_
   std::atomic<std::int64_t> published_version_{0};
   std::int64_t acting_version_ = 0;
+  bool normalization_fitted_ = false;
 
   mutable std::mutex progress_mutex_;
   TrainingProgress progress_;  // guarded by progress_mutex_

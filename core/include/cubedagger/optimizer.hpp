@@ -14,6 +14,21 @@ enum class OptimizerKind : std::uint8_t { kAdaTerm = 0, kAdam = 1 };
 OptimizerKind optimizer_from_string(const std::string& name);  // throws std::invalid_argument
 const char* to_string(OptimizerKind k);
 
+/// AdaTerm's bias correction of the first and second moments.
+enum class BiasCorrection : std::uint8_t {
+  /// 1 - beta^t, as in the paper and the reference code's default. With v starting at eps^2 the
+  /// first gradients look like outliers (D >> 1), tau stays near 0, and the corrected moments are
+  /// tiny: the parameters barely move for the first 100-200 updates.
+  kStep = 0,
+  /// The reference code's `adabias_corr` option (a departure from the paper's default): the
+  /// corrections accumulate the step's own tau, c <- c (1 - tau) + tau, so the corrected moments
+  /// are averages of what was actually taken in and the first updates have their full size.
+  kAdaptive = 1,
+};
+const char* to_string(BiasCorrection b);
+/// "step" or "adaptive"; throws std::invalid_argument naming the known values.
+BiasCorrection bias_correction_from_string(const std::string& name);
+
 struct OptimizerConfig {
   OptimizerKind kind = OptimizerKind::kAdaTerm;
   double lr = 1e-3;
@@ -22,6 +37,7 @@ struct OptimizerConfig {
   double eps = 1e-5;   ///< AdaTerm default 1e-5 (Adam 1e-8)
   double k_dof = 1.0;  ///< AdaTerm's lower bound of the degrees of freedom; inf gives Adam-like
   double beta_dof = 0.9;
+  BiasCorrection bias_correction = BiasCorrection::kStep;  ///< AdaTerm only
   static OptimizerConfig adaterm(double lr = 1e-3);
   static OptimizerConfig adam(double lr = 1e-3);
 };
