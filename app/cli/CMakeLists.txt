@@ -48,7 +48,23 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_session.cpp)
 else()
   list(APPEND CUBEDAGGER_CLI_SOURCES session_unavailable.cpp)
 endif()
+# The scooping robot's study, where the build has the scooping robot (MuJoCo, EGL, OpenCV).
+if(TARGET cubedagger_scoop AND TARGET cubedagger_input)
+  add_library(cubedagger_scoop_study STATIC src/scoop_study.cpp src/scoop_report.cpp
+    cmd_scoop_study.cpp)
+  add_library(cubedagger::scoop_study ALIAS cubedagger_scoop_study)
+  target_include_directories(cubedagger_scoop_study PUBLIC
+    ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(cubedagger_scoop_study
+    PUBLIC cubedagger::cli_lib cubedagger::scoop PRIVATE cubedagger::input)
+  cubedagger_target_defaults(cubedagger_scoop_study)
+endif()
+
 add_executable(cubedagger ${CUBEDAGGER_CLI_SOURCES})
+if(TARGET cubedagger_scoop_study)
+  target_link_libraries(cubedagger PRIVATE cubedagger_scoop_study)
+  target_compile_definitions(cubedagger PRIVATE CUBEDAGGER_HAVE_SCOOP=1)
+endif()
 target_link_libraries(cubedagger PRIVATE cubedagger_cli_lib)
 if(TARGET cubedagger_record)
   target_link_libraries(cubedagger PRIVATE cubedagger::record)

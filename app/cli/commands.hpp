@@ -18,5 +18,6 @@ int cmd_inspect(const Args& args);     // summary of a recorded session (cmd_ses
 int cmd_replay(const Args& args);      // re-run a recorded consensus (cmd_session.cpp)
 int cmd_export(const Args& args);      // session -> robomimic HDF5 (cmd_session.cpp)
 int cmd_import(const Args& args);      // robomimic HDF5 -> session (cmd_session.cpp)
+int cmd_scoop_study(const Args& args);  // real-robot protocol, simulated scooping robot
 
 }  // namespace cubedagger::cli

@@ -24,6 +24,10 @@ const Command kCommands[] = {
     {"replay", cubedagger::cli::cmd_replay, "re-run a recorded session's consensus"},
     {"export", cubedagger::cli::cmd_export, "session -> robomimic HDF5"},
     {"import", cubedagger::cli::cmd_import, "robomimic HDF5 -> session"},
+#ifdef CUBEDAGGER_HAVE_SCOOP
+    {"scoop-study", cubedagger::cli::cmd_scoop_study,
+     "the real-robot protocol on the simulated scooping robot"},
+#endif
 };
 
 void usage(std::FILE* out) {
@@ -31,7 +35,7 @@ void usage(std::FILE* out) {
                "Usage: cubedagger <command> [options]\n\n"
                "CubeDAgger Studio %s, command-line front-end.\n\nCommands:\n",
                CUBEDAGGER_VERSION);
-  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.help);
+  for (const auto& c : kCommands) std::fprintf(out, "  %-11s %s\n", c.name, c.help);
   std::fprintf(out, "\n'cubedagger <command> --help' describes a command's options.\n");
 }
 

@@ -13,7 +13,16 @@ constexpr double kApproach = 0.5;     // m, torso to ball distance at the approa
 constexpr double kSweepEnd = 0.08;    // m, torso to ball distance at the end of the sweep
 constexpr double kPushStep = 0.017;   // m per control step (0.51 m/s): fast enough for the
                                       // ball to roll up the net's lip instead of off it
-constexpr int kPhaseTimeout = 300;    // control steps (10 s) before a phase gives up
+// Arrival tolerances. A phase ends well before the pose settles on its goal, so that in every
+// state the expert's next target lies at least this far from the current pose: a learner that
+// copies its own pose is then never right, and a fit error smaller than the tolerance still
+// takes it into the next phase (docs/learning.md).
+constexpr double kArriveXY = 0.08;     // m
+constexpr double kArriveYaw = 0.15;    // rad
+constexpr double kArriveLowZ = 0.02;   // m above kLowZ
+constexpr double kArriveLevel = 0.06;  // rad of pitch
+constexpr double kArriveHighZ = 0.06;  // m below kHighZ
+constexpr int kPhaseTimeout = 300;     // control steps (10 s) before a phase gives up
 constexpr int kMaxAttempts = 2;
 
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
@@ -68,7 +77,7 @@ void ScoopExpert::act(const VecF& /*observation*/, Vec& action) {
       target[4] = kCarryPitch;
       // The heading is fixed for the whole attempt: from the home position toward the ball.
       heading_ = std::atan2(ball.y(), ball.x());
-      if (pose[2] > kHighZ - 0.04) go(Phase::kTravel);
+      if (pose[2] > kHighZ - kArriveHighZ) go(Phase::kTravel);
       break;
     }
     case Phase::kTravel: {
@@ -79,7 +88,7 @@ void ScoopExpert::act(const VecF& /*observation*/, Vec& action) {
       target[4] = kCarryPitch;
       target[5] = heading_;
       const double err = (pose.head<2>() - approach).norm();
-      if (err < 0.03 && std::abs(wrap(pose[5] - heading_)) < 0.05) go(Phase::kLower);
+      if (err < kArriveXY && std::abs(wrap(pose[5] - heading_)) < kArriveYaw) go(Phase::kLower);
       break;
     }
     case Phase::kLower: {
@@ -89,7 +98,7 @@ void ScoopExpert::act(const VecF& /*observation*/, Vec& action) {
       target[2] = kLowZ;
       target[4] = 0;
       target[5] = heading_;
-      if (pose[2] < kLowZ + 0.01 && std::abs(pose[4]) < 0.03) {
+      if (pose[2] < kLowZ + kArriveLowZ && std::abs(pose[4]) < kArriveLevel) {
         push_xy_ = pose.head<2>();
         sweep_goal_ = ball - kSweepEnd * dir;
         go(Phase::kPush);
@@ -106,7 +115,7 @@ void ScoopExpert::act(const VecF& /*observation*/, Vec& action) {
       target[2] = kLowZ;
       target[4] = 0;
       target[5] = heading_;
-      if ((sweep_goal_ - pose.head<2>()).norm() < 0.02) go(Phase::kLift);
+      if ((sweep_goal_ - pose.head<2>()).norm() < 0.04) go(Phase::kLift);
       break;
     }
     case Phase::kLift: {

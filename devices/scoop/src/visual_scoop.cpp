@@ -6,11 +6,14 @@
 namespace cubedagger::scoop {
 
 VisualScoopEnvironment::VisualScoopEnvironment(VisualScoopConfig config)
-    : robot_(config.robot),
+    : config_(config),
+      robot_(config.robot),
       pipeline_(vision::make_encoder(config.encoder), config.reservoir),
       frame_timeout_ms_(config.frame_timeout_ms) {
   SimCameraConfig cam;
   cam.max_fps = 0;  // one frame per step, as fast as the renderer goes
+  cam.width = config.camera_width;
+  cam.height = config.camera_height;
   camera_ = std::make_unique<SimCamera>(robot_, cam);
   camera_->start();
   devices::Frame first;
@@ -23,7 +26,10 @@ VisualScoopEnvironment::VisualScoopEnvironment(VisualScoopConfig config)
 
 VisualScoopEnvironment::~VisualScoopEnvironment() { camera_->stop(); }
 
-void VisualScoopEnvironment::observe(const VecF& pose, VecF& observation) {
+void VisualScoopEnvironment::observe(const VecF& target_pose, VecF& observation) {
+  VecF pose = target_pose;
+  if (config_.pose == PoseSource::kMeasured)
+    pose = robot_.to_normalised(robot_.torso_pose()).cast<float>();
   const auto t0 = std::chrono::steady_clock::now();
   const std::int64_t wanted = robot_.snapshot_sequence();
   if (!camera_->wait_frame(wanted, frame_, frame_timeout_ms_)) {
@@ -33,7 +39,7 @@ void VisualScoopEnvironment::observe(const VecF& pose, VecF& observation) {
   }
   frame_wait_us_ =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  encode_us_ = pipeline_.update(frame_.image, pose, observation);
+  encode_us_ = pipeline_.update(frame_.image, pose, observation, config_.blind);
 }
 
 void VisualScoopEnvironment::reset(std::uint64_t seed, VecF& observation) {

@@ -7,7 +7,7 @@
 
 namespace cubedagger::vision {
 
-cv::Mat to_encoder_input(const cv::Mat& frame_bgr) {
+cv::Mat to_bgr8(const cv::Mat& frame_bgr) {
   if (frame_bgr.empty()) {
     throw std::invalid_argument(
         "image encoder: the frame is empty; check that the camera delivers frames");
@@ -26,6 +26,11 @@ cv::Mat to_encoder_input(const cv::Mat& frame_bgr) {
   } else {
     bgr = frame_bgr;
   }
+  return bgr;
+}
+
+cv::Mat to_encoder_input(const cv::Mat& frame_bgr) {
+  const cv::Mat bgr = to_bgr8(frame_bgr);
   if (bgr.cols == kEncoderInputSize && bgr.rows == kEncoderInputSize) return bgr;
   cv::Mat out;
   // Area interpolation when shrinking (anti-aliased), linear when enlarging.

@@ -35,13 +35,18 @@ VisualStatePipeline::VisualStatePipeline(std::unique_ptr<ImageEncoder> encoder, 
 
 void VisualStatePipeline::reset() { esn_.reset(); }
 
-double VisualStatePipeline::update(const cv::Mat& frame_bgr, const VecF& pose, VecF& state) {
+double VisualStatePipeline::update(const cv::Mat& frame_bgr, const VecF& pose, VecF& state,
+                                   bool zero_features) {
   if (pose.size() != kPoseDim) {
     throw std::invalid_argument("visual state: pose has " + std::to_string(pose.size()) +
                                 " entries, expected 6 (x, y, z, roll, pitch, yaw)");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  encoder_->encode(frame_bgr, features_);
+  if (zero_features) {
+    features_.setZero();
+  } else {
+    encoder_->encode(frame_bgr, features_);
+  }
   const auto t1 = std::chrono::steady_clock::now();
   input_.head(kPoseDim) = pose;
   input_.tail(kFeatureDim) = features_;

@@ -13,11 +13,29 @@
 
 namespace cubedagger::scoop {
 
+/// Which 6-D pose enters the learning state.
+enum class PoseSource : std::uint8_t {
+  /// The commanded target pose (the robot's observation()): the previous action itself, so a
+  /// policy can copy it and stand still (docs/learning.md).
+  kTarget = 0,
+  /// The measured torso pose, normalised like the action.
+  kMeasured = 1,
+};
+
 struct VisualScoopConfig {
   ScoopConfig robot;
   std::string encoder = "builtin";  ///< "builtin" or a path to an ONNX export (docs/vision.md)
   vision::EchoStateConfig reservoir;
   int frame_timeout_ms = 10000;  ///< longest wait for the frame of a step
+  PoseSource pose = PoseSource::kTarget;
+  /// Rendered frame size, pixels. The paper's camera gives 640 x 480; the built-in encoder pools
+  /// every frame to 128 x 128, so 160 x 120 (same 4:3 field of view) loses little of what it sees
+  /// and renders several times faster.
+  int camera_width = 640;
+  int camera_height = 480;
+  /// Zero the 384 image features before they reach the state and the reservoir (a control: a
+  /// policy that still scoops without them replays a memorised path).
+  bool blind = false;
 };
 
 /// Steps the robot, waits for the camera frame of that very step (rendered on the camera's own
@@ -49,8 +67,9 @@ class VisualScoopEnvironment final : public Environment {
   double last_encode_us() const { return encode_us_; }
 
  private:
-  void observe(const VecF& pose, VecF& observation);
+  void observe(const VecF& target_pose, VecF& observation);
 
+  VisualScoopConfig config_;
   ScoopRobot robot_;
   std::unique_ptr<SimCamera> camera_;
   vision::VisualStatePipeline pipeline_;

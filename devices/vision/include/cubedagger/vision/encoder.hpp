@@ -31,6 +31,8 @@ class ImageEncoder {
 /// The frame resized to kEncoderInputSize x kEncoderInputSize, 8-bit BGR (gray and BGRA frames
 /// are converted). Throws std::invalid_argument as ImageEncoder::encode does.
 cv::Mat to_encoder_input(const cv::Mat& frame_bgr);
+/// The frame as 8-bit BGR at its own size (gray and BGRA converted); same checks.
+cv::Mat to_bgr8(const cv::Mat& frame_bgr);
 
 /// Built-in encoder that needs no weights: a multi-scale pyramid of gradient-orientation
 /// histograms (HOG-like) and color histograms, pooled over spatial grids, square-root normalised

@@ -1,0 +1,121 @@
+// `cubedagger scoop-study`: the paper's real-robot protocol on the simulated scooping robot.
+
+#include <cstdio>
+
+#include "commands.hpp"
+#include "cubedagger/cli/args.hpp"
+#include "cubedagger/cli/scoop_study.hpp"
+
+namespace cubedagger::cli {
+
+int cmd_scoop_study(const Args& args) {
+  return guarded("scoop-study", [&] {
+    ArgParser p(
+        "scoop-study",
+        "The paper's real-robot protocol on the simulated scooping robot: per condition,\n"
+        "teacher and trial, teaching episodes with the teacher, the agent tested alone every\n"
+        "--test-every episodes and --final-tests times at the end, on seeds disjoint from the\n"
+        "teaching seeds. Synchronous and seeded: the same build and CPU give the same numbers.\n"
+        "Writes DIR/<condition>_<teacher>/trial_N/{episodes,tests}.csv as it goes, then\n"
+        "DIR/summary.md, summary.csv and scoop_study.{png,svg}. Run it again to resume:\n"
+        "finished trials are kept, an interrupted trial starts again. See docs/learning.md.");
+    p.option("out", "DIR", "output directory (created; resumed when it exists)", "", true)
+        .option("conditions", "LIST", "EV1, C3-white, C3, C2, BC", "EV1,C3-white,C3")
+        .option("teachers", "LIST", "expert (scripted), human (simulated human)", "expert")
+        .option("trials", "N", "trials per condition and teacher", "3")
+        .option("episodes", "N", "teaching episodes per trial", "30")
+        .option("steps", "N", "control steps per episode (30 Hz)", "1800")
+        .option("test-every", "N", "test the agent alone after every N teaching episodes", "5")
+        .option("final-tests", "N", "tests at the end of each trial", "5")
+        .option("state", "KIND",
+                "visual (902-D), blind (visual, image features zeroed), privileged", "visual")
+        .option("pose", "KIND",
+                "pose in the state: measured (the torso's) or target (the commanded pose, the "
+                "previous action)",
+                "measured")
+        .option("camera", "WxH", "rendered frame size (the encoder pools to 128x128)", "160x120")
+        .option("hidden", "LIST", "hidden layer sizes", "512,256")
+        .option("heads", "K", "ensemble heads", "10")
+        .option("lr", "X", "learning rate", "1e-4")
+        .option("epochs", "N", "passes over the dataset after every episode (the paper: 1)", "1")
+        .option("itp", "N", "ITP iteration budget of the consensus", "8")
+        .option("normalization", "KIND",
+                "input normalisation: first-epoch, every-epoch or none (the paper's)",
+                "first-epoch")
+        .option("normalization-floor", "X", "smallest std the normalisation divides by", "1e-3")
+        .option("bias-correction", "KIND",
+                "AdaTerm bias correction: adaptive (reference code's adabias_corr) or step (the "
+                "paper's default)",
+                "adaptive")
+        .option("multiplier-lr", "X", "learning rate of the lambda and delta heads, x lr", "0.01")
+        .option("end-teaching-after", "N",
+                "end a teaching episode N steps after all three balls counted (-1: never, the "
+                "paper's)",
+                "-1")
+        .option("human-delay-ms", "MS", "the simulated human's reaction delay", "200")
+        .option("human-noise", "X", "the simulated human's noise std (normalised units)", "0.05")
+        .option("seed", "S", "seed of the trials", "0")
+        .option("jobs", "N", "trials run side by side (at most 2 on a shared machine)", "1")
+        .flag("test-untrained", "also test the untrained agent before the first episode")
+        .flag("full-tests", "run every test for all its steps (no early end at three balls)")
+        .flag("report", "only rewrite the report of DIR")
+        .flag("quiet", "no progress bar");
+    if (!p.parse(args)) return 0;
+    ScoopStudyOptions o;
+    o.out = p.get("out");
+    if (p.flag_set("report")) {
+      write_scoop_report(o.out);
+      return 0;
+    }
+    o.conditions = p.get_list("conditions");
+    o.teachers = p.get_list("teachers");
+    o.trials = int(p.get_int("trials", 1, 1000));
+    o.episodes = int(p.get_int("episodes", 0, 100000));
+    o.steps = int(p.get_int("steps", 1, 1000000));
+    o.test_every = int(p.get_int("test-every", 0, 100000));
+    o.final_tests = int(p.get_int("final-tests", 0, 1000));
+    o.state = scoop_state_from_string(p.get("state"));
+    const std::string pose = p.get("pose");
+    if (pose != "measured" && pose != "target")
+      throw UsageError("--pose must be measured or target, not '" + pose + "'");
+    o.measured_pose = pose == "measured";
+    const std::string cam = p.get("camera");
+    const auto x = cam.find('x');
+    long long w = 0, h = 0;
+    if (x == std::string::npos || !parse_int(cam.substr(0, x), w) ||
+        !parse_int(cam.substr(x + 1), h) || w < 16 || h < 16 || w > 4096 || h > 4096)
+      throw UsageError("--camera must be WIDTHxHEIGHT, e.g. 160x120 or 640x480, not '" + cam + "'");
+    o.camera_width = int(w);
+    o.camera_height = int(h);
+    o.hidden.clear();
+    for (const auto& s : p.get_list("hidden")) {
+      long long v = 0;
+      if (!parse_int(s, v) || v < 1 || v > 65536)
+        throw UsageError("--hidden takes positive layer sizes, e.g. 512,256; not '" + s + "'");
+      o.hidden.push_back(int(v));
+    }
+    o.heads = int(p.get_int("heads", 1, 100));
+    o.lr = p.get_double("lr", 0, 1);
+    o.itp_budget = int(p.get_int("itp", 1, 64));
+    o.epochs_per_episode = int(p.get_int("epochs", 1, 1000));
+    try {
+      o.normalization = input_normalization_from_string(p.get("normalization"));
+      o.bias_correction = bias_correction_from_string(p.get("bias-correction"));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+    o.normalization_floor = p.get_double("normalization-floor", 1e-9, 1e9);
+    o.multiplier_lr_scale = p.get_double("multiplier-lr", 1e-9, 1e3);
+    o.end_teaching_after_done = int(p.get_int("end-teaching-after", -1, 1000000));
+    o.human_delay_ms = p.get_double("human-delay-ms", 0, 10000);
+    o.human_noise = p.get_double("human-noise", 0, 10);
+    o.seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
+    o.jobs = int(p.get_int("jobs", 1, 2));
+    o.test_untrained = p.flag_set("test-untrained");
+    o.end_test_when_done = !p.flag_set("full-tests");
+    o.progress = !p.flag_set("quiet");
+    return run_scoop_study(o);
+  });
+}
+
+}  // namespace cubedagger::cli

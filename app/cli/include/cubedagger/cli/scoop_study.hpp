@@ -1,0 +1,114 @@
+#pragma once
+// The paper's real-robot protocol on the simulated scooping robot (docs/scooping.md): teaching
+// episodes with a teacher, the agent tested alone every few episodes and at the end of each trial
+// on seeds disjoint from the teaching seeds, several trials per condition. Synchronous (training
+// between episodes, each step's state from that step's own frame): a run is bit-reproducible on
+// the same build and CPU. Results are written as they go; a finished trial is never redone.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cubedagger/engine.hpp"
+
+namespace cubedagger::cli {
+
+/// What the learner sees (the rungs of docs/learning.md).
+enum class ScoopState : std::uint8_t {
+  kPrivileged = 0,  ///< measured pose + ball positions (15), no camera
+  kVisual = 1,      ///< the paper's 902-D state: pose, 384 image features, 512 reservoir
+  kBlind = 2,       ///< kVisual with the image features zeroed (pose and reservoir remain)
+};
+const char* to_string(ScoopState s);
+ScoopState scoop_state_from_string(const std::string& name);  // throws std::invalid_argument
+
+struct ScoopStudyOptions {
+  std::filesystem::path out;
+  /// Conditions: EV1 (EnsembleDAgger, deployed as the ensemble mean), C3-white (CubeDAgger with
+  /// white noise, T -> 0), C3 (CubeDAgger), and BC (the expert always acts).
+  std::vector<std::string> conditions{"EV1", "C3-white", "C3"};
+  /// Teachers: "expert" (the scripted expert) and "human" (the simulated human: the scripted
+  /// expert answering after a reaction delay, with Gaussian noise).
+  std::vector<std::string> teachers{"expert"};
+  int trials = 3;
+  int episodes = 30;  ///< teaching episodes per trial
+  int steps = 1800;   ///< control steps per episode (60 s at 30 Hz)
+  int test_every = 5;
+  int final_tests = 5;
+  bool test_untrained = false;  ///< also test the untrained agent (before episode 1)
+  /// A test episode ends once all three balls counted (the score never falls).
+  bool end_test_when_done = true;
+  /// >= 0: a teaching episode ends this many steps after all three balls counted (a departure:
+  /// the paper's episodes last 1800 steps); -1 keeps the full episode.
+  int end_teaching_after_done = -1;
+  ScoopState state = ScoopState::kVisual;
+  bool measured_pose = true;  ///< the measured torso pose in the state (false: the target pose)
+  int camera_width = 160, camera_height = 120;
+  std::vector<int> hidden{512, 256};
+  int heads = 10;
+  double lr = 1e-4;
+  int epochs_per_episode = 1;  ///< the paper: 1
+  int itp_budget = 8;
+  InputNormalization normalization = InputNormalization::kFirstEpoch;
+  double normalization_floor = 1e-3;  ///< smallest std the normalisation divides by
+  BiasCorrection bias_correction = BiasCorrection::kAdaptive;
+  double multiplier_lr_scale = 0.01;
+  double human_delay_ms = 200;
+  double human_noise = 0.05;
+  std::uint64_t seed = 0;
+  int jobs = 1;  ///< trials run side by side
+  bool progress = true;
+};
+
+/// One test of the agent alone.
+struct ScoopTest {
+  int after_episode = 0;  ///< teaching episodes behind the policy
+  bool final_test = false;
+  std::uint64_t env_seed = 0;
+  int steps = 0;
+  int score = 0;
+};
+
+struct ScoopEpisode {
+  int episode = 0;  ///< 1-based
+  int steps = 0;
+  int score = 0;  ///< balls scooped while teaching
+  double diff = 0;
+  double expert_share = 0;
+  std::int64_t rows = 0;
+  double train_loss = 0;  ///< mean loss of the epoch after the episode
+  /// Mean over up to 2000 evenly spaced dataset rows and the dimensions of |mean_k mu_k - a|:
+  /// how well the trained ensemble's mean fits the recorded actions.
+  double fit_error = 0;
+  double collect_s = 0, train_s = 0;
+};
+
+struct ScoopTrialResult {
+  std::vector<ScoopEpisode> episodes;
+  std::vector<ScoopTest> tests;
+  double wall_s = 0;
+};
+
+/// The engine configuration of a condition (throws std::invalid_argument for an unknown one).
+EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& condition,
+                                 int state_dim, std::uint64_t seed);
+
+/// Run one trial (no files). `on_step` is called after every control step (progress).
+ScoopTrialResult run_scoop_trial(
+    const ScoopStudyOptions& o, const std::string& condition, const std::string& teacher, int trial,
+    const std::function<void()>& on_step = {},
+    const std::function<void(const ScoopTrialResult&)>& on_change = {});
+
+/// Seeds of the teaching episodes and of the tests (disjoint streams).
+std::uint64_t scoop_teaching_seed(std::uint64_t seed, int trial, int episode);
+std::uint64_t scoop_test_seed(std::uint64_t seed, int trial, int test_index);
+
+/// Run every missing trial under o.out (resumable), then write the report. Returns 0 on success.
+int run_scoop_study(const ScoopStudyOptions& o);
+
+/// Table (markdown) and figure (PNG, SVG) from a study directory.
+void write_scoop_report(const std::filesystem::path& dir);
+
+}  // namespace cubedagger::cli

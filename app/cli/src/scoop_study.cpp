@@ -1,0 +1,428 @@
+#include "cubedagger/cli/scoop_study.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "cubedagger/cli/progress.hpp"
+#include "cubedagger/cli/table.hpp"
+#include "cubedagger/devices/simulated_human.hpp"
+#include "cubedagger/random.hpp"
+#include "cubedagger/scoop/privileged_scoop.hpp"
+#include "cubedagger/scoop/scoop_expert.hpp"
+#include "cubedagger/scoop/visual_scoop.hpp"
+
+namespace cubedagger::cli {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr std::uint64_t kTeachStream = 0x7363'7465'6163'6800ULL;  // "scteach"
+constexpr std::uint64_t kTestStream = 0x7363'7465'7374'0000ULL;   // "sctest"
+constexpr std::uint64_t kEngineStream = 0x7363'656e'6700ULL;      // "sceng"
+constexpr std::uint64_t kHumanStream = 0x7363'6875'6d00ULL;       // "schum"
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The environment of a rung, with access to its robot for the scripted expert.
+struct ScoopEnv {
+  std::unique_ptr<Environment> env;
+  scoop::ScoopRobot* robot = nullptr;
+};
+
+ScoopEnv make_env(const ScoopStudyOptions& o) {
+  scoop::ScoopConfig robot;
+  robot.episode_steps = o.steps;
+  ScoopEnv e;
+  if (o.state == ScoopState::kPrivileged) {
+    auto p = std::make_unique<scoop::PrivilegedScoopEnvironment>(robot);
+    e.robot = &p->robot();
+    e.env = std::move(p);
+  } else {
+    scoop::VisualScoopConfig v;
+    v.robot = robot;
+    v.pose = o.measured_pose ? scoop::PoseSource::kMeasured : scoop::PoseSource::kTarget;
+    v.camera_width = o.camera_width;
+    v.camera_height = o.camera_height;
+    v.blind = o.state == ScoopState::kBlind;
+    auto p = std::make_unique<scoop::VisualScoopEnvironment>(v);
+    e.robot = &p->robot();
+    e.env = std::move(p);
+  }
+  return e;
+}
+
+// Does not own: the expert lives in the trial.
+struct BorrowedExpert final : Expert {
+  explicit BorrowedExpert(Expert& e) : inner(e) {}
+  std::string name() const override { return inner.name(); }
+  void reset() override { inner.reset(); }
+  void act(const VecF& obs, Vec& a) override { inner.act(obs, a); }
+  Expert& inner;
+};
+
+std::string trial_dir_name(const std::string& condition, const std::string& teacher, int trial) {
+  return condition + "_" + teacher + "/trial_" + std::to_string(trial);
+}
+
+Table episodes_table(const ScoopTrialResult& r) {
+  Table t({"episode", "steps", "score", "diff", "expert_share", "dataset_rows", "train_loss",
+           "fit_error", "collect_s", "train_s"});
+  for (const auto& e : r.episodes)
+    t.add_row({std::to_string(e.episode), std::to_string(e.steps), std::to_string(e.score),
+               fmt(e.diff), fmt(e.expert_share), std::to_string(e.rows), fmt(e.train_loss),
+               fmt(e.fit_error), fmt(e.collect_s), fmt(e.train_s)});
+  return t;
+}
+
+Table tests_table(const ScoopTrialResult& r) {
+  Table t({"after_episode", "final", "env_seed", "steps", "score"});
+  for (const auto& x : r.tests)
+    t.add_row({std::to_string(x.after_episode), x.final_test ? "1" : "0",
+               std::to_string(x.env_seed), std::to_string(x.steps), std::to_string(x.score)});
+  return t;
+}
+
+double fit_error(const Engine& engine) {
+  const Dataset& d = engine.dataset();
+  const std::int64_t n = d.size();
+  if (n == 0) return 0;
+  const EnsemblePolicy policy = engine.policy();
+  PolicyOutput out;
+  out.resize(engine.heads(), engine.action_dim());
+  const std::int64_t samples = std::min<std::int64_t>(n, 2000);
+  double sum = 0;
+  for (std::int64_t k = 0; k < samples; ++k) {
+    const std::int64_t i = k * n / samples;
+    policy.act(d.state_row(i), out);
+    const float* a = d.action_row(i);
+    for (int j = 0; j < engine.action_dim(); ++j) {
+      double mean = 0;
+      for (int h = 0; h < engine.heads(); ++h) mean += out.mean(h, j);
+      sum += std::abs(mean / engine.heads() - a[j]);
+    }
+  }
+  return sum / double(samples * engine.action_dim());
+}
+
+}  // namespace
+
+const char* to_string(ScoopState s) {
+  switch (s) {
+    case ScoopState::kPrivileged:
+      return "privileged";
+    case ScoopState::kVisual:
+      return "visual";
+    case ScoopState::kBlind:
+      return "blind";
+  }
+  return "unknown";
+}
+
+ScoopState scoop_state_from_string(const std::string& name) {
+  for (auto s : {ScoopState::kPrivileged, ScoopState::kVisual, ScoopState::kBlind})
+    if (name == to_string(s)) return s;
+  throw std::invalid_argument("unknown learning state '" + name +
+                              "': use visual (the paper's 902-D state), blind (visual with the "
+                              "image features zeroed) or privileged (pose and ball positions)");
+}
+
+std::uint64_t scoop_teaching_seed(std::uint64_t seed, int trial, int episode) {
+  return Rng::derive(Rng::derive(Rng::derive(seed, kTeachStream), std::uint64_t(trial)),
+                     std::uint64_t(episode));
+}
+
+std::uint64_t scoop_test_seed(std::uint64_t seed, int trial, int test_index) {
+  return Rng::derive(Rng::derive(Rng::derive(seed, kTestStream), std::uint64_t(trial)),
+                     std::uint64_t(test_index));
+}
+
+EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& condition,
+                                 int state_dim, std::uint64_t seed) {
+  EngineConfig c;
+  if (condition == "C3-white") {
+    c.method = MethodConfig::by_name("C3");
+    c.method.name = "C3-white";
+    c.method.noise = NoiseKind::kWhite;
+  } else if (condition == "EV1" || condition == "C3" || condition == "BC" || condition == "C2") {
+    c.method = MethodConfig::by_name(condition);
+  } else {
+    throw std::invalid_argument("unknown scoop-study condition '" + condition +
+                                "': use EV1, C3-white, C3, C2 or BC");
+  }
+  c.policy.state_dim = state_dim;
+  c.policy.action_dim = scoop::kPoseDim;
+  c.policy.heads = o.heads;
+  c.policy.hidden = o.hidden;
+  c.optimizer = OptimizerConfig::adaterm(o.lr);
+  c.optimizer.bias_correction = o.bias_correction;
+  c.consensus.itp_budget = o.itp_budget;
+  c.control_period_s = 1.0 / 30.0;
+  c.normalization = o.normalization;
+  c.epochs_per_episode = o.epochs_per_episode;
+  c.normalization_std_floor = o.normalization_floor;
+  c.multiplier_lr_scale = o.multiplier_lr_scale;
+  c.training = TrainingMode::kSynchronous;
+  c.seed = seed;
+  return c;
+}
+
+ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& condition,
+                                 const std::string& teacher, int trial,
+                                 const std::function<void()>& on_step,
+                                 const std::function<void(const ScoopTrialResult&)>& on_change) {
+  const auto t_trial = Clock::now();
+  if (teacher != "expert" && teacher != "human")
+    throw std::invalid_argument("unknown teacher '" + teacher + "': use expert or human");
+  ScoopEnv se = make_env(o);
+  Environment& env = *se.env;
+  scoop::ScoopExpert expert(*se.robot);
+  std::unique_ptr<devices::SimulatedHuman> human;
+  if (teacher == "human") {
+    devices::SimulatedHumanOptions h;
+    h.reaction_delay_ms = o.human_delay_ms;
+    h.noise_std = o.human_noise;
+    h.seed = Rng::derive(Rng::derive(o.seed, kHumanStream), std::uint64_t(trial));
+    h.clock = devices::SimulatedHumanOptions::Clock::kManual;
+    h.control_period_s = env.control_period_s();
+    human = std::make_unique<devices::SimulatedHuman>(std::make_shared<BorrowedExpert>(expert),
+                                                      scoop::kPoseDim, h);
+    human->start();
+  }
+  const std::uint64_t engine_seed =
+      Rng::derive(Rng::derive(o.seed, kEngineStream), std::uint64_t(trial));
+  Engine engine(scoop_engine_config(o, condition, env.observation_dim(), engine_seed));
+  const bool mean_deploy = engine.config().method.rule == RuleKind::kSwitch;
+
+  ScoopTrialResult result;
+  VecF obs(env.observation_dim());
+  Vec action = Vec::Zero(scoop::kPoseDim);
+  Vec expert_action = Vec::Zero(scoop::kPoseDim);
+  int test_index = 0;
+
+  auto run_test = [&](int after_episode, bool final_test) {
+    ScoopTest t;
+    t.after_episode = after_episode;
+    t.final_test = final_test;
+    t.env_seed = scoop_test_seed(o.seed, trial, test_index++);
+    env.reset(t.env_seed, obs);
+    expert.reset();
+    for (int s = 0; s < o.steps; ++s) {
+      const StepRecord& rec = engine.deploy_step(obs.data());
+      // EnsembleDAgger deploys the mean of its ensemble; CubeDAgger its agent-only consensus.
+      action = mean_deploy && !rec.policy_fault ? rec.agent_action : rec.executed;
+      env.step(action, obs);
+      t.steps = s + 1;
+      if (on_step) on_step();
+      if (o.end_test_when_done && se.robot->score() == scoop::kBalls) break;
+    }
+    t.score = se.robot->score();
+    result.tests.push_back(t);
+    if (on_change) on_change(result);
+  };
+
+  if (o.test_untrained) run_test(0, false);
+  for (int e = 0; e < o.episodes; ++e) {
+    const auto t0 = Clock::now();
+    env.reset(scoop_teaching_seed(o.seed, trial, e), obs);
+    expert.reset();
+    if (human) human->reset();
+    engine.begin_episode();
+    int done_at = -1;
+    int steps = 0;
+    for (int s = 0; s < o.steps; ++s) {
+      const double* teach = nullptr;
+      if (human) {
+        human->observe(obs);
+        // No answer yet (the first reaction delay): no teacher, nothing recorded.
+        if (human->last_observation_time_s() >= 0) {
+          expert_action = human->last_action();
+          teach = expert_action.data();
+        }
+      } else {
+        expert.act(obs, expert_action);
+        teach = expert_action.data();
+      }
+      const StepRecord& rec = engine.step(obs.data(), teach);
+      action = rec.executed;
+      env.step(action, obs);
+      steps = s + 1;
+      if (on_step) on_step();
+      if (done_at < 0 && se.robot->score() == scoop::kBalls) done_at = s;
+      if (o.end_teaching_after_done >= 0 && done_at >= 0 &&
+          s - done_at >= o.end_teaching_after_done)
+        break;
+    }
+    ScoopEpisode ep;
+    ep.episode = e + 1;
+    ep.steps = steps;
+    ep.score = se.robot->score();
+    ep.diff = engine.episode_metrics().diff();
+    ep.expert_share = engine.episode_metrics().expert_share();
+    ep.collect_s = seconds_since(t0);
+    const auto t1 = Clock::now();
+    engine.end_episode();
+    ep.train_s = seconds_since(t1);
+    ep.rows = engine.dataset().size();
+    ep.train_loss = engine.training_progress().last_loss;
+    ep.fit_error = fit_error(engine);
+    const std::string err = engine.training_progress().error;
+    if (!err.empty()) throw std::runtime_error(err);
+    result.episodes.push_back(ep);
+    if (on_change) on_change(result);
+    if (o.test_every > 0 && (e + 1) % o.test_every == 0) run_test(e + 1, false);
+  }
+  for (int k = 0; k < o.final_tests; ++k) run_test(o.episodes, true);
+  if (human) human->stop();
+  result.wall_s = seconds_since(t_trial);
+  return result;
+}
+
+namespace {
+
+std::string options_json(const ScoopStudyOptions& o) {
+  std::ostringstream j;
+  auto list = [](const std::vector<std::string>& v) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", \"" : "\"") + json_escape(v[i]) + "\"";
+    return s + "]";
+  };
+  std::string hidden = "[";
+  for (std::size_t i = 0; i < o.hidden.size(); ++i)
+    hidden += (i ? ", " : "") + std::to_string(o.hidden[i]);
+  hidden += "]";
+  j << "{\n  \"conditions\": " << list(o.conditions) << ",\n  \"teachers\": " << list(o.teachers)
+    << ",\n  \"trials\": " << o.trials << ",\n  \"episodes\": " << o.episodes
+    << ",\n  \"steps\": " << o.steps << ",\n  \"test_every\": " << o.test_every
+    << ",\n  \"final_tests\": " << o.final_tests
+    << ",\n  \"test_untrained\": " << (o.test_untrained ? "true" : "false")
+    << ",\n  \"end_test_when_done\": " << (o.end_test_when_done ? "true" : "false")
+    << ",\n  \"end_teaching_after_done\": " << o.end_teaching_after_done << ",\n  \"state\": \""
+    << to_string(o.state) << "\",\n  \"pose\": \"" << (o.measured_pose ? "measured" : "target")
+    << "\",\n  \"camera\": [" << o.camera_width << ", " << o.camera_height
+    << "],\n  \"hidden\": " << hidden << ",\n  \"heads\": " << o.heads
+    << ",\n  \"lr\": " << fmt(o.lr) << ",\n  \"epochs_per_episode\": " << o.epochs_per_episode
+    << ",\n  \"itp_budget\": " << o.itp_budget << ",\n  \"normalization\": \""
+    << to_string(o.normalization)
+    << "\",\n  \"normalization_floor\": " << fmt(o.normalization_floor)
+    << ",\n  \"bias_correction\": \"" << to_string(o.bias_correction)
+    << "\",\n  \"multiplier_lr_scale\": " << fmt(o.multiplier_lr_scale)
+    << ",\n  \"human_delay_ms\": " << fmt(o.human_delay_ms)
+    << ",\n  \"human_noise\": " << fmt(o.human_noise) << ",\n  \"seed\": " << o.seed << "\n}\n";
+  return j.str();
+}
+
+}  // namespace
+
+int run_scoop_study(const ScoopStudyOptions& o) {
+  const auto t0 = Clock::now();
+  fs::create_directories(o.out);
+  const fs::path opts_file = o.out / "options.json";
+  const std::string opts = options_json(o);
+  if (fs::exists(opts_file)) {
+    if (read_text(opts_file) != opts)
+      throw std::runtime_error(
+          "scoop-study: " + opts_file.string() +
+          " holds other options than these; resume with the same options, or choose another --out");
+  } else {
+    write_text_atomic(opts_file, opts);
+  }
+
+  struct Job {
+    std::string condition, teacher;
+    int trial;
+    fs::path dir;
+  };
+  std::vector<Job> jobs;
+  // Trial by trial across the conditions, so that an interrupted study has every condition.
+  for (int trial = 0; trial < o.trials; ++trial)
+    for (const auto& teacher : o.teachers)
+      for (const auto& condition : o.conditions) {
+        Job j{condition, teacher, trial, o.out / trial_dir_name(condition, teacher, trial)};
+        if (!fs::exists(j.dir / "done")) jobs.push_back(j);
+      }
+  // Every teaching episode is o.steps steps; a test at most o.steps.
+  const int tests = (o.test_every > 0 ? o.episodes / o.test_every : 0) + o.final_tests +
+                    (o.test_untrained ? 1 : 0);
+  const long long per_trial = (long long)(o.episodes + tests) * o.steps;
+  ProgressBar bar("scoop-study", per_trial * (long long)jobs.size(), o.progress);
+  std::mutex bar_mutex;
+  std::atomic<long long> done_units{0};
+  std::atomic<int> trials_done{0};
+  std::atomic<std::size_t> next{0};
+  std::mutex error_mutex;
+  std::string error;
+
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= jobs.size()) return;
+      {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error.empty()) return;
+      }
+      const Job& j = jobs[k];
+      try {
+        fs::create_directories(j.dir);
+        long long trial_units = 0;
+        auto on_step = [&] {
+          ++trial_units;
+          const long long d = ++done_units;
+          if (d % 200 == 0) {
+            std::lock_guard<std::mutex> lock(bar_mutex);
+            bar.update(d, std::to_string(trials_done.load()) + "/" + std::to_string(jobs.size()) +
+                              " trials");
+          }
+        };
+        auto on_change = [&](const ScoopTrialResult& r) {
+          write_text_atomic(j.dir / "episodes.csv", episodes_table(r).to_csv());
+          write_text_atomic(j.dir / "tests.csv", tests_table(r).to_csv());
+        };
+        const ScoopTrialResult r =
+            run_scoop_trial(o, j.condition, j.teacher, j.trial, on_step, on_change);
+        on_change(r);
+        write_text_atomic(j.dir / "done", "wall_s " + fmt(r.wall_s) + "\n");
+        // Tests that ended early count as done for the bar.
+        done_units += per_trial - trial_units;
+        ++trials_done;
+      } catch (const std::exception& ex) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (error.empty())
+          error = j.condition + "/" + j.teacher + " trial " + std::to_string(j.trial) + ": " +
+                  ex.what();
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  const int n = std::max(1, std::min<int>(o.jobs, int(jobs.size())));
+  for (int i = 0; i < n; ++i) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  bar.finish(std::to_string(trials_done.load()) + " trials in " +
+             format_duration(seconds_since(t0)));
+  if (!error.empty()) {
+    std::fprintf(stderr,
+                 "scoop-study: %s\n(finished trials are kept; run the same command again "
+                 "to resume)\n",
+                 error.c_str());
+    return 1;
+  }
+  write_scoop_report(o.out);
+  std::printf("%s", read_text(o.out / "summary.md").c_str());
+  std::printf("wall time %s for %zu trials\n", format_duration(seconds_since(t0)).c_str(),
+              jobs.size());
+  return 0;
+}
+
+}  // namespace cubedagger::cli

@@ -1,0 +1,27 @@
+#include "cubedagger/scoop/privileged_scoop.hpp"
+
+namespace cubedagger::scoop {
+
+void PrivilegedScoopEnvironment::observe(VecF& observation) const {
+  const PrivilegedObservation p = robot_.privileged();
+  observation.resize(kPrivilegedStateDim);
+  observation.head(kPoseDim) = robot_.to_normalised(p.torso_pose).cast<float>();
+  observation.segment(kPoseDim, kPoseDim) = robot_.to_normalised(robot_.target()).cast<float>();
+  for (int b = 0; b < kBalls; ++b)
+    observation.segment(2 * kPoseDim + 3 * b, 3) = p.ball_position[std::size_t(b)].cast<float>();
+}
+
+void PrivilegedScoopEnvironment::reset(std::uint64_t seed, VecF& observation) {
+  VecF pose;
+  robot_.reset(seed, pose);
+  observe(observation);
+}
+
+Environment::StepResult PrivilegedScoopEnvironment::step(const Vec& action, VecF& observation) {
+  VecF pose;
+  const StepResult r = robot_.step(action, pose);
+  observe(observation);
+  return r;
+}
+
+}  // namespace cubedagger::scoop
