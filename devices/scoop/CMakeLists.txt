@@ -31,3 +31,8 @@ add_executable(cubedagger-scoop-score tools/scoop_score.cpp)
 target_link_libraries(cubedagger-scoop-score PRIVATE cubedagger::options cubedagger::scoop)
 cubedagger_target_defaults(cubedagger-scoop-score)
 install(TARGETS cubedagger-scoop-score RUNTIME DESTINATION bin)
+
+# A linear probe: how much of the balls' positions the image features carry (docs/learning.md).
+add_executable(cubedagger-scoop-probe tools/scoop_probe.cpp)
+target_link_libraries(cubedagger-scoop-probe PRIVATE cubedagger::scoop)
+cubedagger_target_defaults(cubedagger-scoop-probe)

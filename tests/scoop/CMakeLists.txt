@@ -11,3 +11,12 @@ cubedagger_add_test(scoop_no_egl_tests
   LABELS devices scoop
   ENV "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/no_egl_vendor.json"
   TIMEOUT 120)
+
+# A short, seeded run of the real-robot protocol (cubedagger scoop-study) and the blind rung.
+if(TARGET cubedagger_scoop_study)
+  cubedagger_add_test(scoop_study_tests
+    SOURCES test_scoop_study.cpp
+    LIBS cubedagger::scoop_study
+    LABELS app scoop
+    TIMEOUT 300)
+endif()

@@ -1,0 +1,111 @@
+// cubedagger-scoop-probe: do the image features carry the balls' positions? Runs the scripted
+// expert with the onboard camera, records the 384 built-in encoder features, the pose and each
+// ball's position in the torso (net) frame, fits ridge regressions on the first episodes and
+// prints R^2 on the last one for three inputs: the pose alone, the features alone, both.
+// Balls move with the episode seed, so what the features add beyond the pose is what they see.
+//   cubedagger-scoop-probe [--episodes N] [--steps N] [--camera WxH]   (defaults 6, 600, 160x120)
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "cubedagger/scoop/scoop_expert.hpp"
+#include "cubedagger/scoop/visual_scoop.hpp"
+
+using namespace cubedagger;
+
+namespace {
+
+// Ridge regression fitted on rows [0, split), R^2 per target on rows [split, n).
+Eigen::VectorXd probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, Eigen::Index split,
+                      double ridge) {
+  const Eigen::Index d = x.cols();
+  Eigen::MatrixXd xa(x.rows(), d + 1);
+  xa << x, Eigen::VectorXd::Ones(x.rows());
+  const Eigen::MatrixXd xt = xa.topRows(split), yt = y.topRows(split);
+  Eigen::MatrixXd a = xt.transpose() * xt;
+  a.diagonal().head(d).array() += ridge * double(split);
+  const Eigen::MatrixXd w = a.ldlt().solve(xt.transpose() * yt);
+  const Eigen::MatrixXd xv = xa.bottomRows(x.rows() - split), yv = y.bottomRows(x.rows() - split);
+  const Eigen::MatrixXd err = xv * w - yv;
+  Eigen::VectorXd r2(y.cols());
+  for (Eigen::Index j = 0; j < y.cols(); ++j) {
+    const double var = (yv.col(j).array() - yv.col(j).mean()).square().sum();
+    r2[j] = 1.0 - err.col(j).squaredNorm() / std::max(var, 1e-12);
+  }
+  return r2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int episodes = 6, steps = 600, width = 160, height = 120;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--episodes" && i + 1 < argc) {
+      episodes = std::atoi(argv[++i]);
+    } else if (a == "--steps" && i + 1 < argc) {
+      steps = std::atoi(argv[++i]);
+    } else if (a == "--camera" && i + 1 < argc) {
+      if (std::sscanf(argv[++i], "%dx%d", &width, &height) != 2) width = 0;
+    } else {
+      width = 0;
+    }
+    if (width < 16 || height < 16 || episodes < 2 || steps < 1) {
+      std::fprintf(stderr,
+                   "usage: cubedagger-scoop-probe [--episodes N>=2] [--steps N] [--camera WxH]\n");
+      return 2;
+    }
+  }
+  try {
+    scoop::VisualScoopConfig cfg;
+    cfg.robot.episode_steps = steps;
+    cfg.camera_width = width;
+    cfg.camera_height = height;
+    cfg.pose = scoop::PoseSource::kMeasured;
+    scoop::VisualScoopEnvironment env(cfg);
+    scoop::ScoopExpert expert(env.robot());
+    const Eigen::Index n = Eigen::Index(episodes) * steps;
+    Eigen::MatrixXd pose(n, 6), feat(n, 384), target(n, 2 * scoop::kBalls);
+    VecF obs;
+    Vec a(6);
+    Eigen::Index row = 0;
+    for (int e = 0; e < episodes; ++e) {
+      env.reset(std::uint64_t(1000 + e), obs);
+      expert.reset();
+      for (int t = 0; t < steps; ++t) {
+        const auto p = env.robot().privileged();
+        pose.row(row) = obs.head(6).cast<double>().transpose();
+        feat.row(row) = obs.segment(6, 384).cast<double>().transpose();
+        for (int b = 0; b < scoop::kBalls; ++b)
+          target.block(row, 2 * b, 1, 2) =
+              p.ball_in_net_frame[std::size_t(b)].head<2>().transpose();
+        ++row;
+        expert.act(obs, a);
+        env.step(a, obs);
+      }
+    }
+    const Eigen::Index split = n - steps;  // the last episode is held apart
+    Eigen::MatrixXd both(n, 6 + 384);
+    both << pose, feat;
+    const double ridge = 1e-3;
+    const Eigen::VectorXd r_pose = probe(pose, target, split, ridge);
+    const Eigen::VectorXd r_feat = probe(feat, target, split, ridge);
+    const Eigen::VectorXd r_both = probe(both, target, split, ridge);
+    std::printf("linear probe, %d episodes of %d steps (last held apart), camera %dx%d\n", episodes,
+                steps, width, height);
+    std::printf("R^2 of each ball's x, y in the torso frame      pose  features  pose+features\n");
+    for (int b = 0; b < scoop::kBalls; ++b)
+      for (int c = 0; c < 2; ++c) {
+        const int j = 2 * b + c;
+        std::printf("  %-5s %c                                      %6.3f  %8.3f  %13.3f\n",
+                    scoop::ball_name(b), c ? 'y' : 'x', r_pose[j], r_feat[j], r_both[j]);
+      }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,158 @@
+// Tests of app/cli/src/scoop_study.cpp: a short, seeded version of the real-robot protocol on the
+// simulated scooping robot, its reproducibility, its resumable study directory, and the rung of
+// the learning ladder that zeroes the camera features.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+
+#include "cubedagger/cli/scoop_study.hpp"
+#include "cubedagger/cli/table.hpp"
+#include "cubedagger/scoop/visual_scoop.hpp"
+
+namespace cubedagger::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+ScoopStudyOptions short_protocol() {
+  ScoopStudyOptions o;
+  o.state = ScoopState::kPrivileged;
+  o.episodes = 3;
+  o.steps = 240;
+  o.test_every = 3;
+  o.final_tests = 2;
+  o.test_untrained = true;
+  o.hidden = {48, 48};
+  o.heads = 4;
+  o.lr = 1e-3;
+  o.normalization = InputNormalization::kNone;
+  o.progress = false;
+  return o;
+}
+
+TEST(ScoopStudy, ShortProtocolIsSeededAndBitReproducible) {
+  const ScoopStudyOptions o = short_protocol();
+  const ScoopTrialResult a = run_scoop_trial(o, "C3", "expert", 0);
+  const ScoopTrialResult b = run_scoop_trial(o, "C3", "expert", 0);
+  ASSERT_EQ(a.episodes.size(), 3u);
+  ASSERT_EQ(a.tests.size(), 1u + 1u + 2u);  // untrained, after episode 3, two final tests
+  for (std::size_t i = 0; i < a.episodes.size(); ++i) {
+    EXPECT_EQ(a.episodes[i].score, b.episodes[i].score);
+    EXPECT_EQ(a.episodes[i].diff, b.episodes[i].diff);
+    EXPECT_EQ(a.episodes[i].fit_error, b.episodes[i].fit_error);
+    EXPECT_EQ(a.episodes[i].rows, b.episodes[i].rows);
+  }
+  for (std::size_t i = 0; i < a.tests.size(); ++i) {
+    EXPECT_EQ(a.tests[i].env_seed, b.tests[i].env_seed);
+    EXPECT_EQ(a.tests[i].score, b.tests[i].score);
+    EXPECT_EQ(a.tests[i].steps, b.tests[i].steps);
+  }
+  // The scripted expert teaches: it scoops while it holds most of the weight.
+  EXPECT_GE(a.episodes[0].score, 2);
+  EXPECT_EQ(a.tests[0].after_episode, 0);
+  EXPECT_TRUE(a.tests.back().final_test);
+}
+
+TEST(ScoopStudy, TestSeedsAreDisjointFromTeachingSeeds) {
+  std::set<std::uint64_t> teach;
+  for (int trial = 0; trial < 3; ++trial)
+    for (int e = 0; e < 30; ++e) teach.insert(scoop_teaching_seed(0, trial, e));
+  EXPECT_EQ(teach.size(), 90u);
+  for (int trial = 0; trial < 3; ++trial)
+    for (int k = 0; k < 20; ++k) EXPECT_EQ(teach.count(scoop_test_seed(0, trial, k)), 0u);
+}
+
+// The ensemble fits the recorded teacher: the mean error on the dataset falls as episodes add
+// data and epochs (the closed-loop score is the study's, docs/learning.md).
+TEST(ScoopStudy, TrainingFitsTheTeachersActions) {
+  ScoopStudyOptions o = short_protocol();
+  o.episodes = 4;
+  o.epochs_per_episode = 5;
+  o.test_every = 0;
+  o.final_tests = 0;
+  o.test_untrained = false;
+  const ScoopTrialResult r = run_scoop_trial(o, "BC", "expert", 1);
+  ASSERT_EQ(r.episodes.size(), 4u);
+  EXPECT_LT(r.episodes.back().fit_error, 0.6 * r.episodes.front().fit_error);
+  EXPECT_EQ(r.episodes.back().rows, 4 * 240);
+}
+
+TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
+  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_test";
+  fs::remove_all(dir);
+  ScoopStudyOptions o = short_protocol();
+  o.out = dir;
+  o.conditions = {"EV1"};
+  o.trials = 1;
+  o.episodes = 1;
+  o.steps = 60;
+  o.test_every = 0;
+  o.final_tests = 1;
+  o.test_untrained = false;
+  ASSERT_EQ(run_scoop_study(o), 0);
+  const fs::path trial = dir / "EV1_expert" / "trial_0";
+  ASSERT_TRUE(fs::exists(trial / "done"));
+  const Table tests = Table::read(trial / "tests.csv", {"after_episode", "final", "score"});
+  EXPECT_EQ(tests.rows(), 1u);
+  EXPECT_TRUE(fs::exists(dir / "summary.md"));
+  EXPECT_TRUE(fs::exists(dir / "scoop_study.png"));
+  // A second run finds the trial done and leaves it alone.
+  const auto stamp = fs::last_write_time(trial / "tests.csv");
+  ASSERT_EQ(run_scoop_study(o), 0);
+  EXPECT_EQ(fs::last_write_time(trial / "tests.csv"), stamp);
+  ScoopStudyOptions other = o;
+  other.lr = 5e-4;
+  EXPECT_THROW(run_scoop_study(other), std::runtime_error);
+  EXPECT_THROW(run_scoop_trial(o, "EV3", "expert", 0), std::invalid_argument);
+  EXPECT_THROW(run_scoop_trial(o, "C3", "robot", 0), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
+// The ladder's control rung: with the camera features zeroed, the state's 384 feature entries
+// are zero and the reservoir runs on the pose alone, so a policy that still scoops replays a path.
+TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
+  scoop::VisualScoopConfig sighted_cfg;
+  sighted_cfg.camera_width = 160;
+  sighted_cfg.camera_height = 120;
+  std::unique_ptr<scoop::VisualScoopEnvironment> sighted;
+  try {
+    sighted = std::make_unique<scoop::VisualScoopEnvironment>(sighted_cfg);
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "no EGL display can be made here: " << e.what();
+  }
+  scoop::VisualScoopConfig blind_cfg = sighted_cfg;
+  blind_cfg.blind = true;
+  scoop::VisualScoopEnvironment blind(blind_cfg);
+  VecF s, b;
+  sighted->reset(3, s);
+  blind.reset(3, b);
+  Vec a = Vec::Zero(6);
+  for (int t = 0; t < 5; ++t) {
+    sighted->step(a, s);
+    blind.step(a, b);
+  }
+  ASSERT_EQ(b.size(), 902);
+  EXPECT_EQ(b.segment(6, 384).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_GT(s.segment(6, 384).cwiseAbs().maxCoeff(), 0.1f);
+  EXPECT_EQ(b.head(6), s.head(6));
+  EXPECT_GT((b.tail(512) - s.tail(512)).cwiseAbs().maxCoeff(), 1e-3f);
+  // And the blind rung runs through the protocol.
+  ScoopStudyOptions o = short_protocol();
+  o.state = ScoopState::kBlind;
+  o.camera_width = 160;
+  o.camera_height = 120;
+  o.episodes = 1;
+  o.steps = 60;
+  o.test_every = 0;
+  o.final_tests = 1;
+  o.test_untrained = false;
+  const ScoopTrialResult r = run_scoop_trial(o, "C3", "expert", 0);
+  EXPECT_EQ(r.episodes.size(), 1u);
+  EXPECT_EQ(r.tests.size(), 1u);
+}
+
+}  // namespace
+}  // namespace cubedagger::cli
