@@ -32,7 +32,7 @@ int cmd_scoop_study(const Args& args) {
         .option("pose", "KIND",
                 "pose in the state: measured (the torso's) or target (the commanded pose, the "
                 "previous action)",
-                "measured")
+                "target")
         .option("camera", "WxH", "rendered frame size (the encoder pools to 128x128)", "160x120")
         .option("hidden", "LIST", "hidden layer sizes", "512,256")
         .option("heads", "K", "ensemble heads", "10")
@@ -40,8 +40,7 @@ int cmd_scoop_study(const Args& args) {
         .option("epochs", "N", "passes over the dataset after every episode (the paper: 1)", "1")
         .option("itp", "N", "ITP iteration budget of the consensus", "8")
         .option("normalization", "KIND",
-                "input normalisation: first-epoch, every-epoch or none (the paper's)",
-                "first-epoch")
+                "input normalisation: none (the paper's), first-epoch or every-epoch", "none")
         .option("normalization-floor", "X", "smallest std the normalisation divides by", "1e-3")
         .option("bias-correction", "KIND",
                 "AdaTerm bias correction: adaptive (reference code's adabias_corr) or step (the "

@@ -44,16 +44,16 @@ struct ScoopStudyOptions {
   /// the paper's episodes last 1800 steps); -1 keeps the full episode.
   int end_teaching_after_done = -1;
   ScoopState state = ScoopState::kVisual;
-  bool measured_pose = true;  ///< the measured torso pose in the state (false: the target pose)
+  bool measured_pose = false;  ///< the measured torso pose in the state (false: the commanded target)
   int camera_width = 160, camera_height = 120;
   std::vector<int> hidden{512, 256};
   int heads = 10;
   double lr = 1e-4;
   int epochs_per_episode = 1;  ///< the paper: 1
   int itp_budget = 8;
-  InputNormalization normalization = InputNormalization::kFirstEpoch;
+  InputNormalization normalization = InputNormalization::kNone;  ///< the paper's
   double normalization_floor = 1e-3;  ///< smallest std the normalisation divides by
-  BiasCorrection bias_correction = BiasCorrection::kAdaptive;
+  BiasCorrection bias_correction = BiasCorrection::kAdaptive;  ///< a departure (docs/learning.md)
   double multiplier_lr_scale = 0.01;
   double human_delay_ms = 200;
   double human_noise = 0.05;

@@ -26,7 +26,9 @@ struct VisualScoopConfig {
   ScoopConfig robot;
   std::string encoder = "builtin";  ///< "builtin" or a path to an ONNX export (docs/vision.md)
   vision::EchoStateConfig reservoir;
-  int frame_timeout_ms = 10000;  ///< longest wait for the frame of a step
+  /// Longest wait for the frame of a step (and for the first frame, which includes making the GL
+  /// context: on a loaded machine with llvmpipe that took more than 10 s).
+  int frame_timeout_ms = 60000;
   PoseSource pose = PoseSource::kTarget;
   /// Rendered frame size, pixels. The paper's camera gives 640 x 480; the built-in encoder pools
   /// every frame to 128 x 128, so 160 x 120 (same 4:3 field of view) loses little of what it sees
