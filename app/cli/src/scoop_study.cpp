@@ -293,11 +293,21 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
 
 namespace {
 
+// Condition and teacher names are checked words; quotes and backslashes are escaped all the same.
+std::string quoted(const std::string& v) {
+  std::string out = "\"";
+  for (char ch : v) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    out += ch;
+  }
+  return out + "\"";
+}
+
 std::string options_json(const ScoopStudyOptions& o) {
   std::ostringstream j;
   auto list = [](const std::vector<std::string>& v) {
     std::string s = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", \"" : "\"") + json_escape(v[i]) + "\"";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + quoted(v[i]);
     return s + "]";
   };
   std::string hidden = "[";

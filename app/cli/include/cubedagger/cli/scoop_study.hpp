@@ -44,7 +44,8 @@ struct ScoopStudyOptions {
   /// the paper's episodes last 1800 steps); -1 keeps the full episode.
   int end_teaching_after_done = -1;
   ScoopState state = ScoopState::kVisual;
-  bool measured_pose = false;  ///< the measured torso pose in the state (false: the commanded target)
+  bool measured_pose =
+      false;  ///< the measured torso pose in the state (false: the commanded target)
   int camera_width = 160, camera_height = 120;
   std::vector<int> hidden{512, 256};
   int heads = 10;
