@@ -76,9 +76,7 @@ BuiltinEncoder::BuiltinEncoder(std::uint64_t projection_seed)
 }
 
 void BuiltinEncoder::encode(const cv::Mat& frame_bgr, VecF& features) {
-  // Straight to the 128 x 128 working image (area averaging): the same picture as resizing to
-  // 518 x 518 first, without enlarging small frames only to shrink them again.
-  const cv::Mat input = to_bgr8(frame_bgr);
+  const cv::Mat input = to_encoder_input(frame_bgr);
   cv::resize(input, small_, cv::Size(kWork, kWork), 0, 0, cv::INTER_AREA);
   cv::cvtColor(small_, gray_, cv::COLOR_BGR2GRAY);
   cv::Sobel(gray_, gx_, CV_32F, 1, 0, 3);
