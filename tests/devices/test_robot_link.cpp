@@ -11,6 +11,7 @@
 #include <unistd.h>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -34,8 +35,9 @@ namespace {
 constexpr std::int64_t kMs = 1'000'000;
 
 std::array<std::uint8_t, kPacketSize> packet(std::uint64_t seq, std::uint16_t flags = 0,
-                                             double x = 0.0) {
+                                             double x = 0.0, std::uint32_t session = 7) {
   TargetPacket p;
+  p.session = session;
   p.sequence = seq;
   p.stamp_ns = 1234;
   p.target = {x, 0.2, 0.3, -0.1, -0.2, 3.0};
@@ -53,21 +55,24 @@ TEST(RobotLinkPacket, RoundTripsAndRejectsDamage) {
   p.stamp_ns = -5;
   p.target = {1.5, -2.25, 1e-9, 3.14159, -0.0, 1e300};
   p.flags = kFlagProtectiveStop | kFlagEndOfStream;
+  p.session = 0xA1B2C3D4u;
   auto b = encode(p);
   ASSERT_EQ(b.size(), 80u);
   EXPECT_EQ(b[0], 'C');
   EXPECT_EQ(b[1], 'D');
   EXPECT_EQ(b[2], 'R');
   EXPECT_EQ(b[3], 'L');
-  EXPECT_EQ(b[4], 1);  // version, little-endian
+  EXPECT_EQ(b[4], 2);  // version, little-endian
   EXPECT_EQ(b[8], 8);  // sequence, little-endian
   EXPECT_EQ(b[15], 1);
+  EXPECT_EQ(b[72], 0xD4);  // session, little-endian
   TargetPacket q;
   ASSERT_EQ(decode(b.data(), b.size(), q), DecodeError::kOk);
   EXPECT_EQ(q.sequence, p.sequence);
   EXPECT_EQ(q.stamp_ns, p.stamp_ns);
   EXPECT_EQ(q.target, p.target);
   EXPECT_EQ(q.flags, p.flags);
+  EXPECT_EQ(q.session, p.session);
 
   auto bad = b;
   bad[30] ^= 0x10;
@@ -76,7 +81,7 @@ TEST(RobotLinkPacket, RoundTripsAndRejectsDamage) {
   bad[0] = 'X';
   EXPECT_EQ(decode(bad.data(), bad.size(), q), DecodeError::kMagic);
   bad = b;
-  bad[4] = 2;
+  bad[4] = 1;  // version 1 had no session: refused
   EXPECT_EQ(decode(bad.data(), bad.size(), q), DecodeError::kVersion);
   EXPECT_EQ(decode(b.data(), 79, q), DecodeError::kSize);
   EXPECT_STREQ(to_string(DecodeError::kCrc), "crc");
@@ -88,7 +93,7 @@ TEST(RobotLinkRule, GapsReorderingAndDuplicatesAreCounted) {
   std::int64_t skipped;
   DecodeError err;
   auto feed = [&](std::uint64_t seq, std::int64_t t) {
-    const auto b = packet(seq, 0, static_cast<double>(seq));
+    const auto b = packet(seq, 0, static_cast<double>(seq) * 1e-3);
     return r.on_datagram(b.data(), b.size(), t, p, skipped, err);
   };
   EXPECT_EQ(feed(0, 0), ReceiverLogic::Verdict::kAccepted);
@@ -99,7 +104,7 @@ TEST(RobotLinkRule, GapsReorderingAndDuplicatesAreCounted) {
   EXPECT_EQ(feed(3, 4 * kMs), ReceiverLogic::Verdict::kDuplicate);
   EXPECT_EQ(feed(4, 5 * kMs), ReceiverLogic::Verdict::kDuplicate);
   EXPECT_EQ(feed(5, 6 * kMs), ReceiverLogic::Verdict::kAccepted);
-  EXPECT_DOUBLE_EQ(r.commanded()[0], 5.0);  // a late packet never moves the robot back
+  EXPECT_DOUBLE_EQ(r.commanded()[0], 0.005);  // a late packet never moves the robot back
   const auto& c = r.counters();
   EXPECT_EQ(c.accepted, 4);
   EXPECT_EQ(c.gaps, 1);
@@ -165,7 +170,114 @@ TEST(RobotLinkRule, FlagsStopHoldAndEnd) {
   b = packet(4, kFlagEndOfStream, 0.2);
   r.on_datagram(b.data(), b.size(), 2003 * kMs, p, skipped, err);
   EXPECT_EQ(r.state(), RobotState::kStopped);
-  EXPECT_THROW(ReceiverLogic(ReceiverLogic::Rule{500, 100}), std::invalid_argument);
+  ReceiverLogic::Rule backwards;
+  backwards.hold_after_ms = 500;
+  backwards.stop_after_ms = 100;
+  EXPECT_THROW(ReceiverLogic{backwards}, std::invalid_argument);
+}
+
+TEST(RobotLinkRule, RefusesNonFiniteAndOutOfRangeTargetsAndHolds) {
+  ReceiverLogic r;
+  TargetPacket p;
+  std::int64_t skipped;
+  DecodeError err;
+  auto b = packet(0, 0, 0.5);
+  ASSERT_EQ(r.on_datagram(b.data(), b.size(), 0, p, skipped, err),
+            ReceiverLogic::Verdict::kAccepted);
+  std::uint64_t seq = 1;
+  for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL, 1e300, 5.01}) {
+    b = packet(seq, 0, bad);  // a valid CRC around a target the robot must not take
+    EXPECT_EQ(r.on_datagram(b.data(), b.size(), std::int64_t(seq) * kMs, p, skipped, err),
+              ReceiverLogic::Verdict::kInvalid)
+        << bad;
+    EXPECT_EQ(r.state(), RobotState::kHolding) << bad;  // at once, not after 100 ms
+    EXPECT_DOUBLE_EQ(r.commanded()[0], 0.5) << bad;     // the last good target is held
+    EXPECT_NE(r.last_invalid().find("x = "), std::string::npos) << r.last_invalid();
+    ++seq;
+  }
+  EXPECT_EQ(r.counters().invalid, 5);
+  EXPECT_EQ(r.counters().missing, 0);  // refused, not lost
+  b = packet(seq, 0, 0.25);
+  EXPECT_EQ(r.on_datagram(b.data(), b.size(), std::int64_t(seq) * kMs, p, skipped, err),
+            ReceiverLogic::Verdict::kAccepted);
+  EXPECT_EQ(r.state(), RobotState::kTracking);
+  EXPECT_DOUBLE_EQ(r.commanded()[0], 0.25);
+  // A hold or stop datagram's target is ignored, so it is not judged.
+  b = packet(seq + 1, kFlagHold, std::nan(""));
+  EXPECT_EQ(r.on_datagram(b.data(), b.size(), 20 * kMs, p, skipped, err),
+            ReceiverLogic::Verdict::kAccepted);
+  // Custom limits, and limits that make no sense.
+  ReceiverLogic::Rule rule;
+  rule.limits.upper[0] = 0.3;
+  ReceiverLogic tight(rule);
+  b = packet(0, 0, 0.31);
+  EXPECT_EQ(tight.on_datagram(b.data(), b.size(), 0, p, skipped, err),
+            ReceiverLogic::Verdict::kInvalid);
+  rule.limits.lower[2] = std::nan("");
+  EXPECT_THROW(ReceiverLogic{rule}, std::invalid_argument);
+}
+
+TEST(RobotLinkRule, SequenceWrapsAndAStrayHugeSequenceCannotBlockTheStream) {
+  ReceiverLogic r;
+  TargetPacket p;
+  std::int64_t skipped;
+  DecodeError err;
+  auto feed = [&](std::uint64_t seq, std::int64_t t, double x = 0.1) {
+    const auto b = packet(seq, 0, x);
+    return r.on_datagram(b.data(), b.size(), t, p, skipped, err);
+  };
+  constexpr std::uint64_t kMax = ~std::uint64_t{0};
+  for (std::uint64_t s = 0; s < 6; ++s) EXPECT_EQ(feed(s, 0), ReceiverLogic::Verdict::kAccepted);
+  // One datagram numbered 2^64-1 is behind 5 modulo 2^64: it is late and changes nothing.
+  EXPECT_EQ(feed(kMax, kMs, 0.9), ReceiverLogic::Verdict::kLate);
+  // One far ahead is refused as implausible, and the real stream goes on.
+  EXPECT_EQ(feed(5 + (std::uint64_t{1} << 40), kMs, 0.9), ReceiverLogic::Verdict::kJump);
+  for (std::uint64_t s = 6; s < 100; ++s)
+    EXPECT_EQ(feed(s, 2 * kMs), ReceiverLogic::Verdict::kAccepted) << s;
+  EXPECT_DOUBLE_EQ(r.commanded()[0], 0.1);
+  EXPECT_EQ(r.counters().late, 1);
+  EXPECT_EQ(r.counters().jumps, 1);
+  EXPECT_EQ(r.counters().missing, 0);
+
+  // A real wrap-around: 2^64-2, 2^64-1, 0, 1 in order, with no gap.
+  ReceiverLogic w;
+  for (std::uint64_t s : {kMax - 1, kMax, std::uint64_t{0}, std::uint64_t{1}}) {
+    const auto b = packet(s, 0, 0.2);
+    EXPECT_EQ(w.on_datagram(b.data(), b.size(), 0, p, skipped, err),
+              ReceiverLogic::Verdict::kAccepted)
+        << s;
+  }
+  EXPECT_EQ(w.counters().missing, 0);
+  EXPECT_EQ(w.counters().gaps, 0);
+
+  // After a silence stop the stream starts over wherever it now is.
+  EXPECT_EQ(r.update(700 * kMs), RobotState::kStopped);
+  EXPECT_EQ(feed(1u << 30, 701 * kMs, 0.3), ReceiverLogic::Verdict::kAccepted);
+  EXPECT_EQ(r.state(), RobotState::kTracking);
+}
+
+TEST(RobotLinkRule, ARestartedSenderIsFollowedAndTheOldOneIsIgnored) {
+  ReceiverLogic r;
+  TargetPacket p;
+  std::int64_t skipped;
+  DecodeError err;
+  auto feed = [&](std::uint32_t session, std::uint64_t seq, double x) {
+    const auto b = packet(seq, 0, x, session);
+    return r.on_datagram(b.data(), b.size(), 0, p, skipped, err);
+  };
+  for (std::uint64_t s = 0; s < 50; ++s)
+    ASSERT_EQ(feed(11, s, 0.1), ReceiverLogic::Verdict::kAccepted);
+  // The sender restarts: a new session, sequence from 0 again, accepted at once.
+  EXPECT_EQ(feed(22, 0, 0.2), ReceiverLogic::Verdict::kAccepted);
+  EXPECT_EQ(r.session(), 22u);
+  EXPECT_DOUBLE_EQ(r.commanded()[0], 0.2);
+  EXPECT_EQ(feed(22, 1, 0.3), ReceiverLogic::Verdict::kAccepted);
+  EXPECT_EQ(r.counters().missing, 0);
+  // A late datagram of the old sender never moves the robot back.
+  EXPECT_EQ(feed(11, 50, 0.9), ReceiverLogic::Verdict::kStale);
+  EXPECT_DOUBLE_EQ(r.commanded()[0], 0.3);
+  EXPECT_EQ(r.counters().sessions, 2);
+  EXPECT_EQ(r.counters().stale, 1);
 }
 
 // A UDP socket on 127.0.0.1 with a kernel-chosen port.
@@ -212,6 +324,53 @@ TEST(RobotLinkSender, NeverBlocksAndSaysWhenNobodyListens) {
 
   EXPECT_THROW(RobotLinkSender("robot.local", 5000), std::invalid_argument);
   EXPECT_THROW(RobotLinkSender("127.0.0.1", 0), std::invalid_argument);
+}
+
+TEST(RobotLinkSender, RefusesBadTargetsSendsAHoldAndDrawsASessionPerStart) {
+  std::uint16_t port;
+  const int rx = bound_udp(&port);
+  ASSERT_GE(rx, 0);
+  TargetLimits limits;
+  limits.upper[2] = 0.55;
+  RobotLinkSender s("127.0.0.1", port, limits);
+  RobotLinkSender restarted("127.0.0.1", port, limits);
+  EXPECT_NE(s.session(), 0u);
+  EXPECT_NE(s.session(), restarted.session());
+  auto receive = [&](TargetPacket& out) {
+    pollfd pf{rx, POLLIN, 0};
+    if (::poll(&pf, 1, 1000) != 1) return false;
+    std::uint8_t b[256];
+    const ssize_t n = ::recv(rx, b, sizeof b, 0);
+    return n > 0 && decode(b, std::size_t(n), out) == DecodeError::kOk;
+  };
+  TargetPacket got;
+  EXPECT_EQ(s.send({0.1, 0, 0.4, 0, 0, 0}), RobotLinkSender::Result::kSent);
+  ASSERT_TRUE(receive(got));
+  EXPECT_EQ(got.session, s.session());
+  EXPECT_EQ(got.flags, 0);
+  for (double bad : {std::nan(""), HUGE_VAL, 0.56}) {
+    EXPECT_EQ(s.send({0.1, 0, bad, 0, 0, 0}), RobotLinkSender::Result::kInvalidTarget);
+    ASSERT_TRUE(receive(got));
+    EXPECT_EQ(got.flags, kFlagHold);  // the robot is told to hold instead
+    for (double v : got.target) EXPECT_EQ(v, 0.0);
+    EXPECT_EQ(s.status().health, Health::kFailed);
+    EXPECT_NE(s.status().message.find("z = "), std::string::npos) << s.status().message;
+  }
+  EXPECT_EQ(s.invalid(), 3);
+  EXPECT_EQ(s.send({0.1, 0, 0.4, 0, 0, 0}), RobotLinkSender::Result::kSent);
+  ASSERT_TRUE(receive(got));
+  EXPECT_TRUE(s.status().ok()) << s.status().message;
+  // The sequence wraps from 2^64-1 to 0.
+  s.set_next_sequence(~std::uint64_t{0});
+  s.send({0.1, 0, 0.4, 0, 0, 0});
+  s.send({0.1, 0, 0.4, 0, 0, 0});
+  ASSERT_TRUE(receive(got));
+  EXPECT_EQ(got.sequence, ~std::uint64_t{0});
+  ASSERT_TRUE(receive(got));
+  EXPECT_EQ(got.sequence, 0u);
+  ::close(rx);
+  limits.lower[0] = 9;
+  EXPECT_THROW(RobotLinkSender("127.0.0.1", port, limits), std::invalid_argument);
 }
 
 // Forwards datagrams to the receiver, dropping, duplicating, swapping and corrupting some of them
@@ -407,6 +566,61 @@ TEST(RobotReceiverProgram, LogsLossReorderingDuplicatesAndAppliesTheRule) {
   }
 }
 
+TEST(RobotReceiverProgram, FollowsARestartedSenderAndRefusesBadTargets) {
+  const std::string log_path = "/tmp/cubedagger_robot_s_" + std::to_string(::getpid()) + ".log";
+  Child rx = spawn({CUBEDAGGER_ROBOT_RECEIVER, "--port", "0", "--log", log_path});
+  ASSERT_GT(rx.pid, 0);
+  const std::string first = read_line(rx.out);
+  ASSERT_EQ(first.rfind("listening on 127.0.0.1:", 0), 0u) << first;
+  const auto port = static_cast<std::uint16_t>(std::stoi(first.substr(first.rfind(':') + 1)));
+  std::uint16_t own;
+  const int raw = bound_udp(&own);  // a broken sender: valid CRC, bad target
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  to.sin_port = htons(port);
+  {
+    RobotLinkSender a("127.0.0.1", port);
+    for (int i = 0; i < 20; ++i) a.send({0.1, 0, 0.4, 0, 0, 0});
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  RobotLinkSender b("127.0.0.1", port);  // the sender restarts: sequence from 0 again
+  for (int i = 0; i < 20; ++i) {
+    b.send({0.2, 0, 0.4, 0, 0, 0});
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  TargetPacket bad;
+  bad.session = b.session();
+  bad.sequence = b.next_sequence();
+  bad.target = {std::nan(""), 0, 0.4, 0, 0, 0};
+  const auto bytes = encode(bad);
+  ::sendto(raw, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ::kill(rx.pid, SIGTERM);
+  int status = 0;
+  ::waitpid(rx.pid, &status, 0);
+  ::close(rx.out);
+  ::close(raw);
+  std::ifstream f(log_path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string log = ss.str();
+  std::remove(log_path.c_str());
+  const auto summary = events(log, "summary");
+  ASSERT_EQ(summary.size(), 1u) << log;
+  EXPECT_EQ(summary[0].at("sessions"), "2") << log;
+  EXPECT_EQ(summary[0].at("accepted"), "40") << log;
+  EXPECT_EQ(summary[0].at("late"), "0") << log;
+  EXPECT_EQ(summary[0].at("invalid"), "1") << log;
+  EXPECT_EQ(events(log, "session").size(), 2u) << log;
+  const auto inv = events(log, "invalid");
+  ASSERT_EQ(inv.size(), 1u) << log;
+  EXPECT_NE(log.find("reason=\"x = nan is not finite\""), std::string::npos) << log;
+  const auto states = events(log, "state");
+  ASSERT_FALSE(states.empty());
+  EXPECT_EQ(states.back().at("to"), "holding") << log;  // at once, on the bad target
+}
+
 std::string run_capture(const std::string& cmd, int* exit_code) {
   FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
   std::string out;
@@ -440,6 +654,12 @@ TEST(RobotReceiverProgram, BadArgumentsAndBusyPortsAreExplained) {
       << out;
   EXPECT_NE(out.find("choose another --port"), std::string::npos) << out;
   ::close(busy);
+  out = run_capture(rx + " --port 0 --log /dev/null --limits 1,2,3", &code);
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(out.find("--limits needs 12 comma-separated numbers"), std::string::npos) << out;
+  out = run_capture(rx + " --port 0 --log /dev/null --limits 1,0,0,0,0,0,0,1,1,1,1,1", &code);
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(out.find("lower < upper"), std::string::npos) << out;
   out = run_capture(rx + " --port 0 --log - --duration 0.05", &code);
   EXPECT_EQ(code, 0) << out;
   EXPECT_NE(out.find("event=summary datagrams=0"), std::string::npos) << out;

@@ -10,7 +10,10 @@
 #include <zlib.h>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <random>
 #include <stdexcept>
 
 namespace cubedagger::devices::link {
@@ -44,6 +47,21 @@ std::uint64_t get_u64(const std::uint8_t* p) {
   std::uint64_t v = 0;
   for (int i = 0; i < 8; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
   return v;
+}
+
+constexpr const char* kDimNames[6] = {"x", "y", "z", "rx", "ry", "rz"};
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::uint32_t draw_session() {
+  std::random_device rd;
+  std::uint32_t s = 0;
+  while (s == 0) s = static_cast<std::uint32_t>(rd()) ^ static_cast<std::uint32_t>(now_ns());
+  return s;
 }
 
 }  // namespace
@@ -96,7 +114,7 @@ std::array<std::uint8_t, kPacketSize> encode(const TargetPacket& p) {
     std::memcpy(&bits, &p.target[i], 8);
     put_u64(&b[24 + 8 * i], bits);
   }
-  put_u32(&b[72], 0);
+  put_u32(&b[72], p.session);
   put_u32(&b[76], crc32(b.data(), 76));
   return b;
 }
@@ -107,6 +125,7 @@ DecodeError decode(const std::uint8_t* data, std::size_t size, TargetPacket& out
   if (get_u16(data + 4) != kVersion) return DecodeError::kVersion;
   if (get_u32(data + 76) != crc32(data, 76)) return DecodeError::kCrc;
   out.flags = get_u16(data + 6);
+  out.session = get_u32(data + 72);
   out.sequence = get_u64(data + 8);
   out.stamp_ns = static_cast<std::int64_t>(get_u64(data + 16));
   for (int i = 0; i < 6; ++i) {
@@ -116,10 +135,33 @@ DecodeError decode(const std::uint8_t* data, std::size_t size, TargetPacket& out
   return DecodeError::kOk;
 }
 
+void TargetLimits::validate() const {
+  for (int i = 0; i < 6; ++i) {
+    if (!std::isfinite(lower[i]) || !std::isfinite(upper[i]) || !(lower[i] < upper[i]))
+      throw std::invalid_argument(std::string("robot link: the limits of ") + kDimNames[i] +
+                                  " must be finite with lower < upper (got [" + number(lower[i]) +
+                                  ", " + number(upper[i]) + "])");
+  }
+}
+
+std::string TargetLimits::check(const std::array<double, 6>& target) const {
+  for (int i = 0; i < 6; ++i) {
+    const double v = target[i];
+    if (!std::isfinite(v)) return std::string(kDimNames[i]) + " = " + number(v) + " is not finite";
+    if (v < lower[i] || v > upper[i])
+      return std::string(kDimNames[i]) + " = " + number(v) + " is outside [" + number(lower[i]) +
+             ", " + number(upper[i]) + "]";
+  }
+  return {};
+}
+
 // ---------------------------------------------------------------------------------------------
 // Sender
 
-RobotLinkSender::RobotLinkSender(const std::string& host, std::uint16_t port) {
+RobotLinkSender::RobotLinkSender(const std::string& host, std::uint16_t port, TargetLimits limits,
+                                 std::uint32_t session)
+    : limits_(limits), session_(session != 0 ? session : draw_session()) {
+  limits_.validate();
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(port);
@@ -152,11 +194,27 @@ RobotLinkSender::~RobotLinkSender() {
 RobotLinkSender::Result RobotLinkSender::send(const std::array<double, 6>& target,
                                               std::uint16_t flags) {
   TargetPacket p;
+  p.session = session_;
   p.sequence = sequence_.fetch_add(1);
   p.stamp_ns = now_ns();
   p.target = target;
   p.flags = flags;
+  // A target the robot must not take never leaves: a hold goes out in its place, so the robot
+  // keeps still at once instead of waiting for the silence rule.
+  std::string invalid;
+  if (!(flags & (kFlagHold | kFlagProtectiveStop))) invalid = limits_.check(target);
+  if (!invalid.empty()) {
+    ++invalid_;
+    p.target = {};
+    p.flags = static_cast<std::uint16_t>(flags | kFlagHold);
+  }
   const auto bytes = encode(p);
+  const Result ok = invalid.empty() ? Result::kSent : Result::kInvalidTarget;
+  if (!invalid.empty()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    status_ = {Health::kFailed, "refused to send the target to " + destination_ + ": " + invalid +
+                                    " (the robot was told to hold; the sender's source is faulty)"};
+  }
   // A pending ICMP "port unreachable" from an earlier datagram is reported (and cleared) by the
   // next send: count it, then try once more so this datagram still leaves.
   bool refused = false;
@@ -166,9 +224,10 @@ RobotLinkSender::Result RobotLinkSender::send(const std::array<double, 6>& targe
       ++sent_;
       std::lock_guard<std::mutex> lock(mutex_);
       // Healthy again only once no refusal was reported for a second.
-      if (!refused && status_.health != Health::kOk &&
+      if (ok == Result::kSent && !refused && status_.health != Health::kOk &&
           (last_refused_ns_ == 0 || p.stamp_ns - last_refused_ns_ > 1'000'000'000))
         status_ = {Health::kOk, "streaming targets to robot at " + destination_};
+      if (ok != Result::kSent) return ok;
       return refused ? Result::kRefused : Result::kSent;
     }
     if (n < 0 && errno == ECONNREFUSED && !refused) {
@@ -204,6 +263,9 @@ DeviceStatus RobotLinkSender::status() const {
 // Receiver rule
 
 ReceiverLogic::ReceiverLogic(Rule rule) : rule_(rule) {
+  rule_.limits.validate();
+  if (rule_.max_jump < 64)
+    throw std::invalid_argument("robot receiver: max_jump must be at least 64 datagrams");
   if (!(rule_.hold_after_ms > 0) || !(rule_.stop_after_ms > rule_.hold_after_ms))
     throw std::invalid_argument("robot receiver: need 0 < hold_after_ms < stop_after_ms (got " +
                                 std::to_string(rule_.hold_after_ms) + " and " +
@@ -225,38 +287,77 @@ ReceiverLogic::Verdict ReceiverLogic::on_datagram(const std::uint8_t* data, std:
     ++counters_.bad;
     return Verdict::kBad;
   }
+  // A datagram from a session that a newer sender replaced is old news.
+  for (std::uint32_t r : retired_) {
+    if (r != 0 && r == packet.session) {
+      ++counters_.stale;
+      return Verdict::kStale;
+    }
+  }
+  if (!have_last_ || packet.session != session_) {
+    // The first datagram, or a restarted sender: its stream starts here.
+    if (have_last_) {
+      retired_[retired_next_] = session_;
+      retired_next_ = (retired_next_ + 1) % retired_.size();
+    }
+    session_ = packet.session;
+    ++counters_.sessions;
+    have_last_ = false;
+  }
   const std::uint64_t seq = packet.sequence;
-  if (have_last_ && seq <= last_seq_) {
-    const std::uint64_t back = last_seq_ - seq;
+  // Sequence numbers compare modulo 2^64 (serial-number arithmetic): the successor of 2^64-1 is
+  // 0, and a datagram "ahead" by more than half the range is behind.
+  const auto ahead = static_cast<std::int64_t>(seq - last_seq_);
+  if (have_last_ && ahead <= 0) {
+    const std::uint64_t back = static_cast<std::uint64_t>(-ahead);
     if (back < 64 && (window_ >> back) & 1u) {
       ++counters_.duplicates;
       return Verdict::kDuplicate;
     }
-    if (back < 64) {
+    if (back < 64 && back <= span_) {  // not before the stream's first datagram
       window_ |= std::uint64_t{1} << back;
       --counters_.missing;  // it was counted missing when the gap opened
     }
     ++counters_.late;
     return Verdict::kLate;
   }
-  if (have_last_) {
-    const std::uint64_t jump = seq - last_seq_;
+  // A jump farther than any plausible loss is refused, unless the robot already stopped for
+  // silence (then the stream starts over wherever it now is).
+  const bool resync = have_last_ && age_ms(now_ns) >= rule_.stop_after_ms;
+  const bool far = have_last_ && static_cast<std::uint64_t>(ahead) > rule_.max_jump;
+  if (far && !resync) {
+    ++counters_.jumps;
+    return Verdict::kJump;
+  }
+  if (have_last_ && !far) {
+    const std::uint64_t jump = static_cast<std::uint64_t>(ahead);
     if (jump > 1) {
       skipped = static_cast<std::int64_t>(jump - 1);
       counters_.missing += skipped;
       ++counters_.gaps;
     }
     window_ = jump >= 64 ? 1u : (window_ << jump) | 1u;
+    span_ = span_ + jump < span_ ? ~std::uint64_t{0} : span_ + jump;
   } else {
     window_ = 1u;
+    span_ = 0;
   }
   have_last_ = true;
   last_seq_ = seq;
   last_accept_ns_ = now_ns;
   last_flags_ = packet.flags;
-  ++counters_.accepted;
-  if (!(packet.flags & (kFlagHold | kFlagProtectiveStop))) commanded_ = packet.target;
   ended_ = (packet.flags & kFlagEndOfStream) != 0;
+  const bool takes_target = !(packet.flags & (kFlagHold | kFlagProtectiveStop));
+  last_invalid_ = takes_target ? rule_.limits.check(packet.target) : std::string();
+  invalid_hold_ = !last_invalid_.empty();
+  if (invalid_hold_) {
+    // A broken sender: keep the last good target and hold it now.
+    ++counters_.invalid;
+    update(now_ns);
+    return Verdict::kInvalid;
+  }
+  ++counters_.accepted;
+  if (takes_target) commanded_ = packet.target;
   update(now_ns);
   return Verdict::kAccepted;
 }
@@ -273,7 +374,7 @@ RobotState ReceiverLogic::update(std::int64_t now_ns) {
     const double age = age_ms(now_ns);
     if (age >= rule_.stop_after_ms)
       next = RobotState::kStopped;
-    else if (age >= rule_.hold_after_ms || (last_flags_ & kFlagHold))
+    else if (age >= rule_.hold_after_ms || (last_flags_ & kFlagHold) || invalid_hold_)
       next = RobotState::kHolding;
     else
       next = RobotState::kTracking;

@@ -3,7 +3,7 @@
 // "hold the last target after 100 ms without commands, safe stop after 500 ms".
 //
 //   cubedagger-robot-receiver --port P --log FILE [--bind ADDR] [--duration S]
-//                             [--hold-ms MS] [--stop-ms MS]
+//                             [--hold-ms MS] [--stop-ms MS] [--limits L0,..,L5,U0,..,U5]
 //
 // It prints "listening on ADDR:PORT" once bound (with --port 0 the kernel picks the port) and a
 // summary line at the end (after --duration seconds, SIGINT or SIGTERM). Log lines are
@@ -14,12 +14,14 @@
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 #include "cubedagger/devices/robot_link.hpp"
@@ -40,6 +42,31 @@ std::int64_t now_ns() {
 
 int receive(const cubedagger::options::ArgParser& p);
 
+bool parse_number(const std::string& s, double& out) {
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(s.c_str(), &end);
+  return errno == 0 && end != s.c_str() && *end == '\0';
+}
+
+bool parse_limits(const std::string& s, TargetLimits& out) {
+  std::array<double, 12> v{};
+  std::size_t start = 0;
+  for (int i = 0; i < 12; ++i) {
+    const std::size_t comma = s.find(',', start);
+    if ((comma == std::string::npos) != (i == 11)) return false;
+    const std::string item =
+        s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!parse_number(item, v[std::size_t(i)])) return false;
+    start = comma + 1;
+  }
+  for (std::size_t i = 0; i < 6; ++i) {
+    out.lower[i] = v[i];
+    out.upper[i] = v[i + 6];
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -55,7 +82,12 @@ int main(int argc, char** argv) {
       .option("bind", "ADDR", "numeric IPv4 address to listen on", "127.0.0.1")
       .option("duration", "S", "exit after S seconds (0: until SIGINT/SIGTERM)", "0")
       .option("hold-ms", "MS", "hold the last target after MS without commands", "100")
-      .option("stop-ms", "MS", "safe stop after MS without commands", "500");
+      .option("stop-ms", "MS", "safe stop after MS without commands", "500")
+      .option("limits", "L0,..,L5,U0,..,U5",
+              "12 comma-separated numbers: the lower bounds of x y z rx ry rz (m, rad), then the "
+              "upper ones; a target outside is refused and the robot holds (default -5..5 m, "
+              "-6.3..6.3 rad)",
+              "");
   return cubedagger::options::run_main(p, argc, argv, [&] { return receive(p); });
 }
 
@@ -69,6 +101,15 @@ int receive(const cubedagger::options::ArgParser& p) {
   ReceiverLogic::Rule rule;
   rule.hold_after_ms = p.get_double("hold-ms", 0, 1e9);
   rule.stop_after_ms = p.get_double("stop-ms", 0, 1e9);
+  if (const std::string limits = p.get("limits"); !limits.empty()) {
+    if (!parse_limits(limits, rule.limits))
+      throw UsageError("--limits needs 12 comma-separated numbers, got '" + limits + "'");
+    try {
+      rule.limits.validate();
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
   if (!(rule.hold_after_ms > 0) || !(rule.stop_after_ms > rule.hold_after_ms))
     throw UsageError("need 0 < --hold-ms < --stop-ms");
 
@@ -116,6 +157,7 @@ int receive(const cubedagger::options::ArgParser& p) {
     state = s;
   };
 
+  std::int64_t sessions = 0;
   std::uint8_t buf[2048];
   while (!g_stop) {
     if (duration_s > 0 && (now_ns() - t0) * 1e-9 >= duration_s) break;
@@ -143,7 +185,24 @@ int receive(const cubedagger::options::ArgParser& p) {
           std::fprintf(log, "t_ms=%.3f event=late seq=%llu\n", t_ms(t),
                        static_cast<unsigned long long>(pkt.sequence));
           break;
+        case ReceiverLogic::Verdict::kInvalid:
+          std::fprintf(log, "t_ms=%.3f event=invalid seq=%llu reason=\"%s\"\n", t_ms(t),
+                       static_cast<unsigned long long>(pkt.sequence), logic.last_invalid().c_str());
+          break;
+        case ReceiverLogic::Verdict::kStale:
+          std::fprintf(log, "t_ms=%.3f event=stale session=%08x seq=%llu\n", t_ms(t), pkt.session,
+                       static_cast<unsigned long long>(pkt.sequence));
+          break;
+        case ReceiverLogic::Verdict::kJump:
+          std::fprintf(log, "t_ms=%.3f event=jump seq=%llu\n", t_ms(t),
+                       static_cast<unsigned long long>(pkt.sequence));
+          break;
         case ReceiverLogic::Verdict::kAccepted:
+          if (logic.counters().sessions > sessions) {
+            sessions = logic.counters().sessions;
+            std::fprintf(log, "t_ms=%.3f event=session id=%08x first_seq=%llu\n", t_ms(t),
+                         pkt.session, static_cast<unsigned long long>(pkt.sequence));
+          }
           if (skipped > 0)
             std::fprintf(log, "t_ms=%.3f event=gap missing=%lld before_seq=%llu\n", t_ms(t),
                          static_cast<long long>(skipped),
@@ -166,21 +225,26 @@ int receive(const cubedagger::options::ArgParser& p) {
   const auto& c = logic.counters();
   std::fprintf(log,
                "t_ms=%.3f event=summary datagrams=%lld accepted=%lld missing=%lld gaps=%lld "
-               "late=%lld duplicates=%lld bad=%lld holds=%lld stops=%lld state=%s\n",
+               "late=%lld duplicates=%lld bad=%lld invalid=%lld stale=%lld jumps=%lld "
+               "sessions=%lld holds=%lld stops=%lld state=%s\n",
                t_ms(now_ns()), static_cast<long long>(c.datagrams),
                static_cast<long long>(c.accepted), static_cast<long long>(c.missing),
                static_cast<long long>(c.gaps), static_cast<long long>(c.late),
                static_cast<long long>(c.duplicates), static_cast<long long>(c.bad),
+               static_cast<long long>(c.invalid), static_cast<long long>(c.stale),
+               static_cast<long long>(c.jumps), static_cast<long long>(c.sessions),
                static_cast<long long>(c.holds), static_cast<long long>(c.stops),
                to_string(logic.state()));
   if (log != stdout) std::fclose(log);
   std::printf(
       "received %lld datagrams: %lld accepted, %lld missing, %lld late, %lld duplicate, "
-      "%lld bad; %lld holds, %lld stops\n",
+      "%lld bad, %lld invalid, %lld stale; %lld sessions, %lld holds, %lld stops\n",
       static_cast<long long>(c.datagrams), static_cast<long long>(c.accepted),
       static_cast<long long>(c.missing), static_cast<long long>(c.late),
       static_cast<long long>(c.duplicates), static_cast<long long>(c.bad),
-      static_cast<long long>(c.holds), static_cast<long long>(c.stops));
+      static_cast<long long>(c.invalid), static_cast<long long>(c.stale),
+      static_cast<long long>(c.sessions), static_cast<long long>(c.holds),
+      static_cast<long long>(c.stops));
   ::close(fd);
   return 0;
 }
