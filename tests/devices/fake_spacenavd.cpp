@@ -104,7 +104,7 @@ void FakeSpacenavd::serve() {
       if (fd >= 0) {
         ++accepted_;
         std::lock_guard<std::mutex> lock(mutex_);
-        clients_.push_back(Client{fd, false, {}});
+        clients_.push_back(Client{fd, false, false, {}});
       }
     }
     std::lock_guard<std::mutex> lock(mutex_);
@@ -128,6 +128,10 @@ void FakeSpacenavd::serve() {
 }
 
 void FakeSpacenavd::handle(Client& c) {
+  if (silent_) {
+    c.buf.clear();  // hung: reads, never answers
+    return;
+  }
   if (!c.handshaken) {
     if (c.buf.size() < 4) return;
     std::int32_t word;
@@ -137,10 +141,10 @@ void FakeSpacenavd::handle(Client& c) {
     if (options_.protocol >= 1 && word == kHandshake) {
       write_all(c.fd, &word, 4);
     } else {
-      options_.protocol = 0;
+      c.v0 = true;  // this client speaks protocol v0
     }
   }
-  if (options_.protocol == 0) {
+  if (options_.protocol == 0 || c.v0) {
     c.buf.clear();  // protocol v0 clients only send 4-byte sensitivity floats
     return;
   }
@@ -148,9 +152,17 @@ void FakeSpacenavd::handle(Client& c) {
     std::int32_t rr[8];
     std::memcpy(rr, c.buf.data(), 32);
     c.buf.erase(c.buf.begin(), c.buf.begin() + 32);
-    ++total_requests_;
     const std::int32_t type = rr[0];
     const int code = type & 0xffff;
+    if (code == 0x1002) {  // REQ_GET_SENS: the client's liveness check
+      ++heartbeats_;
+      float one = 1.0f;
+      std::int32_t bits;
+      std::memcpy(&bits, &one, 4);
+      reply(c, type, {bits}, 0);
+      continue;
+    }
+    ++total_requests_;
     switch (code) {
       case 0x1000:  // REQ_SET_NAME: string chunks, no reply
         break;
@@ -207,6 +219,7 @@ void FakeSpacenavd::send_string(Client& c, std::int32_t type, const std::string&
 }
 
 void FakeSpacenavd::broadcast(const void* data, std::size_t size) {
+  if (silent_) return;
   std::lock_guard<std::mutex> lock(mutex_);
   for (auto& c : clients_)
     if (c.handshaken) write_all(c.fd, data, size);

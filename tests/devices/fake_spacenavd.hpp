@@ -45,11 +45,19 @@ class FakeSpacenavd {
   void send_motion_burst(const std::vector<std::array<int, 6>>& motions);
 
   void set_has_device(bool v);
+  /// A hung daemon: the connections stay open but nothing is answered or sent any more (new
+  /// clients are accepted and never answered either, not even the handshake).
+  void set_silent(bool v) { silent_ = v; }
+  /// Bytes written as they are to every client (junk, a partial event).
+  void send_raw(const void* data, std::size_t size) { broadcast(data, size); }
+  /// Liveness requests (GET_SENS) answered; they are not counted in total_requests().
+  int heartbeats() const { return heartbeats_.load(); }
 
  private:
   struct Client {
     int fd = -1;
     bool handshaken = false;
+    bool v0 = false;
     std::vector<char> buf;
   };
   void serve();
@@ -67,6 +75,8 @@ class FakeSpacenavd {
   std::vector<Client> clients_;
   std::atomic<int> accepted_{0};
   std::atomic<int> total_requests_{0};
+  std::atomic<int> heartbeats_{0};
+  std::atomic<bool> silent_{false};
 };
 
 /// Run the current process in a private mount namespace with a fresh temporary directory

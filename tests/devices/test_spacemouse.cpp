@@ -8,9 +8,12 @@
 #include <unistd.h>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <functional>
 #include <thread>
+#include <vector>
 
 #include "cubedagger/devices/spacemouse.hpp"
 #include "fake_spacenavd.hpp"
@@ -229,7 +232,10 @@ TEST_F(SpaceMouseTest, DaemonDeathIsDetectedAndReconnectsWithinTwoSeconds) {
 TEST_F(SpaceMouseTest, CrashedDaemonWithStaleSocketIsNamed) {
   FakeSpacenavd daemon(kSocket, {});
   daemon.start();
-  SpaceMouse mouse(plain_config(), SpaceMouse::Options{100, 50, {}});
+  SpaceMouse::Options fast;
+  fast.retry_ms = 100;
+  fast.poll_ms = 50;
+  SpaceMouse mouse(plain_config(), fast);
   mouse.start();
   ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 2000)) << mouse.status().message;
   daemon.kill(/*remove_socket=*/false);
@@ -264,19 +270,88 @@ TEST_F(SpaceMouseTest, DaemonWithoutDeviceWaitsForDeviceAdd) {
   mouse.stop();
 }
 
-TEST_F(SpaceMouseTest, OldProtocolDaemonWorksAndTheLimitIsNamed) {
+TEST_F(SpaceMouseTest, ADaemonThatNeverAnswersTheHandshakeIsAFault) {
   FakeSpacenavd::Options o;
-  o.protocol = 0;  // never answers the handshake, as spacenavd before 0.8
+  o.protocol = 0;  // never answers the handshake: hung, or spacenavd before 0.8
   FakeSpacenavd daemon(kSocket, o);
   daemon.start();
   SpaceMouse mouse(plain_config());
   mouse.start();
-  ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 2000)) << mouse.status().message;
-  EXPECT_NE(mouse.status().message.find("protocol v0"), std::string::npos)
+  ASSERT_TRUE(wait_until([&] { return mouse.status().health == Health::kFailed; }, 2000))
       << mouse.status().message;
-  EXPECT_EQ(mouse.daemon_requests(), 0);
+  EXPECT_NE(mouse.status().message.find("did not answer the protocol handshake"), std::string::npos)
+      << mouse.status().message;
+  EXPECT_FALSE(mouse.latest().connected);
   daemon.send_motion({0, 0, 0, 350, 0, 0});
-  ASSERT_TRUE(wait_until([&] { return mouse.latest().axes[3] > 0.9; }, 1000));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_TRUE(all_zero(mouse.latest()));
+  mouse.stop();
+}
+
+TEST_F(SpaceMouseTest, ASilentDaemonIsDetectedWithinOneSecond) {
+  FakeSpacenavd daemon(kSocket, {});
+  daemon.start();
+  SpaceMouse mouse(plain_config());
+  mouse.start();
+  ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 2000)) << mouse.status().message;
+  daemon.send_motion({350, 0, 0, 0, 0, 0});
+  ASSERT_TRUE(wait_until([&] { return mouse.latest().axes[0] > 0.9; }, 1000));
+  // A still puck sends nothing; the liveness checks are answered, so it stays healthy.
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  EXPECT_TRUE(mouse.status().ok()) << mouse.status().message;
+  EXPECT_GE(mouse.heartbeats_answered(), 2);
+  EXPECT_GE(daemon.heartbeats(), 2);
+  const auto t0 = Clock::now();
+  daemon.set_silent(true);  // hung: the socket stays open, nothing is answered
+  ASSERT_TRUE(wait_until([&] { return !mouse.latest().connected; }, 1000))
+      << "a silent daemon was not detected within 1 s";
+  EXPECT_LT(ms_since(t0), 1000.0);
+  EXPECT_TRUE(all_zero(mouse.latest()));
+  EXPECT_EQ(mouse.status().health, Health::kFailed);
+  EXPECT_NE(mouse.status().message.find("stopped answering"), std::string::npos)
+      << mouse.status().message;
+  // It comes back by itself once the daemon answers again.
+  daemon.set_silent(false);
+  ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 3000)) << mouse.status().message;
+  mouse.stop();
+}
+
+TEST_F(SpaceMouseTest, StrayBytesNeverBecomeACommand) {
+  FakeSpacenavd daemon(kSocket, {});
+  daemon.start();
+  SpaceMouse mouse(plain_config());
+  mouse.start();
+  ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 2000)) << mouse.status().message;
+  // Watch the axes on a thread of its own: no value other than zero may ever appear.
+  std::atomic<bool> watching{true};
+  std::atomic<double> worst{0.0};
+  std::thread watcher([&] {
+    while (watching) {
+      for (double a : mouse.latest().axes)
+        if (std::abs(a) > worst) worst = std::abs(a);
+    }
+  });
+  for (int junk : {13, 4, 31}) {
+    const std::int64_t resyncs = mouse.resyncs();
+    std::vector<std::uint8_t> bytes(std::size_t(junk), 0);  // zeros look like a motion type
+    daemon.send_raw(bytes.data(), bytes.size());
+    // A full-scale event behind the junk: decoded from misaligned bytes it would drive the robot.
+    daemon.send_motion({350, -350, 350, -350, 350, -350});
+    ASSERT_TRUE(wait_until([&] { return mouse.resyncs() > resyncs; }, 1000)) << junk;
+    ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 3000)) << mouse.status().message;
+  }
+  // A whole record that is no event (an unknown type) also resynchronises.
+  const std::int64_t resyncs = mouse.resyncs();
+  const std::int32_t bogus[8] = {99, 350, 350, 350, 350, 350, 350, 0};
+  daemon.send_raw(bogus, sizeof bogus);
+  ASSERT_TRUE(wait_until([&] { return mouse.resyncs() > resyncs; }, 1000));
+  watching = false;
+  watcher.join();
+  EXPECT_EQ(worst.load(), 0.0) << "a command was decoded from misaligned bytes";
+  // After resynchronising, real events read as they should.
+  ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 3000)) << mouse.status().message;
+  daemon.send_motion({0, 175, 0, 0, 0, 0});
+  ASSERT_TRUE(wait_until([&] { return std::abs(mouse.latest().axes[1] - 0.5) < 1e-9; }, 1000));
   mouse.stop();
 }
 

@@ -4,7 +4,10 @@
 // - spnav_poll_event() returns 0 both when nothing is pending and when the daemon has closed the
 //   socket, so end-of-file is detected with poll() + recv(MSG_PEEK) == 0 on spnav_fd().
 // - every request (evmask, device queries) first discards whatever is pending on the socket,
-//   events included, so requests are made only while connecting, never while teaching.
+//   events included, so libspnav's requests are made only while connecting; the liveness check
+//   while teaching is written on the socket here, and its reply read with the events.
+// - spnav_poll_event() reads 32 bytes with one read(): stray bytes that are not a multiple of 32
+//   shift every later event. The reader frames the records itself.
 // - an unplugged device sends no zero motion: the device-remove event zeroes the axes here.
 // - a device held still sends nothing: the latest value is kept for as long as it is valid.
 // - spnav_open() leaks a small allocation on every failed connection, so the reader first checks
@@ -17,6 +20,7 @@
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -29,6 +33,14 @@ namespace cubedagger::devices {
 namespace {
 
 constexpr const char* kDefaultSocket = "/var/run/spnav.sock";
+// spacenavd protocol v1 (src/proto.h): requests and replies are 8 x int32 tagged 0x7faa0000.
+constexpr std::int32_t kReqTag = 0x7faa0000;
+constexpr std::int32_t kReqGetSens = kReqTag | 0x1002;
+constexpr int kRecord = 32;
+// Event types of protocol v1 (UEV_MOTION .. UEV_RAWBUTTON).
+constexpr std::int32_t kUevMotion = 0, kUevPress = 1, kUevRelease = 2, kUevDev = 3, kUevLast = 6;
+// Largest raw count taken as real: devices report about +-350 (spacenavd may scale them).
+constexpr std::int32_t kMaxRaw = 1 << 15;
 constexpr const char* kStartHint =
     "start it with 'sudo systemctl start spacenavd' (Debian package spacenavd)";
 
@@ -240,10 +252,22 @@ bool SpaceMouse::try_connect() {
   }
   daemon_connected_ = true;
   const int proto = spnav_protocol();
+  if (proto < 1) {
+    // No answer to the protocol handshake: a hung daemon, or one older than 0.8. Neither can be
+    // watched for life nor reports unplugging, so neither may teach.
+    spnav_close();
+    daemon_connected_ = false;
+    set_status(Health::kFailed,
+               "spacenavd at " + path +
+                   " accepted the connection but did not answer the protocol handshake: it is "
+                   "hung, or older than 0.8 (which cannot report an unplugged device): restart it "
+                   "with 'sudo systemctl restart spacenavd', or upgrade it; " +
+                   retry_text(options_.retry_ms));
+    return false;
+  }
   bool device_present = true;
   std::string dev_name;
-  std::string note;
-  if (proto >= 1) {
+  {
     // The only requests of the session: every request discards pending events.
     spnav_client_name("CubeDAgger Studio");
     spnav_evmask(SPNAV_EVMASK_MOTION | SPNAV_EVMASK_BUTTON | SPNAV_EVMASK_DEV);
@@ -255,12 +279,12 @@ bool SpaceMouse::try_connect() {
       ++daemon_requests_;
       if (spnav_dev_name(buf, sizeof buf) >= 0) dev_name = buf;
     }
-  } else {
-    note =
-        " (spacenavd speaks the old protocol v0: unplugging will not be reported; "
-        "upgrade spacenavd to 1.0 or newer)";
   }
   ++connections_;
+  rx_.clear();
+  misaligned_since_ = 0;
+  heartbeat_pending_since_ = 0;
+  next_heartbeat_ns_ = now_ns() + std::int64_t(options_.heartbeat_ms) * 1000000;
   std::lock_guard<std::mutex> lock(mutex_);
   device_name_ = dev_name;
   raw_ = {};
@@ -270,7 +294,7 @@ bool SpaceMouse::try_connect() {
   publish_locked();
   if (device_present) {
     status_ = {Health::kOk, "SpaceMouse" + (dev_name.empty() ? "" : " '" + dev_name + "'") +
-                                " connected via spacenavd at " + path + note};
+                                " connected via spacenavd at " + path};
   } else {
     status_ = {Health::kConnecting,
                "spacenavd is running but no 6-DoF device is plugged in: plug in the SpaceMouse "
@@ -291,14 +315,43 @@ void SpaceMouse::disconnect(Health health, const std::string& message) {
   status_ = {health, message};
 }
 
-void SpaceMouse::handle_events() {
-  spnav_event ev;
+// Whether a record can be what spacenavd sends: an event of protocol v1 with plausible values,
+// or a reply to a request.
+static bool record_is_valid(const std::int32_t* w) {
+  if ((w[0] & 0xffff0000) == kReqTag) return true;  // a reply
+  if (w[0] < 0 || w[0] > kUevLast) return false;
+  if (w[0] == kUevMotion) {
+    for (int i = 1; i <= 6; ++i)
+      if (w[i] > kMaxRaw || w[i] < -kMaxRaw) return false;
+    return w[7] >= 0;
+  }
+  if (w[0] == kUevPress || w[0] == kUevRelease) return w[1] >= 0 && w[1] < 1024;
+  if (w[0] == kUevDev) return w[1] == 0 || w[1] == 1;
+  return true;  // configuration and raw events are not used
+}
+
+bool SpaceMouse::decode_records() {
+  // All or nothing: one invalid record means the stream cannot be trusted, so none of the batch
+  // reaches the axes.
+  const std::size_t n = rx_.size() / kRecord;
+  std::vector<std::int32_t> w(n * 8);
+  std::memcpy(w.data(), rx_.data(), n * kRecord);
+  for (std::size_t r = 0; r < n; ++r)
+    if (!record_is_valid(&w[r * 8])) return false;
   std::lock_guard<std::mutex> lock(mutex_);
   bool changed = false;
-  while (spnav_poll_event(&ev) != 0) {
-    switch (ev.type) {
-      case SPNAV_EVENT_MOTION:
-        raw_ = {ev.motion.x, ev.motion.y, ev.motion.z, ev.motion.rx, ev.motion.ry, ev.motion.rz};
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::int32_t* e = &w[r * 8];
+    if ((e[0] & 0xffff0000) == kReqTag) {
+      if (e[0] == kReqGetSens) {
+        heartbeat_pending_since_ = 0;
+        ++heartbeats_answered_;
+      }
+      continue;
+    }
+    switch (e[0]) {
+      case kUevMotion:
+        raw_ = {e[1], e[2], e[3], e[4], e[5], e[6]};
         if (!connected_) {
           // Motion proves a device is there (a device-add event may have been discarded by a
           // request while connecting).
@@ -306,14 +359,15 @@ void SpaceMouse::handle_events() {
           status_ = {Health::kOk, "SpaceMouse connected via spacenavd"};
         }
         break;
-      case SPNAV_EVENT_BUTTON:
-        if (ev.button.bnum >= 0 && ev.button.bnum < 32) {
-          const std::uint32_t bit = 1u << ev.button.bnum;
-          buttons_ = ev.button.press ? (buttons_ | bit) : (buttons_ & ~bit);
+      case kUevPress:
+      case kUevRelease:
+        if (e[1] < 32) {
+          const std::uint32_t bit = 1u << e[1];
+          buttons_ = e[0] == kUevPress ? (buttons_ | bit) : (buttons_ & ~bit);
         }
         break;
-      case SPNAV_EVENT_DEV:
-        if (ev.dev.op == SPNAV_DEV_RM) {
+      case kUevDev:
+        if (e[1] == 1) {
           connected_ = false;
           raw_ = {};
           buttons_ = 0;
@@ -323,13 +377,12 @@ void SpaceMouse::handle_events() {
         } else {
           connected_ = true;
           char usb[64];
-          std::snprintf(usb, sizeof usb, " (USB %04x:%04x)", ev.dev.usbid[0] & 0xffff,
-                        ev.dev.usbid[1] & 0xffff);
+          std::snprintf(usb, sizeof usb, " (USB %04x:%04x)", e[4] & 0xffff, e[5] & 0xffff);
           status_ = {Health::kOk, std::string("SpaceMouse plugged in") + usb};
         }
         break;
       default:
-        continue;  // configuration and raw events are not used
+        continue;
     }
     ++events_;
     changed = true;
@@ -337,6 +390,73 @@ void SpaceMouse::handle_events() {
   if (changed) {
     stamp_ns_ = now_ns();
     publish_locked();
+  }
+  return true;
+}
+
+void SpaceMouse::read_socket(std::int64_t now) {
+  const int fd = spnav_fd();
+  for (;;) {
+    std::uint8_t buf[4096];
+    const ssize_t n = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (n > 0) {
+      rx_.insert(rx_.end(), buf, buf + n);
+      continue;
+    }
+    if (n == 0) {
+      disconnect(Health::kDisconnected,
+                 std::string("spacenavd stopped (it closed the connection): ") + kStartHint +
+                     "; reconnecting by itself, " + retry_text(options_.retry_ms));
+      return;
+    }
+    if (errno == EINTR) continue;
+    if (errno == EAGAIN || errno == EWOULDBLOCK) break;
+    disconnect(Health::kDisconnected, std::string("lost the connection to spacenavd (") +
+                                          std::strerror(errno) + "): " + kStartHint +
+                                          "; reconnecting by itself");
+    return;
+  }
+  if (rx_.size() % kRecord != 0) {
+    // A partial record: wait a little for the rest (misaligned_ms), decode nothing meanwhile.
+    if (misaligned_since_ == 0) misaligned_since_ = now;
+    return;
+  }
+  misaligned_since_ = 0;
+  if (!decode_records()) {
+    ++resyncs_;
+    disconnect(Health::kDisconnected,
+               "spacenavd sent a record that is no event (malformed data): reconnecting to "
+               "resynchronise; axes are zero until then");
+    return;
+  }
+  rx_.clear();
+}
+
+void SpaceMouse::heartbeat(std::int64_t now) {
+  if (heartbeat_pending_since_ != 0 &&
+      now - heartbeat_pending_since_ > std::int64_t(options_.silence_ms) * 1000000) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "spacenavd stopped answering (no reply to a liveness check in %.1f s): it is "
+                  "hung; restart it with 'sudo systemctl restart spacenavd'; ",
+                  options_.silence_ms / 1000.0);
+    disconnect(Health::kFailed, buf + retry_text(options_.retry_ms));
+    return;
+  }
+  if (now < next_heartbeat_ns_) return;
+  next_heartbeat_ns_ = now + std::int64_t(options_.heartbeat_ms) * 1000000;
+  if (heartbeat_pending_since_ != 0) return;  // still waiting for the last one
+  std::int32_t req[8] = {kReqGetSens, 0, 0, 0, 0, 0, 0, 0};
+  const ssize_t n = ::send(spnav_fd(), req, sizeof req, MSG_DONTWAIT | MSG_NOSIGNAL);
+  if (n == static_cast<ssize_t>(sizeof req)) {
+    heartbeat_pending_since_ = now;
+    ++heartbeats_sent_;
+  } else if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+    disconnect(Health::kDisconnected, std::string("lost the connection to spacenavd (") +
+                                          std::strerror(errno) + "): " + kStartHint +
+                                          "; reconnecting by itself");
+  } else {
+    heartbeat_pending_since_ = now;  // the socket is full: the daemon is not reading either
   }
 }
 
@@ -355,27 +475,29 @@ void SpaceMouse::run() {
       continue;
     }
     pollfd fds[2] = {{spnav_fd(), POLLIN, 0}, {wake_fd_, POLLIN, 0}};
-    const int r = ::poll(fds, 2, options_.poll_ms);
+    const int wait_ms = std::min({options_.poll_ms, options_.heartbeat_ms,
+                                  misaligned_since_ != 0 ? options_.misaligned_ms : 1 << 30});
+    const int r = ::poll(fds, 2, std::max(1, wait_ms));
     if (stop_) break;
-    if (r <= 0) continue;
-    if (fds[0].revents & (POLLIN | POLLHUP | POLLERR)) {
-      char c;
-      const ssize_t n = ::recv(fds[0].fd, &c, 1, MSG_PEEK | MSG_DONTWAIT);
-      if (n == 0) {
-        disconnect(Health::kDisconnected,
-                   std::string("spacenavd stopped (it closed the connection): ") + kStartHint +
-                       "; reconnecting by itself, " + retry_text(options_.retry_ms));
-        continue;
-      }
-      if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-        disconnect(Health::kDisconnected, std::string("lost the connection to spacenavd (") +
-                                              std::strerror(errno) + "): " + kStartHint +
-                                              "; reconnecting by itself");
-        continue;
-      }
+    std::int64_t now = now_ns();
+    if (r > 0 && (fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
       if (options_.before_drain) options_.before_drain();
-      handle_events();
+      read_socket(now);
+      if (!daemon_connected_) continue;
     }
+    now = now_ns();
+    if (misaligned_since_ != 0 &&
+        now - misaligned_since_ > std::int64_t(options_.misaligned_ms) * 1000000) {
+      ++resyncs_;
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "spacenavd sent %zu stray bytes (not a whole 32-byte record): reconnecting "
+                    "to resynchronise; axes are zero until then",
+                    rx_.size() % kRecord);
+      disconnect(Health::kDisconnected, buf);
+      continue;
+    }
+    heartbeat(now);
   }
   if (daemon_connected_) spnav_close();
   daemon_connected_ = false;

@@ -1,7 +1,11 @@
 #pragma once
-// A 3Dconnexion SpaceMouse (or any 6-DoF device spacenavd supports) read through libspnav over
-// spacenavd's UNIX socket. A reader thread of its own drains every event and keeps the latest
-// value; latest() never blocks and never talks to the daemon.
+// A 3Dconnexion SpaceMouse (or any 6-DoF device spacenavd supports) on spacenavd's UNIX socket.
+// libspnav opens the connection and makes the requests of the connection; after that a reader
+// thread of its own reads the socket itself: it frames the 32-byte records (a record is decoded
+// only while the stream is aligned and every record of the batch is valid; malformed data makes
+// it reconnect to resynchronise), and it sends a liveness request (GET_SENS) every
+// heartbeat_ms, so a daemon that stops answering is a fault within silence_ms. latest() never
+// blocks and never talks to the daemon.
 //
 // libspnav keeps one connection per process (global state), so at most one SpaceMouse may be
 // started at a time; a second one reports Health::kFailed and names the reason.
@@ -81,6 +85,13 @@ class SpaceMouse final : public InputDevice {
     /// Called by the reader thread each time the socket becomes readable, before it drains the
     /// events (tests use it to simulate a slow reader). Empty by default.
     std::function<void()> before_drain;
+    /// Period of the liveness request (ms) and the longest wait for its reply (ms) before the
+    /// daemon is declared hung: a silent daemon is a fault within silence_ms + heartbeat_ms.
+    int heartbeat_ms = 200;
+    int silence_ms = 600;
+    /// Longest time a partial record may wait for the rest of its bytes (ms); longer, and the
+    /// stream is taken as misaligned: the reader reconnects.
+    int misaligned_ms = 50;
   };
 
   explicit SpaceMouse(SpaceMouseConfig config = {});
@@ -105,14 +116,21 @@ class SpaceMouse final : public InputDevice {
   std::int64_t connections() const { return connections_.load(); }
   /// Connection attempts since start (paced by Options::retry_ms while the daemon is away).
   std::int64_t connect_attempts() const { return attempts_.load(); }
-  /// Requests sent to the daemon since start (all of them happen while connecting).
+  /// Requests sent to the daemon since start while connecting (liveness checks not included).
   std::int64_t daemon_requests() const { return daemon_requests_.load(); }
+  /// Liveness requests sent, and replies received, since start.
+  std::int64_t heartbeats_sent() const { return heartbeats_sent_.load(); }
+  std::int64_t heartbeats_answered() const { return heartbeats_answered_.load(); }
+  /// Reconnections made to resynchronise after malformed data, since start.
+  std::int64_t resyncs() const { return resyncs_.load(); }
 
  private:
   void run();
   bool try_connect();
   void disconnect(Health health, const std::string& message);
-  void handle_events();
+  void read_socket(std::int64_t now);
+  bool decode_records();
+  void heartbeat(std::int64_t now);
   void publish_locked();
   void set_status(Health health, const std::string& message);
 
@@ -132,7 +150,13 @@ class SpaceMouse final : public InputDevice {
   std::atomic<std::int64_t> connections_{0};
   std::atomic<std::int64_t> attempts_{0};
   std::atomic<std::int64_t> daemon_requests_{0};
-  int wake_fd_ = -1;  // eventfd that interrupts the reader's poll on stop()
+  std::atomic<std::int64_t> heartbeats_sent_{0}, heartbeats_answered_{0}, resyncs_{0};
+  // Reader thread only.
+  std::vector<std::uint8_t> rx_;       // bytes received, not yet decoded
+  std::int64_t misaligned_since_ = 0;  // when rx_ last held a partial record (0: aligned)
+  std::int64_t next_heartbeat_ns_ = 0;
+  std::int64_t heartbeat_pending_since_ = 0;  // 0: no liveness request unanswered
+  int wake_fd_ = -1;                          // eventfd that interrupts the reader's poll on stop()
   bool owns_library_ = false;
   bool daemon_connected_ = false;  // reader thread only
   std::thread thread_;
