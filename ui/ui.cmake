@@ -13,6 +13,7 @@ set(CUBEDAGGER_UI_HEADERS
   include/cubedagger/ui/session_settings.hpp
   include/cubedagger/ui/session_dialog.hpp
   include/cubedagger/ui/main_window.hpp
+  include/cubedagger/ui/safety_controls.hpp
 )
 add_library(cubedagger_ui STATIC
   ${CUBEDAGGER_UI_HEADERS}
@@ -27,6 +28,7 @@ add_library(cubedagger_ui STATIC
   src/session_settings.cpp
   src/session_dialog.cpp
   src/main_window.cpp
+  src/safety_controls.cpp
 )
 add_library(cubedagger::ui ALIAS cubedagger_ui)
 set_target_properties(cubedagger_ui PROPERTIES AUTOMOC ON)

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <mutex>
 #include <thread>
 
 #include "cubedagger/session/teaching_loop.hpp"
@@ -92,52 +93,127 @@ TEST(TeachingLoop, AutoModeRunsEpisodesTrainsAndEvaluates) {
   EXPECT_EQ(s->method, "C3");
 }
 
-TEST(TeachingLoop, ProtectiveStopLatchesAndZeroesTheCommand) {
+SessionParts pose_parts(test::PoseTask** task, int steps = 1000000) {
+  SessionParts p;
+  auto t = std::make_unique<test::PoseTask>(steps);
+  *task = t.get();
+  p.environment = std::move(t);
+  p.teacher = std::make_unique<SimulatedExpertTeacher>(std::make_unique<test::PoseExpert>());
+  return p;
+}
+
+TEST(TeachingLoop, ProtectiveStopHoldsWhereTheRobotIsAndEndsTheEpisodeAsStopped) {
   LoopConfig lc;
   lc.rate_hz = 500;
   lc.realtime = false;
-  lc.episode_steps = 1000000;
-  TeachingLoop loop(tracking_parts(1000000), small_engine("EV1"), lc);  // EV1: expert acts at first
+  test::PoseTask* task = nullptr;
+  // EV1: the expert acts at first, so the robot moves to 0.6, far from the middle (0).
+  TeachingLoop loop(pose_parts(&task), small_engine("EV1"), lc);
+  std::vector<EpisodeSummary> ended;
+  std::mutex m;
+  loop.set_episode_sink([&](const EpisodeSummary& e) {
+    std::lock_guard<std::mutex> lock(m);
+    ended.push_back(e);
+  });
   loop.start();
   loop.post(Command::kStartEpisode);
-  auto moving = wait_for(loop, [](const Snapshot& s) {
-    return s.phase == Phase::kTeaching && s.command.size() == 1 && std::abs(s.command[0]) > 1e-6;
-  });
-  ASSERT_TRUE(moving) << "the expert never moved the point";
+  ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) {
+    return s.phase == Phase::kTeaching && s.command.size() == 1 && s.command[0] > 0.3 &&
+           s.episode_step > 10;
+  })) << "the expert never moved the robot";
   loop.protective_stop();
-  auto held = wait_for(loop, [](const Snapshot& s) { return s.protective_stop; });
+  auto held = wait_for(
+      loop, [](const Snapshot& s) { return s.protective_stop && s.hold == HoldReason::kStop; });
   ASSERT_TRUE(held);
   const std::int64_t rows = loop.engine().dataset().size();
-  // Every tick while latched sends exactly zero, even though the expert keeps asking to move.
+  EXPECT_GT(rows, 0);
+  EXPECT_EQ(held->phase, Phase::kIdle);  // the episode ended at the stop
+  // Every tick while latched sends the measured pose: the robot stays where it was, never at the
+  // middle of its range, though the expert keeps asking to move.
   for (int i = 0; i < 20; ++i) {
     auto s = wait_for(loop, [&](const Snapshot& x) { return x.tick > held->tick + i; });
     ASSERT_TRUE(s);
     EXPECT_TRUE(s->protective_stop);
-    EXPECT_EQ(s->command[0], 0.0);
+    EXPECT_EQ(s->hold, HoldReason::kStop);
+    EXPECT_GT(s->command[0], 0.5);
   }
-  EXPECT_LE(loop.engine().dataset().size(), rows + 1);  // nothing recorded while stopped
+  EXPECT_GT(task->x(), 0.5);
+  EXPECT_EQ(loop.engine().dataset().size(), rows);  // nothing recorded while stopped
+  // Starting, resuming and evaluating are refused while latched; a second stop changes nothing.
+  loop.protective_stop();
+  loop.post(Command::kStartEpisode);
+  loop.post(Command::kEvaluate);
+  auto refused = wait_for(loop, [](const Snapshot& s) { return !s.refused.empty(); });
+  ASSERT_TRUE(refused);
+  EXPECT_NE(refused->refused.find("protective stop is latched"), std::string::npos);
+  EXPECT_EQ(refused->phase, Phase::kIdle);
+  EXPECT_EQ(refused->teaching_episodes, 0);  // the stopped episode does not count
+  EXPECT_EQ(refused->stopped_episodes, 1);
+  {
+    std::lock_guard<std::mutex> lock(m);
+    ASSERT_EQ(ended.size(), 1u);
+    EXPECT_TRUE(ended[0].stopped);
+    EXPECT_GT(ended[0].steps, 0);
+  }
+  // Its steps are kept and trained on.
+  ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.training.epoch >= 1; }));
   loop.release_stop();
-  auto released = wait_for(
-      loop, [](const Snapshot& s) { return !s.protective_stop && std::abs(s.command[0]) > 1e-6; });
-  EXPECT_TRUE(released);
+  auto released = wait_for(loop, [](const Snapshot& s) { return !s.protective_stop; });
+  ASSERT_TRUE(released);
+  EXPECT_EQ(released->phase, Phase::kIdle);  // releasing starts nothing by itself
+  loop.post(Command::kStartEpisode);
+  EXPECT_TRUE(wait_for(loop, [](const Snapshot& s) {
+    return s.phase == Phase::kTeaching && s.hold == HoldReason::kNone;
+  }));
   loop.stop();
 }
 
-TEST(TeachingLoop, PauseHoldsTheEpisodeAndResumeContinues) {
+TEST(TeachingLoop, AStoppedEpisodeDoesNotCountInAutoMode) {
+  LoopConfig lc;
+  lc.rate_hz = 2000;
+  lc.realtime = false;
+  lc.auto_episodes = 2;
+  TeachingLoop loop(tracking_parts(60), small_engine(), lc);
+  loop.start();
+  loop.post(Command::kStartEpisode);
+  ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 10; }));
+  loop.protective_stop();
+  ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.stopped_episodes == 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(loop.snapshot()->phase, Phase::kIdle);  // auto mode waits for the release
+  loop.release_stop();
+  ASSERT_TRUE(loop.wait_finished(60));
+  auto s = loop.snapshot();
+  loop.stop();
+  ASSERT_EQ(s->episodes->size(), 3u);
+  EXPECT_TRUE((*s->episodes)[0].stopped);
+  EXPECT_EQ(s->teaching_episodes, 2);
+  EXPECT_EQ(s->stopped_episodes, 1);
+}
+
+TEST(TeachingLoop, PauseHoldsTheRobotWhileThePhysicsRuns) {
   LoopConfig lc;
   lc.rate_hz = 1000;
   lc.realtime = false;
-  TeachingLoop loop(tracking_parts(100000), small_engine(), lc);
+  test::PoseTask* task = nullptr;
+  TeachingLoop loop(pose_parts(&task, 100000), small_engine(), lc);
   loop.start();
   loop.post(Command::kStartEpisode);
   ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 5; }));
   loop.post(Command::kPause);
   auto paused = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
   ASSERT_TRUE(paused);
+  EXPECT_EQ(paused->pause_reason, "paused by the operator");
+  const int physics_before = task->steps_taken();
+  const std::int64_t rows = loop.engine().dataset().size();
   auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > paused->tick + 20; });
   ASSERT_TRUE(later);
   EXPECT_EQ(later->episode_step, paused->episode_step);
-  EXPECT_EQ(later->command[0], 0.0);
+  EXPECT_EQ(later->hold, HoldReason::kPaused);
+  EXPECT_DOUBLE_EQ(later->command[0], task->last_action());
+  EXPECT_GT(task->steps_taken(), physics_before + 10);  // the robot does not freeze
+  EXPECT_LE(loop.engine().dataset().size(), rows + 1);
+  EXPECT_GE(later->episode_held_ticks, 20);
   loop.post(Command::kResume);
   EXPECT_TRUE(
       wait_for(loop, [&](const Snapshot& s) { return s.episode_step > paused->episode_step; }));
@@ -145,31 +221,146 @@ TEST(TeachingLoop, PauseHoldsTheEpisodeAndResumeContinues) {
   auto ended = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kIdle; });
   ASSERT_TRUE(ended);
   ASSERT_EQ(ended->episodes->size(), 1u);
+  EXPECT_EQ(ended->teaching_episodes, 1);
   loop.stop();
 }
 
-TEST(TeachingLoop, UnpluggedDeviceIsAStatusAndTheAgentActsAlone) {
+// An input device whose connection the test controls.
+class SwitchableDevice final : public devices::InputDevice {
+ public:
+  std::string name() const override { return "switchable test device"; }
+  void start() override {}
+  void stop() override {}
+  devices::InputState latest() const override {
+    devices::InputState s;
+    s.connected = connected.load();
+    s.axes[0] = s.connected ? 0.6 : 0.0;
+    return s;
+  }
+  devices::DeviceStatus status() const override {
+    if (connected.load()) return {devices::Health::kOk, "connected"};
+    return {devices::Health::kDisconnected, "device unplugged: plug it back in"};
+  }
+  std::atomic<bool> connected{true};
+};
+
+TEST(TeachingLoop, LosingTheTeacherPausesAndHoldsAndTheAgentNeverTakesOver) {
+  auto device = std::make_shared<SwitchableDevice>();
+  test::PoseTask* task = nullptr;
+  SessionParts p = pose_parts(&task);
+  p.teacher = std::make_unique<DeviceTeacher>(device, AxisMap::identity(1));
+  LoopConfig lc;
+  lc.rate_hz = 1000;
+  lc.realtime = false;
+  std::atomic<int> without_expert{0}, recorded{0};
+  TeachingLoop loop(std::move(p), small_engine(), lc);
+  loop.set_step_sink([&](const StepRecord& r, const Vec&, double) {
+    ++recorded;
+    if (!r.has_expert) ++without_expert;
+  });
+  loop.start();
+  loop.post(Command::kStartEpisode);
+  ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 20; }));
+  device->connected = false;  // unplugged mid-episode
+  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  ASSERT_TRUE(lost);
+  EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
+  EXPECT_NE(lost->pause_reason.find("teacher lost: device unplugged"), std::string::npos)
+      << lost->pause_reason;
+  const std::int64_t rows = loop.engine().dataset().size();
+  const int recorded_then = recorded.load();
+  const int physics_then = task->steps_taken();
+  auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > lost->tick + 30; });
+  ASSERT_TRUE(later);
+  // The robot holds where it is (not at the middle, not where the agent would send it).
+  EXPECT_EQ(later->hold, HoldReason::kTeacherLost);
+  EXPECT_DOUBLE_EQ(later->command[0], task->last_action());
+  EXPECT_GT(task->x(), 0.3);
+  EXPECT_GT(task->steps_taken(), physics_then + 20);
+  EXPECT_EQ(loop.engine().dataset().size(), rows);
+  EXPECT_EQ(recorded.load(), recorded_then);
+  // Resuming while the teacher is still away pauses again, with the reason.
+  loop.post(Command::kResume);
+  auto still = wait_for(loop, [&](const Snapshot& s) { return s.tick > later->tick + 5; });
+  ASSERT_TRUE(still);
+  EXPECT_EQ(still->phase, Phase::kPaused);
+  EXPECT_NE(still->pause_reason.find("teacher lost"), std::string::npos);
+  device->connected = true;
+  loop.post(Command::kResume);
+  ASSERT_TRUE(wait_for(loop, [&](const Snapshot& s) {
+    return s.phase == Phase::kTeaching && s.episode_step > still->episode_step + 5;
+  }));
+  loop.stop();
+  EXPECT_EQ(without_expert.load(), 0);  // no step without a teacher was ever recorded
+}
+
+TEST(TeachingLoop, AnAbsentTeacherFromTheStartNeverLetsTheAgentAct) {
   auto device = std::make_shared<UnpluggedDevice>();
   SessionParts p;
   p.environment = std::make_unique<test::TrackingTask>(30);
   p.teacher = std::make_unique<DeviceTeacher>(device, AxisMap::identity(1));
   LoopConfig lc;
-  lc.rate_hz = 0;
-  lc.auto_episodes = 1;
+  lc.rate_hz = 1000;
+  lc.realtime = false;
   TeachingLoop loop(std::move(p), small_engine(), lc);
   loop.start();
   EXPECT_TRUE(device->started.load());
   loop.post(Command::kStartEpisode);
+  auto s = wait_for(loop, [](const Snapshot& x) { return x.episode_held_ticks > 10; });
+  loop.stop();
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->phase, Phase::kPaused);
+  EXPECT_EQ(s->teacher_status.health, devices::Health::kDisconnected);
+  EXPECT_NE(s->pause_reason.find("unplugged"), std::string::npos);
+  EXPECT_TRUE(s->has_input);
+  EXPECT_FALSE(s->input.connected);
+  EXPECT_EQ(s->dataset_rows, 0);
+  EXPECT_FALSE(s->has_record);    // the agent was never stepped
+  EXPECT_EQ(s->command[0], 0.0);  // the tracking task's hold: no motion
+}
+
+// A state builder that has no state every third tick (a late camera frame).
+class GappyState final : public StateBuilder {
+ public:
+  std::string name() const override { return "gappy"; }
+  int state_dim() const override { return 3; }
+  bool build(const VecF& obs, VecF& state, std::int64_t& frame) override {
+    frame = -1;
+    if (++n_ % 3 == 0) return false;
+    state = obs;
+    return true;
+  }
+
+ private:
+  int n_ = 0;
+};
+
+TEST(TeachingLoop, TicksWithoutAStateHoldAndAreCounted) {
+  test::PoseTask* task = nullptr;
+  SessionParts p = pose_parts(&task, 60);
+  p.state = std::make_unique<GappyState>();
+  LoopConfig lc;
+  lc.rate_hz = 0;
+  lc.auto_episodes = 1;
+  TeachingLoop loop(std::move(p), small_engine("EV1"), lc);
+  std::atomic<int> recorded{0};
+  loop.set_step_sink([&](const StepRecord&, const Vec&, double) { ++recorded; });
+  loop.start();
+  loop.post(Command::kStartEpisode);
   ASSERT_TRUE(loop.wait_finished(30));
   loop.stop();
   auto s = loop.snapshot();
-  EXPECT_EQ(s->teacher_status.health, devices::Health::kDisconnected);
-  EXPECT_NE(s->teacher_status.message.find("unplugged"), std::string::npos);
-  EXPECT_TRUE(s->has_input);
-  EXPECT_FALSE(s->input.connected);
-  EXPECT_EQ(s->dataset_rows, 0);  // no expert, nothing to learn from
-  EXPECT_FALSE(s->record.has_expert);
-  EXPECT_EQ(s->episodes->size(), 1u);
+  ASSERT_EQ(s->episodes->size(), 1u);
+  const EpisodeSummary& e = (*s->episodes)[0];
+  EXPECT_EQ(e.steps, 60);
+  EXPECT_EQ(e.no_command_ticks, 20);
+  EXPECT_EQ(e.held_ticks, 20);
+  EXPECT_EQ(s->session_no_command_ticks, 20);
+  EXPECT_EQ(recorded.load(), 40);
+  EXPECT_EQ(s->dataset_rows, 40);
+  // With a zero command on those ticks the robot would have been pulled back to the middle of
+  // its range; holding, it settles at the target.
+  EXPECT_NEAR(task->x(), 0.6, 0.05);
 }
 
 TEST(TeachingLoop, EnvironmentErrorBecomesAFaultStatus) {

@@ -9,6 +9,7 @@
 #include "cubedagger/ui/keyboard_input.hpp"
 #include "cubedagger/ui/main_window.hpp"
 #include "cubedagger/ui/metrics_plot.hpp"
+#include "cubedagger/ui/safety_controls.hpp"
 #include "cubedagger/ui/weight_bars.hpp"
 #include "session_recording.hpp"
 #include "studio_factory.hpp"
@@ -73,7 +74,7 @@ class MainWindowTest : public QObject {
     strip->grab();
     QCOMPARE(strip->drawn_samples(), window_->history().size());
     QCOMPARE(window_->history().newest().expert[0], s->record.expert_action[0]);
-    QCOMPARE(s->command[0], 0.0);  // paused: nothing is sent
+    QCOMPARE(s->command[0], 0.0);  // paused: the pendulum's hold is no torque
     QVERIFY(window_->loop_status_text().contains("Hz"));
 
     // Resume, then end the episode: its metrics appear, and an epoch trains.
@@ -109,31 +110,67 @@ class MainWindowTest : public QObject {
     }
     QTRY_VERIFY_WITH_TIMEOUT(window_->weight_bars()->steering_text().contains("PROTECTIVE STOP"),
                              2000);
-    // Latched: it stays until released, whatever the episode does.
+    // Latched: it stays until released, whatever the episode does; a second press of the stop
+    // (Esc or F12 again) changes nothing.
     window_->start_episode();
+    stop->trigger();
+    QVERIFY(stop->isChecked());
     QTest::qWait(100);
     QVERIFY(snap()->protective_stop);
     QCOMPARE(snap()->command[0], 0.0);
-    stop->trigger();
+    QVERIFY(!snap()->refused.empty());  // the start was refused, and says why
+    QCOMPARE(snap()->stopped_episodes, 1);
+    QCOMPARE(snap()->teaching_episodes, 0);
+    // The release is a labelled action with a confirmation: declining keeps the stop.
+    auto* release = window_->findChild<QAction*>("releaseProtectiveStop");
+    QVERIFY(release);
+    QVERIFY(release->isEnabled());
+    auto* safety = window_->findChild<ui::SafetyControls*>();
+    QVERIFY(safety);
+    int asked = 0;
+    safety->confirm = [&](QWidget*) {
+      ++asked;
+      return false;
+    };
+    release->trigger();
+    QCOMPARE(asked, 1);
+    QTest::qWait(50);
+    QVERIFY(snap()->protective_stop);
+    QVERIFY(stop->isChecked());
+    safety->confirm = [&](QWidget*) {
+      ++asked;
+      return true;
+    };
+    release->trigger();
+    QCOMPARE(asked, 2);
     QVERIFY(!stop->isChecked());
-    QTRY_VERIFY_WITH_TIMEOUT(!snap()->protective_stop && snap()->command[0] != 0.0, 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(!snap()->protective_stop, 2000);
+    QCOMPARE(snap()->phase, session::Phase::kIdle);  // nothing starts by itself
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(
+        snap()->phase == session::Phase::kTeaching && snap()->command[0] != 0.0, 5000);
   }
 
   void deviceFaultIsAStatusNotACrash() {
     // A SpaceMouse that cannot be reached (no spacenavd, or no device on it): the session runs,
-    // the agent acts alone, and the device panel says what is wrong.
+    // the episode pauses with the reason, the robot holds, the agent never acts, and the device
+    // panel says what is wrong.
     QVERIFY(window_->start_session(test::small_pendulum("spacemouse")));
     window_->start_episode();
-    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 5, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->episode_held_ticks > 5, 10000);
     const auto s = snap();
     QVERIFY(s->teacher_status.health != devices::Health::kOk || !s->input.connected);
-    QVERIFY(!s->record.has_expert);
+    QCOMPARE(s->phase, session::Phase::kPaused);
+    QCOMPARE(s->hold, session::HoldReason::kTeacherLost);
+    QVERIFY2(QString::fromStdString(s->pause_reason).startsWith("teacher lost"),
+             s->pause_reason.c_str());
+    QVERIFY(!s->has_record);  // the agent was never stepped
     QCOMPARE(s->dataset_rows, 0);
     const QString text = window_->device_panel()->input_status_text();
     QVERIFY2(!text.contains("<b>OK</b>") || !s->input.connected, qPrintable(text));
     QVERIFY(!QString::fromStdString(s->teacher_status.message).isEmpty());
-    QVERIFY2(window_->weight_bars()->steering_text().contains("alone"),
-             qPrintable(window_->weight_bars()->steering_text()));
+    window_->refresh();
+    QTRY_VERIFY_WITH_TIMEOUT(window_->phase_text().contains("teacher lost"), 2000);
   }
 
   void keyboardTeachesThroughQtKeyEvents() {

@@ -28,6 +28,7 @@
 #include "cubedagger/ui/image_view.hpp"
 #include "cubedagger/ui/keyboard_input.hpp"
 #include "cubedagger/ui/metrics_plot.hpp"
+#include "cubedagger/ui/safety_controls.hpp"
 #include "cubedagger/ui/session_dialog.hpp"
 #include "cubedagger/ui/theme.hpp"
 #include "cubedagger/ui/weight_bars.hpp"
@@ -167,13 +168,9 @@ void MainWindow::build_actions() {
                   &MainWindow::end_episode);
   eval_act_ = make(tr("Evaluate agent"), "evaluate", QKeySequence(Qt::CTRL | Qt::Key_T),
                    &MainWindow::evaluate);
-  stop_act_ = new QAction(tr("PROTECTIVE STOP"), this);
-  stop_act_->setObjectName("protectiveStop");
-  stop_act_->setCheckable(true);
-  stop_act_->setShortcuts({QKeySequence(Qt::Key_Escape), QKeySequence(Qt::Key_F12)});
-  stop_act_->setToolTip(
-      tr("Latch the protective stop (Esc): the command is zero until you release it"));
-  connect(stop_act_, &QAction::toggled, this, &MainWindow::set_protective_stop);
+  safety_ = new SafetyControls(this);
+  stop_act_ = safety_->stop_action();
+  release_act_ = safety_->release_action();
   save_policy_act_ =
       make(tr("Save policy..."), "savePolicy", QKeySequence::Save, &MainWindow::save_policy);
   load_policy_act_ =
@@ -196,7 +193,7 @@ void MainWindow::build_actions() {
 
   file->addActions({new_act_, resume_act_, record_act_});
   file->addSeparator();
-  file->addActions({start_act_, pause_act_, end_act_, eval_act_, stop_act_});
+  file->addActions({start_act_, pause_act_, end_act_, eval_act_, stop_act_, release_act_});
   file->addSeparator();
   file->addActions({save_policy_act_, load_policy_act_, save_data_act_, load_data_act_});
   file->addSeparator();
@@ -211,6 +208,7 @@ void MainWindow::build_actions() {
   auto* spacer = new QWidget(tb);
   spacer->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Preferred);
   tb->addWidget(spacer);
+  tb->addAction(release_act_);
   tb->addAction(stop_act_);
   if (auto* b = qobject_cast<QToolButton*>(tb->widgetForAction(stop_act_))) {
     b->setObjectName("protectiveStopButton");
@@ -350,6 +348,7 @@ bool MainWindow::start_session(const SessionSettings& settings) {
   camera_view_->set_placeholder(tr("Waiting for the first frame"));
   camera_view_->setVisible(loop_->camera() != nullptr);
   scene_view_->set_placeholder(tr("Waiting for the scene"));
+  safety_->set_loop(loop_.get());
   loop_->start();
   QString prepared;
   try {
@@ -371,6 +370,7 @@ bool MainWindow::start_session(const SessionSettings& settings) {
 
 void MainWindow::end_session() {
   if (!loop_) return;
+  safety_->set_loop(nullptr);
   loop_->stop();
   const QString problem = factory_.session_stopped(*loop_);
   loop_.reset();
@@ -498,12 +498,10 @@ void MainWindow::evaluate() {
 }
 
 void MainWindow::set_protective_stop(bool latched) {
-  if (stop_act_->isChecked() != latched) stop_act_->setChecked(latched);  // re-enters once
-  if (!loop_) return;
   if (latched) {
-    loop_->protective_stop();
+    safety_->latch();
   } else {
-    loop_->release_stop();
+    safety_->request_release();  // asks for a confirmation
   }
 }
 
@@ -671,6 +669,7 @@ QString MainWindow::error_text() const {
 }
 
 QString MainWindow::loop_status_text() const { return loop_label_->text(); }
+QString MainWindow::phase_text() const { return phase_label_->text(); }
 
 void MainWindow::update_actions(const session::Snapshot* s) {
   const bool have = loop_ != nullptr;
@@ -682,6 +681,7 @@ void MainWindow::update_actions(const session::Snapshot* s) {
   pause_act_->setText(ph == Phase::kPaused ? tr("Resume") : tr("Pause"));
   end_act_->setEnabled(have && in_ep);
   eval_act_->setEnabled(have);
+  safety_->update(s);
   save_policy_act_->setEnabled(have);
   load_policy_act_->setEnabled(have);
   save_data_act_->setEnabled(have);
@@ -784,6 +784,10 @@ void MainWindow::refresh() {
                  .arg(s.episode_step)
                  .arg(s.episode_steps);
   if (s.protective_stop) phase = tr("<b style='color:#D0212A'>STOPPED</b> \u00b7 ") + phase;
+  const QString hold = SafetyControls::hold_text(s);
+  if (!hold.isEmpty())
+    phase += QStringLiteral(" \u00b7 <span style='color:#D0212A'>") + hold.toHtmlEscaped() +
+             QStringLiteral("</span>");
   phase_label_->setText(phase + QStringLiteral("  \u2502"));
   const auto& t = s.timing;
   loop_label_->setText(tr("loop %1 Hz \u00b7 p99 jitter %2 ms")

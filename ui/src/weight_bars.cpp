@@ -34,7 +34,7 @@ void WeightBars::set_step(const Vec& weights, bool has_expert, ActionSource sour
   const int heads = int(weights.size()) - 1;
   const double expert_share = valid_ && has_expert ? weights[heads] : 0.0;
   if (stopped) {
-    steering_ = tr("PROTECTIVE STOP  -  command held at zero");
+    steering_ = tr("PROTECTIVE STOP  -  robot held where it is");
   } else if (source == ActionSource::kExpert) {
     steering_ = tr("EXPERT acting");
   } else if (source == ActionSource::kAgent) {

@@ -132,7 +132,10 @@ void SessionRecording::on_episode_start(const session::TeachingLoop& loop, std::
 
 void SessionRecording::on_episode_end(const session::EpisodeSummary& s) {
   if (active_ && open_episode_ >= 0)
-    active_->end_episode(first_ + s.episode - base_episode_, s.terminated ? "failure" : "truncated",
+    active_->end_episode(first_ + s.episode - base_episode_,
+                         s.stopped      ? "stopped"
+                         : s.terminated ? "failure"
+                                        : "truncated",
                          s.score);
   ended_episode_ = open_episode_;
   open_episode_ = -1;  // the recorder switches at the next episode start, if asked to

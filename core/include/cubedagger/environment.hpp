@@ -21,6 +21,14 @@ class Environment {
   virtual int episode_steps() const = 0;        ///< steps of one episode (truncation)
   /// Largest magnitude of the paper's disturbance per action dimension (normalised units).
   virtual double disturbance_scale() const { return 1.0; }
+  /// True when the action is an absolute target the robot moves to and stays at (a pose), false
+  /// when it is an effort or a rate (zero = no motion). A teacher with a spring-return device
+  /// drives a target by rate control.
+  virtual bool action_is_target() const { return false; }
+  /// The action that holds the robot where it is now (protective stop, lost teacher, a tick
+  /// without a fresh command): for a target robot its measured pose, normalised; by default zero,
+  /// which for an effort or rate action cuts the actuation.
+  virtual void hold_action(Vec& action) const { action.setZero(action_dim()); }
 
   /// Start an episode from the initial-state distribution drawn with `seed`.
   virtual void reset(std::uint64_t seed, VecF& observation) = 0;

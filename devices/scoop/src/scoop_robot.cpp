@@ -125,6 +125,10 @@ Vec ScoopRobot::torso_pose() const {
   return p;
 }
 
+void ScoopRobot::hold_action(Vec& action) const {
+  action = to_normalised(torso_pose()).cwiseMax(-1.0).cwiseMin(1.0);
+}
+
 Vec ScoopRobot::setpoint() const { return setpoint_; }
 Vec ScoopRobot::target() const { return target_; }
 

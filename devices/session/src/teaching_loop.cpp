@@ -50,6 +50,24 @@ const char* to_string(Phase p) {
   return "unknown";
 }
 
+const char* to_string(HoldReason r) {
+  switch (r) {
+    case HoldReason::kNone:
+      return "none";
+    case HoldReason::kStop:
+      return "protective stop";
+    case HoldReason::kPaused:
+      return "paused";
+    case HoldReason::kTeacherLost:
+      return "teacher lost";
+    case HoldReason::kNoState:
+      return "no state";
+    case HoldReason::kBadCommand:
+      return "command not finite";
+  }
+  return "unknown";
+}
+
 bool ObservationState::build(const VecF& observation, VecF& state, std::int64_t& camera_frame) {
   camera_frame = -1;
   if (observation.size() != dim_) return false;
@@ -105,6 +123,7 @@ TeachingLoop::TeachingLoop(SessionParts parts, EngineConfig engine, LoopConfig l
   expert_.setZero(pc.action_dim);
   command_.setZero(pc.action_dim);
   zero_.setZero(pc.action_dim);
+  hold_.setZero(pc.action_dim);
   if (parts_.task_name.empty()) parts_.task_name = env.name();
   // A first snapshot so that readers have something to draw before the loop runs.
   publish(zero_, 0);
@@ -245,6 +264,14 @@ void TeachingLoop::thread_main() {
 }
 
 void TeachingLoop::handle(Command c) {
+  // While the protective stop holds, nothing may give authority back to anyone.
+  const bool stopped = stop_latched_.load(std::memory_order_acquire);
+  if (stopped &&
+      (c == Command::kStartEpisode || c == Command::kResume || c == Command::kEvaluate)) {
+    refused_ = std::string(c == Command::kResume ? "resume" : "start") +
+               " refused: the protective stop is latched (release it first)";
+    return;
+  }
   switch (c) {
     case Command::kStartEpisode:
       if (in_episode(phase_)) finish_episode(false);
@@ -254,10 +281,15 @@ void TeachingLoop::handle(Command c) {
       if (phase_ == Phase::kTeaching || phase_ == Phase::kEvaluating) {
         paused_from_ = phase_;
         phase_ = Phase::kPaused;
+        pause_reason_ = "paused by the operator";
       }
       break;
     case Command::kResume:
-      if (phase_ == Phase::kPaused) phase_ = paused_from_;
+      // A resume while the teacher is still absent pauses again at this tick, reason kept.
+      if (phase_ == Phase::kPaused) {
+        phase_ = paused_from_;
+        pause_reason_.clear();
+      }
       break;
     case Command::kEndEpisode:
       if (in_episode(phase_)) finish_episode(false);
@@ -280,7 +312,14 @@ void TeachingLoop::begin(bool evaluation) {
     return;
   }
   ++episodes_started_;
+  env_live_ = true;
+  episode_stopped_ = false;
+  episode_held_ = episode_no_command_ = 0;
+  pause_reason_.clear();
+  refused_.clear();
   parts_.teacher->reset();
+  parts_.environment->hold_action(hold_);
+  parts_.teacher->observe_command(hold_, true);
   state_builder_->reset();
   engine_->begin_episode();
   evaluation_ = evaluation;
@@ -302,7 +341,11 @@ void TeachingLoop::finish_episode(bool terminated) {
   s.diff = m.diff();
   s.expert_share = m.expert_share();
   s.terminated = terminated;
+  s.stopped = episode_stopped_;
+  s.held_ticks = episode_held_;
+  s.no_command_ticks = episode_no_command_;
   s.duration_s = double(now_ns() - episode_start_ns_) * 1e-9;
+  if (!evaluation_) ++(s.stopped ? stopped_episodes_ : teaching_episodes_);
   // Background mode: this hands the epoch to the training thread and returns at once.
   if (!evaluation_ && episode_step_ > 0) engine_->end_episode();
   auto list = std::make_shared<std::vector<EpisodeSummary>>(*episodes_);
@@ -310,9 +353,13 @@ void TeachingLoop::finish_episode(bool terminated) {
   episodes_ = std::move(list);
   if (episode_sink_) episode_sink_(s);
   phase_ = Phase::kIdle;
+  pause_reason_.clear();
 
-  // Auto mode decides what comes next.
-  if (loop_config_.auto_episodes > 0) {
+  // Auto mode decides what comes next; a stopped episode does not count, and nothing starts
+  // before the stop is released.
+  if (loop_config_.auto_episodes > 0 && s.stopped) {
+    auto_after_release_ = true;
+  } else if (loop_config_.auto_episodes > 0) {
     if (!evaluation_) ++auto_done_;
     const bool eval_due = !evaluation_ && loop_config_.auto_evaluate_every > 0 &&
                           auto_done_ % loop_config_.auto_evaluate_every == 0;
@@ -354,6 +401,7 @@ void TeachingLoop::run_jobs() {
 
 void TeachingLoop::fault(const std::string& message) {
   phase_ = Phase::kFault;
+  env_live_ = false;
   env_status_ = {devices::Health::kFailed, parts_.task_name + ": " + message +
                                                " (start a new episode to reset, or a new session)"};
 }
@@ -363,7 +411,8 @@ void TeachingLoop::tick(std::int64_t now) {
   while (auto c = commands_.pop()) handle(*c);
   if (job_count_.load(std::memory_order_relaxed) > 0) run_jobs();
 
-  if (phase_ == Phase::kIdle && (pending_eval_ || pending_finish_)) {
+  if (phase_ == Phase::kIdle && (pending_eval_ || pending_finish_) &&
+      !stop_latched_.load(std::memory_order_acquire)) {
     // Wait beside the loop for the epoch of the last episode before evaluating or finishing.
     const bool trained = wait_served_.load() >= wait_token_ || !running_.load();
     if (trained || !loop_config_.wait_for_last_epoch) {
@@ -376,37 +425,80 @@ void TeachingLoop::tick(std::int64_t now) {
     }
   }
 
+  // The protective stop: the running episode ends as stopped at the first tick that sees it.
   const bool stopped = stop_latched_.load(std::memory_order_acquire);
+  if (stopped && !stop_seen_ && in_episode(phase_)) {
+    episode_stopped_ = true;
+    finish_episode(false);
+  }
+  stop_seen_ = stopped;
+  if (!stopped && auto_after_release_ && phase_ == Phase::kIdle) {
+    auto_after_release_ = false;
+    if (auto_done_ < loop_config_.auto_episodes) {
+      begin(false);
+    } else {
+      phase_ = Phase::kFinished;
+    }
+  }
+
   bool stepped = false;
   double reward = 0;
-  command_.setZero();
-  if (phase_ == Phase::kTeaching || phase_ == Phase::kEvaluating) {
+  hold_reason_ = HoldReason::kNone;
+  if (stopped) {
+    // The robot holds where it is and the physics keeps running; nothing else happens.
+    if (env_live_) {
+      hold_command(HoldReason::kStop);
+      step_environment(false, reward);
+    } else {
+      command_ = zero_;
+    }
+  } else if (phase_ == Phase::kPaused) {
+    hold_command(pause_reason_.rfind("teacher lost", 0) == 0 ? HoldReason::kTeacherLost
+                                                             : HoldReason::kPaused);
+    step_environment(false, reward);
+  } else if (phase_ == Phase::kTeaching || phase_ == Phase::kEvaluating) {
     std::int64_t frame = -1;
-    if (state_builder_->build(observation_, state_, frame)) {
+    if (!state_builder_->build(observation_, state_, frame)) {
+      // No fresh command this tick: hold, count it, and keep the episode's clock running.
+      hold_command(HoldReason::kNoState);
+      step_environment(true, reward);
+    } else {
       const StepRecord* rec = nullptr;
+      bool teacher_lost = false;
       if (evaluation_) {
         rec = &engine_->deploy_step(state_.data());
       } else {
         bool gate = false;
-        const bool has_expert = parts_.teacher->act(observation_, expert_, gate);
-        // While the protective stop holds, the robot does not do what the expert asks: nothing is
-        // recorded.
-        rec = &engine_->step(state_.data(), has_expert ? expert_.data() : nullptr, gate, !stopped);
+        if (parts_.teacher->act(observation_, expert_, gate)) {
+          rec = &engine_->step(state_.data(), expert_.data(), gate, true);
+        } else {
+          // The teacher is gone: the agent never takes over. The episode pauses, the robot holds,
+          // nothing is recorded.
+          teacher_lost = true;
+          paused_from_ = Phase::kTeaching;
+          phase_ = Phase::kPaused;
+          const devices::DeviceStatus ts = parts_.teacher->status();
+          pause_reason_ =
+              "teacher lost: " + (ts.message.empty() ? parts_.teacher->name() : ts.message);
+        }
       }
-      last_record_ = rec;
-      camera_frame_ = frame;
-      stepped = true;
-      if (!stopped) command_ = rec->executed;
+      if (teacher_lost) {
+        hold_command(HoldReason::kTeacherLost);
+        step_environment(false, reward);
+      } else if (!rec->executed.allFinite()) {
+        last_record_ = rec;
+        hold_command(HoldReason::kBadCommand);
+        step_environment(true, reward);
+      } else {
+        last_record_ = rec;
+        camera_frame_ = frame;
+        stepped = true;
+        command_ = rec->executed;
+        step_environment(true, reward);
+      }
     }
-    try {
-      const Environment::StepResult r = parts_.environment->step(command_, observation_);
-      reward = r.reward;
-      score_ += reward;
-      ++episode_step_;
-      if (r.terminated || episode_step_ >= episode_steps_) finish_episode(r.terminated);
-    } catch (const std::exception& e) {
-      fault(e.what());
-    }
+  } else {
+    command_ = zero_;
   }
   if (now - last_stats_ns_ > 250000000LL) {
     timing_ = timer_.stats();
@@ -416,11 +508,47 @@ void TeachingLoop::tick(std::int64_t now) {
   if (stepped && step_sink_) step_sink_(*last_record_, command_, reward);
 }
 
+void TeachingLoop::hold_command(HoldReason why) {
+  hold_reason_ = why;
+  parts_.environment->hold_action(hold_);
+  command_ = hold_;
+  ++session_held_;
+  if (in_episode(phase_) || why == HoldReason::kTeacherLost) ++episode_held_;
+  if (why == HoldReason::kNoState || why == HoldReason::kBadCommand) {
+    ++session_no_command_;
+    ++episode_no_command_;
+  }
+}
+
+void TeachingLoop::step_environment(bool counts_as_episode_step, double& reward) {
+  const bool episode = in_episode(phase_);
+  try {
+    const Environment::StepResult r = parts_.environment->step(command_, observation_);
+    parts_.teacher->observe_command(command_, hold_reason_ != HoldReason::kNone);
+    if (!episode) return;  // holding after the episode ended (protective stop)
+    reward = r.reward;
+    score_ += reward;
+    if (counts_as_episode_step) ++episode_step_;
+    if (r.terminated || episode_step_ >= episode_steps_) finish_episode(r.terminated);
+  } catch (const std::exception& e) {
+    fault(e.what());
+  }
+}
+
 void TeachingLoop::publish(const Vec& command, double reward) {
   auto s = std::make_shared<Snapshot>();
   s->tick = ticks_;
   s->phase = phase_;
   s->protective_stop = stop_latched_.load(std::memory_order_relaxed);
+  s->hold = hold_reason_;
+  s->pause_reason = phase_ == Phase::kPaused ? pause_reason_ : std::string();
+  s->refused = refused_;
+  s->episode_held_ticks = episode_held_;
+  s->episode_no_command_ticks = episode_no_command_;
+  s->session_held_ticks = session_held_;
+  s->session_no_command_ticks = session_no_command_;
+  s->teaching_episodes = teaching_episodes_;
+  s->stopped_episodes = stopped_episodes_;
   if (last_record_) {
     s->has_record = true;
     s->record = *last_record_;

@@ -29,6 +29,7 @@ class DimensionStrip;
 class ImageView;
 class KeyboardInput;
 class MetricsPlot;
+class SafetyControls;
 class WeightBars;
 
 /// What the scene view has cost so far (for --measure).
@@ -126,6 +127,8 @@ class MainWindow : public QMainWindow {
   const std::vector<DimensionStrip*>& strips() const { return strips_; }
   QString error_text() const;
   QString loop_status_text() const;
+  /// The status bar's phase text (phase, episode, stop, why the robot holds).
+  QString phase_text() const;
   std::shared_ptr<KeyboardInput> keyboard() const { return keyboard_; }
 
   /// Display-rate frames drawn so far (a frame = one timer tick that found a new snapshot).
@@ -211,7 +214,8 @@ class MainWindow : public QMainWindow {
   QVBoxLayout* strips_layout_ = nullptr;
   std::vector<DimensionStrip*> strips_;
 
-  QAction *new_act_, *start_act_, *pause_act_, *end_act_, *eval_act_, *stop_act_;
+  QAction *new_act_, *start_act_, *pause_act_, *end_act_, *eval_act_, *stop_act_, *release_act_;
+  SafetyControls* safety_ = nullptr;
   QAction *save_policy_act_, *load_policy_act_, *save_data_act_, *load_data_act_;
   QAction *record_act_ = nullptr, *resume_act_ = nullptr;
   QuestionHandler ask_;

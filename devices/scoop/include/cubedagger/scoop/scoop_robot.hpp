@@ -79,6 +79,9 @@ class ScoopRobot final : public Environment {
   /// Torso at the home pose (x 0, y 0, z 0.40, level), balls at their slots plus seeded jitter:
   /// front (0.85, 0), right (0.3, -0.65), left (0.3, 0.65).
   void reset(std::uint64_t seed, VecF& observation) override;
+  /// The action is the absolute torso target; holding sends the measured pose as the target.
+  bool action_is_target() const override { return true; }
+  void hold_action(Vec& action) const override;
   /// Actions outside [-1, 1] are clipped; a wrong size gives std::invalid_argument, a NaN
   /// std::invalid_argument; a physics failure std::runtime_error naming the step.
   StepResult step(const Vec& action, VecF& observation) override;

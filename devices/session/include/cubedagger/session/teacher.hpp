@@ -31,6 +31,10 @@ class Teacher {
   virtual devices::DeviceStatus status() const = 0;
   /// The raw device state, for the GUI's device panel (nothing for simulated experts).
   virtual std::optional<devices::InputState> input() const { return std::nullopt; }
+  /// What the robot was sent after each tick (a^c, or the hold action). `restart` is true at the
+  /// start of an episode and on every tick that held (stop, pause, lost teacher, no state): the
+  /// robot is then where the hold left it. A teacher that drives a target by rate starts there.
+  virtual void observe_command(const Vec& /*command*/, bool /*restart*/) {}
 };
 
 /// A simulated expert acting on the observation.

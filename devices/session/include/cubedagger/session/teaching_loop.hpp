@@ -32,8 +32,8 @@ class StateBuilder {
   virtual std::string name() const = 0;
   virtual int state_dim() const = 0;
   /// Fill `state` (state_dim() floats). `camera_frame` receives the index of the frame used (-1
-  /// if none). Returns false when no state can be built yet (no frame): the tick then sends a zero
-  /// command. Never blocks.
+  /// if none). Returns false when no state can be built yet (no frame, a late one): the tick then
+  /// holds the robot (Environment::hold_action) and is counted. Never blocks.
   virtual bool build(const VecF& observation, VecF& state, std::int64_t& camera_frame) = 0;
   virtual devices::DeviceStatus status() const { return {devices::Health::kOk, ""}; }
   /// Start and stop a worker of its own (the loop calls these in its start() and stop()).
@@ -58,12 +58,24 @@ class ObservationState final : public StateBuilder {
 enum class Phase : std::uint8_t {
   kIdle = 0,        ///< between episodes
   kTeaching = 1,    ///< an episode with the teacher, recorded and trained on at its end
-  kPaused = 2,      ///< an episode on hold: nothing is stepped, the command is zero
+  kPaused = 2,      ///< an episode on hold: the robot holds (physics runs), nobody has authority,
+                    ///< nothing is recorded; Snapshot::pause_reason says why
   kEvaluating = 3,  ///< the agent alone (deployment), nothing recorded
   kFinished = 4,    ///< the configured number of episodes ran (auto mode)
   kFault = 5,       ///< the environment failed; see Snapshot::environment_status
 };
 const char* to_string(Phase p);
+
+/// Why a tick sent the hold action (Environment::hold_action) instead of a command.
+enum class HoldReason : std::uint8_t {
+  kNone = 0,         ///< the tick sent a fresh command
+  kStop = 1,         ///< the protective stop is latched
+  kPaused = 2,       ///< the operator paused the episode
+  kTeacherLost = 3,  ///< the teacher gave no action (device lost, daemon silent, deadman)
+  kNoState = 4,      ///< no state could be built (no camera frame yet, a late one)
+  kBadCommand = 5,   ///< the command was not finite
+};
+const char* to_string(HoldReason r);
 
 /// One finished episode, as the metrics plots show it.
 struct EpisodeSummary {
@@ -74,6 +86,11 @@ struct EpisodeSummary {
   double diff = 0;          ///< mean over steps of mean_i |a_i - a^c_i| (teaching episodes)
   double expert_share = 0;  ///< mean share of the expert in a^c
   bool terminated = false;  ///< ended by the task before truncation
+  /// Ended by the protective stop: its steps are kept and trained on, but it does not count as
+  /// one of the session's teaching episodes.
+  bool stopped = false;
+  std::int64_t held_ticks = 0;        ///< ticks that sent the hold action (any reason)
+  std::int64_t no_command_ticks = 0;  ///< of which: no state or a non-finite command
   double duration_s = 0;
 };
 
@@ -81,10 +98,19 @@ struct EpisodeSummary {
 struct Snapshot {
   std::int64_t tick = 0;
   Phase phase = Phase::kIdle;
-  bool protective_stop = false;  ///< latched: the command is zero until released
-  bool has_record = false;       ///< `record` holds the latest engine step
+  bool protective_stop = false;         ///< latched: the robot holds until a deliberate release
+  HoldReason hold = HoldReason::kNone;  ///< why this tick held (kNone: it sent a command)
+  std::string pause_reason;             ///< why the episode is paused (empty unless kPaused)
+  std::string refused;                  ///< the last command refused, and why (e.g. while stopped)
+  std::int64_t episode_held_ticks = 0;  ///< hold ticks of the current (or last) episode
+  std::int64_t episode_no_command_ticks = 0;
+  std::int64_t session_held_ticks = 0;  ///< hold ticks since the loop started
+  std::int64_t session_no_command_ticks = 0;
+  std::int64_t teaching_episodes = 0;  ///< finished teaching episodes that count (not stopped)
+  std::int64_t stopped_episodes = 0;   ///< episodes ended by the protective stop
+  bool has_record = false;             ///< `record` holds the latest engine step
   StepRecord record;
-  Vec command;  ///< what was sent to the environment this tick
+  Vec command;  ///< what was sent to the environment this tick (the hold action when held)
   double reward = 0;
   double episode_score = 0;         ///< running sum of rewards of the current episode
   double episode_diff = 0;          ///< running mean of mean_i |a_i - a^c_i| in this episode
@@ -170,8 +196,12 @@ class TeachingLoop {
 
   /// Queue an episode command; returns false if the queue is full (it holds 64).
   bool post(Command command);
-  /// Latch the protective stop: from the next tick on, the command is zero until released.
+  /// Latch the protective stop. From the next tick on the robot holds where it is
+  /// (Environment::hold_action, the physics keeps running), the agent and the teacher have no
+  /// authority, a running episode ends as stopped (EpisodeSummary::stopped), and starting,
+  /// resuming or evaluating is refused until release_stop(). A second call changes nothing.
   void protective_stop() { stop_latched_.store(true); }
+  /// Release the stop (the GUI asks for a confirmation first). The robot keeps holding, idle.
   void release_stop() { stop_latched_.store(false); }
   bool stopped() const { return stop_latched_.load(); }
 
@@ -218,6 +248,8 @@ class TeachingLoop {
   void finish_episode(bool terminated);
   void run_jobs();
   void publish(const Vec& command, double reward);
+  void hold_command(HoldReason why);
+  void step_environment(bool counts_as_episode_step, double& reward);
   void fault(const std::string& message);
 
   SessionParts parts_;
@@ -231,7 +263,13 @@ class TeachingLoop {
   Phase phase_ = Phase::kIdle;
   Phase paused_from_ = Phase::kTeaching;
   VecF observation_, state_;
-  Vec expert_, command_, zero_;
+  Vec expert_, command_, zero_, hold_;
+  HoldReason hold_reason_ = HoldReason::kNone;
+  std::string pause_reason_, refused_;
+  bool stop_seen_ = false, episode_stopped_ = false, env_live_ = false;
+  bool auto_after_release_ = false;
+  std::int64_t episode_held_ = 0, episode_no_command_ = 0, session_held_ = 0,
+               session_no_command_ = 0, teaching_episodes_ = 0, stopped_episodes_ = 0;
   const StepRecord* last_record_ = nullptr;  // the engine's record of the last step
   std::int64_t episode_step_ = 0, ticks_ = 0, auto_done_ = 0;
   std::int64_t camera_frame_ = -1;
