@@ -16,6 +16,7 @@ add_library(cubedagger_input STATIC
   src/spacemouse.cpp
   src/spacemouse_config.cpp
   src/simulated_human.cpp
+  src/simulated_operator.cpp
 )
 add_library(cubedagger::input ALIAS cubedagger_input)
 target_include_directories(cubedagger_input PUBLIC ${PROJECT_SOURCE_DIR}/devices/include

@@ -1,5 +1,6 @@
 #include "studio_factory.hpp"
 
+#include <array>
 #include <chrono>
 #include <future>
 #include <stdexcept>
@@ -68,6 +69,21 @@ class SimulatedHumanTeacher final : public session::Teacher {
 };
 #endif
 
+// A six-axis teacher for this environment: a robot whose action is a pose target is driven by
+// rate control (the deflection moves the target, a released device holds it), any other by
+// the deflection itself.
+std::unique_ptr<session::Teacher> device_teacher(std::shared_ptr<devices::InputDevice> device,
+                                                 const Environment& env,
+                                                 const std::array<double, 6>& speed) {
+  const int dims = env.action_dim();
+  session::AxisMap map = session::AxisMap::identity(dims);
+  if (!env.action_is_target()) return std::make_unique<session::DeviceTeacher>(device, map);
+  session::RateControl rate;
+  rate.speed.assign(speed.begin(), speed.begin() + dims);
+  rate.period_s = env.control_period_s();
+  return std::make_unique<session::RateTeacher>(std::move(device), std::move(map), rate);
+}
+
 }  // namespace
 
 struct StudioFactory::Scene {
@@ -97,7 +113,7 @@ QStringList StudioFactory::tasks() const {
 QStringList StudioFactory::teachers() const {
   QStringList out{QStringLiteral("expert")};
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-  out << QStringLiteral("human") << QStringLiteral("spacemouse");
+  out << QStringLiteral("human") << QStringLiteral("operator") << QStringLiteral("spacemouse");
 #endif
   out << QStringLiteral("keyboard");
   return out;
@@ -212,15 +228,36 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim,
                                                             parts.environment->control_period_s());
 #endif
+  } else if (teacher == "operator") {
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+    // A simulated person at a spring-return puck: rate control on a pose-target robot.
+    if (!parts.environment->action_is_target())
+      throw std::invalid_argument("the simulated operator drives a pose target by rate control; '" +
+                                  task + "' takes efforts: choose the simulated human");
+    devices::SimulatedOperatorOptions o;
+    o.control_period_s = parts.environment->control_period_s();
+    auto op = std::make_shared<devices::SimulatedOperator>(make_expert(), action_dim, o);
+    auto rate = device_teacher(op, *parts.environment, devices::SpaceMouseConfig{}.speed);
+    auto& rt = static_cast<session::RateTeacher&>(*rate);
+    rt.set_before_act([op](const VecF& obs, const Vec& target) { op->observe(obs, target); });
+    rt.set_on_reset([op] { op->reset(); });
+    parts.teacher = std::move(rate);
+#endif
   } else if (teacher == "spacemouse") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    parts.teacher = std::make_unique<session::DeviceTeacher>(
-        std::make_shared<devices::SpaceMouse>(), session::AxisMap::identity(action_dim));
+    // The settings file the monitor tool and the settings screen use: axes, signs, scale, speed,
+    // dead zone and deadman. A malformed file stops here with the line and the fix.
+    const std::string path = devices::default_spacemouse_config_path();
+    std::string error;
+    const devices::SpaceMouseConfig config =
+        devices::load_spacemouse_config_or_defaults(path, &error);
+    if (!error.empty()) throw std::runtime_error(error);
+    parts.teacher = device_teacher(std::make_shared<devices::SpaceMouse>(config),
+                                   *parts.environment, config.speed);
 #endif
   } else if (teacher == "keyboard") {
     if (!keyboard) throw std::runtime_error("the keyboard teacher needs the GUI window");
-    parts.teacher =
-        std::make_unique<session::DeviceTeacher>(keyboard, session::AxisMap::identity(action_dim));
+    parts.teacher = device_teacher(keyboard, *parts.environment, {0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
   }
   if (!parts.teacher) {
     throw std::invalid_argument("unknown teacher '" + teacher + "': choose one of " +

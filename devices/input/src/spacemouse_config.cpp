@@ -19,7 +19,8 @@ namespace cubedagger::devices {
 namespace {
 
 constexpr const char* kAxisNames[6] = {"x", "y", "z", "rx", "ry", "rz"};
-constexpr const char* kKnownKeys = "axis_map, sign, scale, full_scale, dead_zone, deadman_button";
+constexpr const char* kKnownKeys =
+    "axis_map, sign, scale, speed, full_scale, dead_zone, deadman_button";
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r\n");
@@ -91,6 +92,12 @@ void SpaceMouseConfig::validate() const {
                                   format_double(scale[i]) +
                                   ": use a positive gain up to 100 (flip the axis with sign)");
   }
+  for (int i = 0; i < 6; ++i) {
+    if (!std::isfinite(speed[i]) || speed[i] <= 0.0 || speed[i] > 10.0)
+      throw std::invalid_argument("speed for " + std::string(kAxisNames[i]) + " is " +
+                                  format_double(speed[i]) +
+                                  ": use a positive rate up to 10 range units per second");
+  }
   if (!std::isfinite(full_scale) || full_scale <= 0.0)
     throw std::invalid_argument("full_scale is " + format_double(full_scale) +
                                 ": use the raw count that should read as 1.0 (e.g. 350)");
@@ -147,6 +154,8 @@ SpaceMouseConfig SpaceMouseConfig::parse(const std::string& text, const std::str
       six_numbers(c.sign);
     } else if (key == "scale") {
       six_numbers(c.scale);
+    } else if (key == "speed") {
+      six_numbers(c.speed);
     } else if (key == "full_scale") {
       one_number(c.full_scale);
     } else if (key == "dead_zone") {
@@ -186,6 +195,9 @@ std::string SpaceMouseConfig::to_text() const {
   for (double v : sign) o << ' ' << format_double(v);
   o << "\nscale =";
   for (double v : scale) o << ' ' << format_double(v);
+  o << "\n# rate control (pose-target robots): target speed at full deflection, in normalised\n"
+       "# units per second (the range [-1, 1] is 2 units)\nspeed =";
+  for (double v : speed) o << ' ' << format_double(v);
   o << "\n# raw counts that read as 1.0\nfull_scale = " << format_double(full_scale);
   o << "\n# fraction of full scale that reads as zero\ndead_zone = " << format_double(dead_zone);
   o << "\n# button to hold for motion, or off\ndeadman_button = ";

@@ -1,6 +1,7 @@
 #include "cubedagger/session/teacher.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace cubedagger::session {
@@ -77,5 +78,74 @@ bool DeviceTeacher::act(const VecF& /*observation*/, Vec& action, bool& gate) {
 
 devices::DeviceStatus DeviceTeacher::status() const { return device_->status(); }
 std::optional<devices::InputState> DeviceTeacher::input() const { return device_->latest(); }
+
+const char* to_string(RateOrigin o) { return o == RateOrigin::kOwn ? "own" : "executed"; }
+
+RateOrigin rate_origin_from_string(const std::string& name) {
+  if (name == "own") return RateOrigin::kOwn;
+  if (name == "executed") return RateOrigin::kExecuted;
+  throw std::invalid_argument("unknown rate origin '" + name +
+                              "': choose 'own' (the teacher's target integrates on its own) or "
+                              "'executed' (from the last executed action)");
+}
+
+RateTeacher::RateTeacher(std::shared_ptr<devices::InputDevice> device, AxisMap map,
+                         RateControl rate)
+    : device_(std::move(device)), map_(std::move(map)), rate_(std::move(rate)) {
+  if (!device_) throw std::invalid_argument("RateTeacher: no input device given");
+  if (map_.axis.size() != map_.gain.size() || map_.axis.empty())
+    throw std::invalid_argument("RateTeacher: the axis map needs one gain per axis");
+  for (int a : map_.axis) {
+    if (a < 0 || a > 5)
+      throw std::invalid_argument("RateTeacher: axis " + std::to_string(a) +
+                                  " does not exist (a six-axis device has axes 0..5)");
+  }
+  const std::size_t dims = map_.axis.size();
+  if (rate_.speed.size() == 1) rate_.speed.assign(dims, rate_.speed[0]);
+  if (rate_.speed.size() != dims)
+    throw std::invalid_argument("RateTeacher: " + std::to_string(rate_.speed.size()) +
+                                " speeds for " + std::to_string(dims) + " action dimensions");
+  for (double v : rate_.speed) {
+    if (!(v >= 0) || !std::isfinite(v))
+      throw std::invalid_argument("RateTeacher: the speed must be finite and >= 0 (units/s)");
+  }
+  if (!(rate_.period_s > 0)) throw std::invalid_argument("RateTeacher: the period must be > 0");
+  target_.setZero(static_cast<Eigen::Index>(dims));
+}
+
+std::string RateTeacher::name() const { return device_->name() + " (rate control)"; }
+void RateTeacher::start() { device_->start(); }
+void RateTeacher::stop() { device_->stop(); }
+devices::DeviceStatus RateTeacher::status() const { return device_->status(); }
+std::optional<devices::InputState> RateTeacher::input() const { return device_->latest(); }
+
+void RateTeacher::set_before_act(std::function<void(const VecF&, const Vec&)> hook) {
+  before_act_ = std::move(hook);
+}
+
+void RateTeacher::observe_command(const Vec& command, bool restart) {
+  if (command.size() != target_.size()) return;
+  if (restart || !have_target_ || rate_.origin == RateOrigin::kExecuted) {
+    target_ = command.cwiseMax(-1.0).cwiseMin(1.0);
+    have_target_ = true;
+  }
+}
+
+bool RateTeacher::act(const VecF& observation, Vec& action, bool& gate) {
+  if (before_act_) before_act_(observation, target_);
+  const devices::InputState in = device_->latest();
+  gate = (in.buttons >> map_.gate_button) & 1u;
+  if (!in.connected || !in.deadman_ok || action.size() != target_.size() || !have_target_) {
+    return false;
+  }
+  for (Eigen::Index i = 0; i < target_.size(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double u =
+        std::clamp(map_.gain[k] * in.axes[static_cast<std::size_t>(map_.axis[k])], -1.0, 1.0);
+    target_[i] = std::clamp(target_[i] + rate_.speed[k] * rate_.period_s * u, -1.0, 1.0);
+  }
+  action = target_;
+  return true;
+}
 
 }  // namespace cubedagger::session

@@ -7,6 +7,7 @@
 // in latest() only `reaction_delay_ms` later, with noise added, so the teacher always answers a
 // slightly old situation, as a person does.
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -84,6 +85,55 @@ class SimulatedHuman final : public InputDevice {
   bool observed_ = false;
   bool started_ = false;
   Vec scratch_;
+};
+
+/// A simulated person at a spring-return six-axis device driving a target by rate control (see
+/// session::RateTeacher): each control tick it looks at the gap between the expert's absolute
+/// target and the target it drives, and deflects the virtual puck in proportion to it, seen by
+/// the device `reaction_delay_ms` later (rounded to whole ticks), with Gaussian noise, clamped
+/// to [-1, 1]. A released puck (zero gap) holds the target. Deterministic for a seed.
+struct SimulatedOperatorOptions {
+  double reaction_delay_ms = 200.0;  ///< >= 0
+  double noise_std = 0.05;           ///< deflection noise (of full deflection), >= 0
+  /// Deflection per unit of gap (normalised action units): 4 gives full deflection at a gap of
+  /// 0.25. With a rate of v units/s the loop closes at gain * v per second.
+  double gain = 4.0;
+  /// Gaps smaller than this read as zero (a person does not correct what they cannot see).
+  double dead_band = 0.01;
+  std::uint64_t seed = 0;
+  double control_period_s = 1.0 / 30.0;  ///< one observe() per period
+};
+
+class SimulatedOperator final : public InputDevice {
+ public:
+  /// Throws std::invalid_argument for a null expert, action_dim outside 1..6 or bad options.
+  SimulatedOperator(std::shared_ptr<Expert> expert, int action_dim,
+                    SimulatedOperatorOptions options);
+  std::string name() const override;
+  void start() override;
+  void stop() override;
+  InputState latest() const override;
+  DeviceStatus status() const override;
+
+  /// One control tick: the observation, and the target the device currently drives.
+  void observe(const VecF& observation, const Vec& driven_target);
+  /// Forget pending deflections and reset the expert (start of an episode).
+  void reset();
+  /// The expert's absolute target at the last observe() (what the operator aims for).
+  Vec intent() const;
+
+ private:
+  std::shared_ptr<Expert> expert_;
+  int action_dim_;
+  SimulatedOperatorOptions options_;
+  std::size_t delay_ticks_ = 0;
+  mutable std::mutex mutex_;
+  std::mt19937_64 rng_;
+  std::deque<std::array<double, 6>> pending_;
+  std::array<double, 6> visible_{};
+  Vec intent_, scratch_;
+  std::int64_t events_ = 0;
+  bool started_ = false;
 };
 
 }  // namespace cubedagger::devices

@@ -33,6 +33,10 @@ struct SpaceMouseConfig {
   std::array<double, 6> sign{1, 1, 1, 1, 1, 1};
   /// Gain per output axis, applied after the dead zone; the result is clamped to [-1, 1].
   std::array<double, 6> scale{1, 1, 1, 1, 1, 1};
+  /// Rate control (robots whose action is a pose target): speed of the target at full
+  /// deflection per output axis, in normalised action units per second (the range [-1, 1] is 2
+  /// units wide), in (0, 10].
+  std::array<double, 6> speed{0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
   /// Raw device counts that correspond to 1.0 (a SpaceNavigator reaches about +-350).
   double full_scale = 350.0;
   /// Fraction of full scale around zero that reads as zero; the rest is rescaled so the output is

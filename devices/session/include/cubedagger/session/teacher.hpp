@@ -4,6 +4,7 @@
 // (SpaceMouse, keyboard/mouse fallback, simulated human), whose axes map onto action dimensions.
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -76,6 +77,63 @@ class DeviceTeacher final : public Teacher {
  private:
   std::shared_ptr<devices::InputDevice> device_;
   AxisMap map_;
+};
+
+/// Where a rate-controlled target starts each tick (docs/devices.md, "Rate control").
+enum class RateOrigin {
+  /// The teacher's target integrates on its own: a clean label of the person's intent. It starts
+  /// from the robot's pose at the start of an episode and after every hold.
+  kOwn,
+  /// From the last executed a^c each tick: no jump when authority changes, but a passive teacher
+  /// then labels the agent's own motion.
+  kExecuted,
+};
+const char* to_string(RateOrigin o);
+/// "own" or "executed"; throws std::invalid_argument naming the choices.
+RateOrigin rate_origin_from_string(const std::string& name);
+
+struct RateControl {
+  /// Speed of the target at full deflection per action dimension, in normalised units per second
+  /// (the range [-1, 1] is 2 units wide); one entry applies to every dimension.
+  std::vector<double> speed{0.5};
+  RateOrigin origin = RateOrigin::kOwn;
+  double period_s = 1.0 / 30.0;  ///< control period (s): one act() per period
+};
+
+/// A person driving a robot whose action is an absolute target (a pose) with a spring-return
+/// device: the deflection moves the target at the configured speed within [-1, 1], a released
+/// device holds it. The expert action recorded is that target. No action (act() false) while
+/// the device is disconnected or its deadman released.
+class RateTeacher final : public Teacher {
+ public:
+  /// Throws std::invalid_argument for a null device, a bad axis map or a negative speed.
+  RateTeacher(std::shared_ptr<devices::InputDevice> device, AxisMap map, RateControl rate);
+  std::string name() const override;
+  void start() override;
+  void stop() override;
+  bool act(const VecF& observation, Vec& action, bool& gate) override;
+  devices::DeviceStatus status() const override;
+  std::optional<devices::InputState> input() const override;
+  void observe_command(const Vec& command, bool restart) override;
+  /// Called at the start of act() with the observation and the current target (a simulated
+  /// operator uses it to decide its deflection). Set before the loop starts.
+  void set_before_act(std::function<void(const VecF& observation, const Vec& target)> hook);
+  /// Called by reset() at the start of each episode (a simulated operator resets its expert).
+  void set_on_reset(std::function<void()> hook) { on_reset_ = std::move(hook); }
+  void reset() override {
+    if (on_reset_) on_reset_();
+  }
+  const Vec& target() const { return target_; }
+  const RateControl& rate() const { return rate_; }
+
+ private:
+  std::shared_ptr<devices::InputDevice> device_;
+  AxisMap map_;
+  RateControl rate_;
+  Vec target_;
+  bool have_target_ = false;
+  std::function<void(const VecF&, const Vec&)> before_act_;
+  std::function<void()> on_reset_;
 };
 
 }  // namespace cubedagger::session
