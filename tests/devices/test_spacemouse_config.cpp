@@ -44,7 +44,12 @@ TEST(SpaceMouseConfig, RoundTripsThroughTextAndFile) {
   c.full_scale = 512;
   c.dead_zone = 0.125;
   c.deadman_button = 1;
+  c.speed = {0.25, 0.5, 1, 2, 0.125, 10};
   const SpaceMouseConfig d = SpaceMouseConfig::parse(c.to_text());
+  EXPECT_EQ(d.speed, c.speed);
+  EXPECT_THROW(SpaceMouseConfig::parse("speed = 1 1 1 1 1 0"), std::invalid_argument);
+  EXPECT_THROW(SpaceMouseConfig::parse("speed = 1 1 1 1 1 11"), std::invalid_argument);
+  EXPECT_THROW(SpaceMouseConfig::parse("speed = 1 1"), std::invalid_argument);
   EXPECT_EQ(d.axis_map, c.axis_map);
   EXPECT_EQ(d.sign, c.sign);
   EXPECT_EQ(d.scale, c.scale);
@@ -74,9 +79,9 @@ TEST(SpaceMouseConfig, CommentsSectionsAndPartialFilesAreAccepted) {
 }
 
 TEST(SpaceMouseConfig, MalformedInputNamesTheLineAndTheFix) {
-  std::string m = parse_error("dead_zone = 0.1\nspeed = 3\n");
+  std::string m = parse_error("dead_zone = 0.1\nvelocity = 3\n");
   EXPECT_NE(m.find("test.ini, line 2"), std::string::npos) << m;
-  EXPECT_NE(m.find("unknown key 'speed'"), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown key 'velocity'"), std::string::npos) << m;
   EXPECT_NE(m.find("known keys"), std::string::npos) << m;
 
   m = parse_error("dead_zone 0.1\n");
