@@ -19,14 +19,22 @@ int cmd_inspect(const Args& args) {
                 "each episode's Diff (mean |a - a^c| over steps with an expert) and score (sum of\n"
                 "rewards). Reads only: the file is never changed.");
     p.positional("FILE", "session file (.cdsession)")
-        .flag("check", "also run the full PRAGMA integrity_check (slower on big files)");
+        .flag("check",
+              "also check everything: SQLite's integrity_check, every step's, episode's and "
+              "policy's checksum, and that no step, episode or policy was deleted (reads the "
+              "whole file); exit code 1 when anything is wrong");
     if (!p.parse(args)) return 0;
     record::SessionStore store(p.get("FILE"), record::OpenMode::kReadOnly);
     std::cout << record::format_summary(record::summarize(store));
     if (p.flag_set("check")) {
-      const std::string check = store.integrity_check(false);
-      std::cout << "\nintegrity_check: " << check << "\n";
-      if (check != "ok") return 1;
+      const std::string check = store.verify();
+      std::cout << "\ncheck: " << check << "\n";
+      if (check.rfind("ok", 0) != 0) {
+        std::cerr << "cubedagger inspect: '" << p.get("FILE")
+                  << "' is damaged: its stored data no longer matches its checksums. Use a "
+                     "backup copy; 'sqlite3 FILE .recover' on a copy may save the rest.\n";
+        return 1;
+      }
     }
     return 0;
   });

@@ -80,7 +80,7 @@ TEST(SessionCli, InspectReplayExportImport) {
 
   r = cli("inspect --check " + session);
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("integrity_check: ok"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("check: ok"), std::string::npos) << r.output;
 
   r = cli("replay " + session + " --episode 1");
   EXPECT_EQ(r.code, 0) << r.output;

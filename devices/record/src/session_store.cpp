@@ -11,11 +11,13 @@
 #include <cstring>
 #include <fstream>
 
+#include "cubedagger/serialization.hpp"
+
 namespace cubedagger::record {
 namespace {
 
 constexpr const char* kSchema = R"sql(
-CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL, crc INTEGER NOT NULL DEFAULT 0);
 CREATE TABLE episodes(
   episode INTEGER PRIMARY KEY,
   task TEXT NOT NULL DEFAULT '',
@@ -31,7 +33,10 @@ CREATE TABLE episodes(
   score REAL NOT NULL DEFAULT 0,
   state_dim INTEGER NOT NULL DEFAULT 0,
   action_dim INTEGER NOT NULL DEFAULT 0,
-  heads INTEGER NOT NULL DEFAULT 0);
+  heads INTEGER NOT NULL DEFAULT 0,
+  step_count INTEGER NOT NULL DEFAULT 0,
+  step_chain INTEGER NOT NULL DEFAULT 0,
+  crc INTEGER NOT NULL DEFAULT 0);
 CREATE TABLE steps(
   episode INTEGER NOT NULL,
   step INTEGER NOT NULL,
@@ -48,20 +53,34 @@ CREATE TABLE steps(
   reward REAL NOT NULL,
   state BLOB, expert_action BLOB, means BLOB, scales BLOB, noise BLOB, candidates BLOB,
   weights BLOB, rho BLOB, p BLOB, agent_action BLOB, executed BLOB, timings BLOB,
+  crc INTEGER NOT NULL DEFAULT 0,
   PRIMARY KEY(episode, step));
 CREATE TABLE policies(
   id INTEGER PRIMARY KEY AUTOINCREMENT,
   episodes INTEGER NOT NULL,
   policy_version INTEGER NOT NULL,
   unix_s REAL NOT NULL,
-  bytes BLOB NOT NULL);
+  bytes BLOB NOT NULL,
+  crc INTEGER NOT NULL DEFAULT 0);
 )sql";
 
 constexpr const char* kInsertStep =
     "INSERT OR REPLACE INTO steps(episode, step, time_s, wall_time_ns, has_expert, in_dataset, "
     "source, mixing_beta, gate, policy_version, camera_frame, policy_fault, reward, state, "
     "expert_action, means, scales, noise, candidates, weights, rho, p, agent_action, executed, "
-    "timings) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)";
+    "timings, crc) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)";
+
+// The columns of a step in the order its checksum covers them (kInsertStep's, without crc).
+constexpr const char* kStepColumns =
+    "episode, step, time_s, wall_time_ns, has_expert, in_dataset, source, mixing_beta, gate, "
+    "policy_version, camera_frame, policy_fault, reward, state, expert_action, means, scales, "
+    "noise, candidates, weights, rho, p, agent_action, executed, timings";
+constexpr int kStepColumnCount = 25;
+// An episode's checksum covers these (its metadata, the count and chain of its steps).
+constexpr const char* kEpisodeChecked =
+    "episode, task, method, mode, params_json, seed, software_version, start_unix_s, end_unix_s, "
+    "ended, outcome, score, state_dim, action_dim, heads, step_count, step_chain";
+constexpr int kEpisodeCheckedCount = 17;
 
 constexpr const char* kEpisodeColumns =
     "episode, task, method, mode, params_json, seed, software_version, start_unix_s, end_unix_s, "
@@ -82,6 +101,58 @@ std::string column_text(sqlite3_stmt* s, int i) {
   const unsigned char* t = sqlite3_column_text(s, i);
   return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
 }
+
+// CRC-32 of a row's values in a canonical form: per value a type tag, then the int64 or double
+// (8 bytes, little-endian) or the length (u32) and bytes of a text or blob. The writer feeds the
+// values it binds; the checker feeds what SQLite reads back, so any change to a stored value, or
+// to its type, changes the checksum.
+class RowHash {
+ public:
+  void integer(std::int64_t v) { add(1, &v, 8); }
+  void real(double v) {
+    if (v == 0) v = 0.0;  // SQLite stores an integral REAL as an integer: -0.0 reads back as 0.0
+    add(2, &v, 8);
+  }
+  void text(const char* p, std::size_t n) { add_sized(3, p, n); }
+  void blob(const void* p, std::size_t n) { add_sized(4, p, n); }
+  void null() { add(5, nullptr, 0); }
+  /// Column `i` of a result row, as SQLite stores it.
+  void column(sqlite3_stmt* s, int i) {
+    switch (sqlite3_column_type(s, i)) {
+      case SQLITE_INTEGER:
+        integer(sqlite3_column_int64(s, i));
+        break;
+      case SQLITE_FLOAT:
+        real(sqlite3_column_double(s, i));
+        break;
+      case SQLITE_TEXT: {
+        const auto* t = sqlite3_column_text(s, i);
+        text(reinterpret_cast<const char*>(t), std::size_t(sqlite3_column_bytes(s, i)));
+        break;
+      }
+      case SQLITE_BLOB: {
+        const void* b = sqlite3_column_blob(s, i);
+        blob(b, std::size_t(sqlite3_column_bytes(s, i)));
+        break;
+      }
+      default:
+        null();
+    }
+  }
+  std::uint32_t value() const { return crc_; }
+
+ private:
+  void add(std::uint8_t tag, const void* p, std::size_t n) {
+    crc_ = crc32(&tag, 1, crc_);
+    if (n) crc_ = crc32(p, n, crc_);
+  }
+  void add_sized(std::uint8_t tag, const void* p, std::size_t n) {
+    const auto len = static_cast<std::uint32_t>(n);
+    add(tag, &len, 4);
+    if (n) crc_ = crc32(p, n, crc_);
+  }
+  std::uint32_t crc_ = 0;
+};
 
 // Vectors are stored as little-endian IEEE floats/doubles. On a little-endian host the in-memory
 // representation is already that, so the bytes are bound and read without conversion.
@@ -155,6 +226,8 @@ const char* to_string(SessionErrorKind k) {
       return "I/O error";
     case SessionErrorKind::kInUse:
       return "in use";
+    case SessionErrorKind::kOlderVersion:
+      return "older version";
   }
   return "unknown";
 }
@@ -189,6 +262,12 @@ SessionError make_session_error(int rc, const std::string& path, const std::stri
     return SessionError(SessionErrorKind::kCorrupt,
                         head + ": the session file is corrupt" + tail +
                             ". It was left untouched; try 'sqlite3 FILE .recover' on a copy.");
+  if (primary == SQLITE_IOERR || err == EIO)
+    return SessionError(SessionErrorKind::kIo,
+                        head + ": the disk reported an I/O error" + tail +
+                            ". The disk may be failing: copy the session file to another disk, "
+                            "check this one (dmesg, smartctl) and record to another disk; "
+                            "everything committed before this point is kept.");
   return SessionError(SessionErrorKind::kIo, head + " failed" + tail + ".");
 }
 
@@ -263,7 +342,25 @@ void SessionStore::open_and_validate() {
     if (db_) {
       sqlite3_extended_result_codes(db_, 1);
       sqlite3_busy_timeout(db_, 5000);
-      empty_database = !check_existing();
+      try {
+        empty_database = !check_existing();
+      } catch (const SessionError& e) {
+        // A crashed recording's log (-wal) without its index (-shm) in a folder that cannot be
+        // written: SQLite cannot build the index there, and reading without the log would lose
+        // the last commits. Say so instead of SQLite's "unable to open".
+        const std::string folder = folder_of(path);
+        if (e.kind() != SessionErrorKind::kCorrupt &&
+            ::access((path + "-wal").c_str(), F_OK) == 0 &&
+            ::access((path + "-shm").c_str(), F_OK) != 0 && ::access(folder.c_str(), W_OK) != 0)
+          throw SessionError(SessionErrorKind::kReadOnly,
+                             "session file '" + path +
+                                 "' holds the last commits of an interrupted recording in '" +
+                                 path + "-wal', and its folder '" + folder +
+                                 "' is read-only, so SQLite cannot open that log there. Copy the "
+                                 "file together with its -wal file to a writable folder and open "
+                                 "the copy (or make the folder writable); nothing was changed.");
+        throw;
+      }
       validated = true;
       if (empty_database && mode == OpenMode::kReadOnly)
         throw SessionError(SessionErrorKind::kNotASession,
@@ -271,6 +368,7 @@ void SessionStore::open_and_validate() {
                                "' is empty (the recording stopped before its first commit). "
                                "There is nothing to read.");
       if (mode == OpenMode::kReadOnly) return;
+      if (!empty_database && version_ < kSessionSchemaVersion) refuse_older_format();
       sqlite3_close_v2(db_);
       db_ = nullptr;
     }
@@ -303,6 +401,8 @@ void SessionStore::open_and_validate() {
   if (sqlite3_db_readonly(db_, "main") == 1)
     throw make_session_error(SQLITE_READONLY, path, "cannot record to session file", "");
   if (!empty_database && !validated) empty_database = !check_existing();
+  if (!empty_database && version_ < kSessionSchemaVersion) refuse_older_format();
+  if (empty_database) version_ = kSessionSchemaVersion;
   prepare_for_writing(empty_database);
 }
 
@@ -320,6 +420,18 @@ void SessionStore::release(bool remove_lock) noexcept {
     ::close(lock_fd_);
     lock_fd_ = -1;
   }
+}
+
+void SessionStore::refuse_older_format() const {
+  throw SessionError(
+      SessionErrorKind::kOlderVersion,
+      "session file '" + path_ + "' is in session format " + std::to_string(version_) +
+          ", which has no checksums; this build (" CUBEDAGGER_VERSION
+          ") reads it (inspect, replay, export) but records only in format " +
+          std::to_string(kSessionSchemaVersion) +
+          ". Record to a new session file; to carry its data over, export it and import the "
+          "export ('cubedagger export FILE OUT.hdf5', then 'cubedagger import OUT.hdf5 NEW'). The "
+          "file was left untouched.");
 }
 
 void SessionStore::take_writer_lock() {
@@ -391,6 +503,7 @@ bool SessionStore::check_existing() {
     if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
     version = sqlite3_column_int(st, 0);
   }
+  version_ = version;
   if (version > kSessionSchemaVersion) {
     std::string writer;
     sqlite3_stmt* st = nullptr;
@@ -451,6 +564,12 @@ void SessionStore::prepare_for_writing(bool create) {
     sqlite3_free(err);
     if (rc != SQLITE_OK) fail(rc, "cannot record to session file");
     begin_transaction();
+    {
+      Stmt open_episodes(prepare("SELECT episode FROM episodes WHERE ended=0"));
+      while ((rc = sqlite3_step(open_episodes)) == SQLITE_ROW)
+        chain_of(sqlite3_column_int64(open_episodes, 0)).dirty = true;
+      if (rc != SQLITE_DONE) fail(rc, "cannot read session file");
+    }
     rc = sqlite3_exec(db_,
                       "UPDATE episodes SET ended=1, outcome='interrupted', end_unix_s=coalesce("
                       "(SELECT max(wall_time_ns) FROM steps WHERE steps.episode=episodes.episode)"
@@ -487,6 +606,7 @@ void SessionStore::create_schema() {
     rollback();
     fail(rc, "cannot create session file");
   }
+  counts_dirty_ = true;  // the row counts are part of what verify() checks
   set_meta("format", kSessionFormat);
   set_meta("schema_version", std::to_string(kSessionSchemaVersion));
   set_meta("software_version", CUBEDAGGER_VERSION);
@@ -499,20 +619,46 @@ void SessionStore::begin_transaction() {
 }
 
 void SessionStore::commit() {
+  // Seal what changed: each touched episode's row (its steps' count and chain, its checksum) and
+  // the file's row counts, so that a deleted episode or policy is found too.
+  for (auto& [episode, c] : chains_) {
+    if (!c.dirty) continue;
+    seal_episode(episode);
+    c.dirty = false;
+  }
+  if (counts_dirty_) {
+    for (const char* table : {"episodes", "policies"}) {
+      Stmt st(prepare((std::string("SELECT count(*) FROM ") + table).c_str()));
+      const int rc = sqlite3_step(st);
+      if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
+      set_meta(std::string(table) + "_rows", std::to_string(sqlite3_column_int64(st, 0)));
+    }
+    counts_dirty_ = false;
+  }
   int rc = sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
-  if (rc != SQLITE_OK) fail(rc, "cannot write to session file");
+  if (rc != SQLITE_OK) {
+    chains_.clear();  // the database kept its previous state: read the chains again
+    counts_dirty_ = true;
+    fail(rc, "cannot write to session file");
+  }
 }
 
 void SessionStore::rollback() noexcept {
   if (db_ && !sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  chains_.clear();
+  counts_dirty_ = true;
 }
 
 bool SessionStore::in_transaction() const { return db_ && !sqlite3_get_autocommit(db_); }
 
 void SessionStore::set_meta(const std::string& key, const std::string& value) {
-  Stmt st(prepare("INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)"));
+  Stmt st(prepare("INSERT OR REPLACE INTO meta(key, value, crc) VALUES (?, ?, ?)"));
   sqlite3_bind_text(st, 1, key.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st, 2, value.c_str(), -1, SQLITE_TRANSIENT);
+  RowHash h;
+  h.text(key.data(), key.size());
+  h.text(value.data(), value.size());
+  sqlite3_bind_int64(st, 3, h.value());
   int rc = sqlite3_step(st);
   if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
 }
@@ -527,6 +673,8 @@ std::string SessionStore::meta(const std::string& key) const {
 }
 
 void SessionStore::put_episode(const EpisodeInfo& e) {
+  chain_of(e.episode).dirty = true;  // keeps its steps' count and chain across the replace
+  counts_dirty_ = true;
   Stmt st(prepare(
       "INSERT OR REPLACE INTO episodes(episode, task, method, mode, params_json, seed, "
       "software_version, start_unix_s, end_unix_s, ended, outcome, score, state_dim, action_dim, "
@@ -552,6 +700,7 @@ void SessionStore::put_episode(const EpisodeInfo& e) {
 
 void SessionStore::end_episode(std::int64_t episode, double end_unix_s, const std::string& outcome,
                                double score) {
+  chain_of(episode).dirty = true;
   Stmt st(prepare("UPDATE episodes SET ended=1, end_unix_s=?, outcome=?, score=? WHERE episode=?"));
   sqlite3_bind_double(st, 1, end_unix_s);
   sqlite3_bind_text(st, 2, outcome.c_str(), -1, SQLITE_TRANSIENT);
@@ -578,6 +727,7 @@ void SessionStore::put_step(const StepRecord& r, double reward, bool in_dataset,
   int rc = sqlite3_step(stub);
   sqlite3_reset(stub);
   if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
+  if (sqlite3_changes(db_) > 0) counts_dirty_ = true;  // a new episode row
 
   static thread_local std::vector<unsigned char> scratch[12];
   sqlite3_stmt* s = insert_step_;
@@ -609,8 +759,92 @@ void SessionStore::put_step(const StepRecord& r, double reward, bool in_dataset,
   const double timings[4] = {r.timings.policy_us, r.timings.noise_us, r.timings.decision_us,
                              r.timings.total_us};
   bind_array(s, 25, timings, 4, scratch[11]);
+  // The step's checksum, over exactly what was bound (little-endian host: the arrays' bytes).
+  RowHash h;
+  h.integer(r.episode);
+  h.integer(r.step);
+  h.real(r.time_s);
+  h.integer(wall_time_ns);
+  h.integer(r.has_expert ? 1 : 0);
+  h.integer(in_dataset ? 1 : 0);
+  h.integer(int(r.source));
+  h.real(r.mixing_beta);
+  h.integer(r.gate ? 1 : 0);
+  h.integer(r.policy_version);
+  h.integer(r.camera_frame);
+  h.integer(r.policy_fault ? 1 : 0);
+  h.real(reward);
+  auto hash_array = [&](const auto* data, Eigen::Index n, const std::vector<unsigned char>& sc) {
+    if constexpr (std::endian::native == std::endian::little)
+      h.blob(data, std::size_t(n) * sizeof(*data));
+    else
+      h.blob(sc.data(), sc.size());
+  };
+  hash_array(r.state.data(), r.state.size(), scratch[0]);
+  hash_array(r.expert_action.data(), r.expert_action.size(), scratch[1]);
+  hash_array(r.means.data(), r.means.size(), scratch[2]);
+  hash_array(r.scales.data(), r.scales.size(), scratch[3]);
+  hash_array(r.noise.data(), r.noise.size(), scratch[4]);
+  hash_array(r.candidates.data(), r.candidates.size(), scratch[5]);
+  hash_array(r.weights.data(), r.weights.size(), scratch[6]);
+  hash_array(r.rho.data(), r.rho.size(), scratch[7]);
+  hash_array(r.p.data(), r.p.size(), scratch[8]);
+  hash_array(r.agent_action.data(), r.agent_action.size(), scratch[9]);
+  hash_array(r.executed.data(), r.executed.size(), scratch[10]);
+  hash_array(timings, 4, scratch[11]);
+  sqlite3_bind_int64(s, 26, h.value());
   rc = sqlite3_step(s);
   sqlite3_reset(s);
+  if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
+  // The episode's count and chain of steps (written to its row at commit).
+  Chain& c = chain_of(r.episode);
+  c.chain = crc32(&c.chain, sizeof c.chain, h.value());
+  ++c.count;
+  c.dirty = true;
+}
+
+SessionStore::Chain& SessionStore::chain_of(std::int64_t episode) {
+  auto it = chains_.find(episode);
+  if (it != chains_.end()) return it->second;
+  Chain c;
+  Stmt st(prepare("SELECT step_count, step_chain FROM episodes WHERE episode = ?"));
+  sqlite3_bind_int64(st, 1, episode);
+  const int rc = sqlite3_step(st);
+  if (rc == SQLITE_ROW) {
+    c.count = sqlite3_column_int64(st, 0);
+    c.chain = static_cast<std::uint32_t>(sqlite3_column_int64(st, 1));
+  } else if (rc != SQLITE_DONE) {
+    fail(rc, "cannot read session file");
+  }
+  return chains_.emplace(episode, c).first->second;
+}
+
+void SessionStore::seal_episode(std::int64_t episode) {
+  const Chain& c = chain_of(episode);
+  {
+    Stmt st(prepare("UPDATE episodes SET step_count = ?, step_chain = ? WHERE episode = ?"));
+    sqlite3_bind_int64(st, 1, c.count);
+    sqlite3_bind_int64(st, 2, c.chain);
+    sqlite3_bind_int64(st, 3, episode);
+    const int rc = sqlite3_step(st);
+    if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
+  }
+  std::uint32_t crc = 0;
+  {
+    Stmt st(prepare(
+        (std::string("SELECT ") + kEpisodeChecked + " FROM episodes WHERE episode = ?").c_str()));
+    sqlite3_bind_int64(st, 1, episode);
+    const int rc = sqlite3_step(st);
+    if (rc == SQLITE_DONE) return;
+    if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
+    RowHash h;
+    for (int i = 0; i < kEpisodeCheckedCount; ++i) h.column(st, i);
+    crc = h.value();
+  }
+  Stmt st(prepare("UPDATE episodes SET crc = ? WHERE episode = ?"));
+  sqlite3_bind_int64(st, 1, crc);
+  sqlite3_bind_int64(st, 2, episode);
+  const int rc = sqlite3_step(st);
   if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
 }
 
@@ -625,6 +859,18 @@ void SessionStore::put_policy(std::int64_t episodes, std::int64_t policy_version
                       bytes.size(), SQLITE_STATIC);
   int rc = sqlite3_step(st);
   if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
+  RowHash h;
+  h.integer(sqlite3_last_insert_rowid(db_));
+  h.integer(episodes);
+  h.integer(policy_version);
+  h.real(unix_s);
+  h.blob(bytes.data(), bytes.size());
+  Stmt up(prepare("UPDATE policies SET crc = ? WHERE id = ?"));
+  sqlite3_bind_int64(up, 1, h.value());
+  sqlite3_bind_int64(up, 2, sqlite3_last_insert_rowid(db_));
+  rc = sqlite3_step(up);
+  if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
+  counts_dirty_ = true;
 }
 
 void SessionStore::checkpoint() noexcept {
@@ -828,6 +1074,92 @@ std::string SessionStore::integrity_check(bool quick) const {
   if ((rc & 0xff) == SQLITE_CORRUPT || (rc & 0xff) == SQLITE_NOTADB)
     return std::string("the database structure is damaged: ") + sqlite3_errmsg(db_);
   if (rc != SQLITE_DONE) fail(rc, "cannot read session file");
+  return out;
+}
+
+std::string SessionStore::verify() const {
+  std::vector<std::string> problems;
+  auto problem = [&](const std::string& p) {
+    if (problems.size() < 10) problems.push_back(p);
+  };
+  const std::string structure = integrity_check(false);
+  if (structure != "ok") problem("integrity_check: " + structure);
+  if (version_ < 2) {
+    std::string out = structure == "ok" ? std::string("ok") : problems.front();
+    return out + " (session format " + std::to_string(version_) +
+           " has no checksums: only SQLite's structure was checked)";
+  }
+  auto checked = [&](const std::string& sql, int columns,
+                     const std::function<void(sqlite3_stmt*, std::uint32_t, std::uint32_t)>& row) {
+    Stmt st(prepare(sql.c_str()));
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+      RowHash h;
+      for (int i = 0; i < columns; ++i) h.column(st, i);
+      const auto stored = static_cast<std::uint32_t>(sqlite3_column_int64(st, columns));
+      row(st, h.value(), stored);
+    }
+    if ((rc & 0xff) == SQLITE_CORRUPT || (rc & 0xff) == SQLITE_NOTADB)
+      problem(std::string("the database structure is damaged: ") + sqlite3_errmsg(db_));
+    else if (rc != SQLITE_DONE)
+      fail(rc, "cannot read session file");
+  };
+  checked("SELECT key, value, crc FROM meta", 2, [&](sqlite3_stmt* st, auto got, auto want) {
+    if (got != want) problem("meta '" + column_text(st, 0) + "' fails its checksum");
+  });
+  for (const char* table : {"episodes", "policies"}) {
+    const std::string stored = meta(std::string(table) + "_rows");
+    Stmt st(prepare((std::string("SELECT count(*) FROM ") + table).c_str()));
+    if (sqlite3_step(st) != SQLITE_ROW) continue;
+    const std::string n = std::to_string(sqlite3_column_int64(st, 0));
+    if (n != stored)
+      problem(std::string(table) + ": " + n + " rows, the file recorded " +
+              (stored.empty() ? std::string("none") : stored) + " (rows were deleted or added)");
+  }
+  std::vector<std::pair<std::int64_t, std::pair<std::int64_t, std::uint32_t>>> episodes;
+  checked(std::string("SELECT ") + kEpisodeChecked + ", crc FROM episodes ORDER BY episode",
+          kEpisodeCheckedCount, [&](sqlite3_stmt* st, auto got, auto want) {
+            const std::int64_t e = sqlite3_column_int64(st, 0);
+            if (got != want) problem("episode " + std::to_string(e) + " fails its checksum");
+            episodes.push_back({e,
+                                {sqlite3_column_int64(st, 15),
+                                 static_cast<std::uint32_t>(sqlite3_column_int64(st, 16))}});
+          });
+  for (const auto& [e, want] : episodes) {
+    std::int64_t count = 0;
+    std::uint32_t chain = 0;
+    checked(std::string("SELECT ") + kStepColumns +
+                ", crc FROM steps WHERE episode = " + std::to_string(e) + " ORDER BY step",
+            kStepColumnCount, [&](sqlite3_stmt* st, auto got, auto stored) {
+              if (got != stored)
+                problem("step " + std::to_string(sqlite3_column_int64(st, 1)) + " of episode " +
+                        std::to_string(e) + " fails its checksum");
+              chain = crc32(&chain, sizeof chain, stored);
+              ++count;
+            });
+    if (count != want.first)
+      problem("episode " + std::to_string(e) + " holds " + std::to_string(count) +
+              " steps, it recorded " + std::to_string(want.first) +
+              " (steps were deleted or added)");
+    else if (chain != want.second)
+      problem("episode " + std::to_string(e) +
+              ": its steps' chain of checksums differs (steps were replaced or reordered)");
+  }
+  {
+    Stmt st(
+        prepare("SELECT count(*) FROM steps WHERE episode NOT IN (SELECT episode FROM episodes)"));
+    if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int64(st, 0) > 0)
+      problem(std::to_string(sqlite3_column_int64(st, 0)) + " steps belong to no episode");
+  }
+  checked("SELECT id, episodes, policy_version, unix_s, bytes, crc FROM policies", 5,
+          [&](sqlite3_stmt* st, auto got, auto want) {
+            if (got != want)
+              problem("policy snapshot " + std::to_string(sqlite3_column_int64(st, 0)) +
+                      " fails its checksum");
+          });
+  if (problems.empty()) return "ok";
+  std::string out;
+  for (const std::string& p : problems) out += (out.empty() ? "" : "; ") + p;
   return out;
 }
 

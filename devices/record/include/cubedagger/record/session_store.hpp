@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -29,7 +30,9 @@ struct sqlite3_stmt;
 namespace cubedagger::record {
 
 /// Schema version of the session files this build writes (PRAGMA user_version and meta table).
-inline constexpr int kSessionSchemaVersion = 1;
+/// Format 2 added a checksum to every step, episode, policy and meta row, each episode's count and
+/// chain of steps, and the row counts (see verify()). Format 1 files are read, never written.
+inline constexpr int kSessionSchemaVersion = 2;
 /// The value of meta.format that marks a CubeDAgger session.
 inline constexpr const char* kSessionFormat = "cubedagger-session";
 
@@ -43,6 +46,7 @@ enum class SessionErrorKind : std::uint8_t {
   kMismatch = 6,      ///< sizes or method differ from what the caller expects
   kIo = 7,            ///< any other I/O or database failure
   kInUse = 8,         ///< another process is recording to the file
+  kOlderVersion = 9,  ///< an older format that this build reads but does not write
 };
 const char* to_string(SessionErrorKind k);
 
@@ -148,16 +152,32 @@ class SessionStore {
   std::int64_t policy_count() const;
   /// PRAGMA integrity_check (or the faster quick_check): "ok" or the first problems found.
   std::string integrity_check(bool quick = false) const;
+  /// Everything: integrity_check, then every checksum (each step, episode, policy and meta row),
+  /// each episode's count and chain of steps (a deleted or reordered step) and the row counts (a
+  /// deleted episode or policy). "ok", or the problems found (the first 10). A format-1 file has
+  /// no checksums: its result says so after integrity_check's.
+  std::string verify() const;
+  /// The file's session format (PRAGMA user_version).
+  int schema_version() const { return version_; }
 
  private:
   void open_and_validate();
   void take_writer_lock();
+  [[noreturn]] void refuse_older_format() const;
   void release(bool remove_lock) noexcept;
   bool check_existing();  ///< false for an empty database; throws when the file is refused
   void prepare_for_writing(bool create);
   void create_schema();
   sqlite3_stmt* prepare(const char* sql) const;
   [[noreturn]] void fail(int rc, const std::string& what) const;
+  // Per episode written through this connection: its steps' count and CRC chain.
+  struct Chain {
+    std::int64_t count = 0;
+    std::uint32_t chain = 0;
+    bool dirty = false;  // its row must be sealed at commit
+  };
+  Chain& chain_of(std::int64_t episode);
+  void seal_episode(std::int64_t episode);  // write count, chain and the row's checksum
 
   std::string path_;
   OpenMode mode_;
@@ -166,6 +186,9 @@ class SessionStore {
   sqlite3_stmt* insert_episode_stub_ = nullptr;
   int lock_fd_ = -1;  // flock()ed "<path>.lock" while open for writing
   bool closed_clean_ = false;
+  int version_ = 0;
+  std::map<std::int64_t, Chain> chains_;
+  bool counts_dirty_ = false;
 };
 
 /// Classify an SQLite result code (and errno) for a file operation into a SessionError with a
