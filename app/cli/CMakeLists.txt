@@ -4,6 +4,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs freetype)
 # Reusable pieces (argument parsing, run loop, metrics CSV, study aggregation, plotting) and the
 # sub-commands, as a library so that tests link them.
 add_library(cubedagger_cli_lib STATIC
+  src/interrupt.cpp
   src/table.cpp
   src/progress.cpp
   src/run_loop.cpp

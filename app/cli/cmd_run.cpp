@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "cubedagger/cli/args.hpp"
+#include "cubedagger/cli/interrupt.hpp"
 #include "cubedagger/cli/progress.hpp"
 #include "cubedagger/cli/run_loop.hpp"
 #include "cubedagger/cli/study.hpp"
@@ -60,6 +61,7 @@ int cmd_run(const Args& args) {
         .flag("quiet", "no progress bar");
     add_departure_options(p, /*training=*/true);
     if (!p.parse(args)) return 0;
+    install_interrupt_handler();
     RunOptions o;
     o.departures = departures_from(p, /*training=*/true);
     o.task = p.get("task");
@@ -146,6 +148,8 @@ int cmd_run(const Args& args) {
             ++eval_done;
             if (eval_bar) eval_bar->update(eval_done, r.disturbed ? "disturbed" : "clean");
           });
+    } catch (const Interrupted& e) {
+      throw Interrupted(std::string(e.what()) + "\n  Nothing was written to " + out.string());
     } catch (const record::SessionError& e) {
       throw std::runtime_error(std::string(e.what()) + "\n  Nothing was written to " +
                                out.string());

@@ -20,9 +20,13 @@ cubedagger_add_test(test_record_crash
   TIMEOUT 180)
 cubedagger_add_test(test_record_faults
   SOURCES test_record_faults.cpp
-  LIBS cubedagger::record
+  LIBS cubedagger::record SQLite::SQLite3
   LABELS record
   TIMEOUT 120)
+cubedagger_add_test(test_session_checksums
+  SOURCES test_session_checksums.cpp
+  LIBS cubedagger::record SQLite::SQLite3
+  LABELS record)
 cubedagger_add_test(test_session_tools
   SOURCES test_session_tools.cpp
   LIBS cubedagger::record SQLite::SQLite3
@@ -69,4 +73,26 @@ if(TARGET cubedagger)
     LABELS record app
     ENV "CUBEDAGGER_CLI=$<TARGET_FILE:cubedagger>")
   add_dependencies(test_session_cli cubedagger)
+endif()
+
+# The programs on a full, read-only and failing disk (EIO through an LD_PRELOAD shim).
+add_library(cubedagger_eio_shim MODULE eio_shim.c)
+target_link_libraries(cubedagger_eio_shim PRIVATE ${CMAKE_DL_LIBS})
+cubedagger_target_defaults(cubedagger_eio_shim)
+if(TARGET cubedagger)
+  set(_cd_fault_env "CUBEDAGGER_CLI=$<TARGET_FILE:cubedagger>"
+      "CUBEDAGGER_EIO_SHIM=$<TARGET_FILE:cubedagger_eio_shim>")
+  if(TARGET cubedagger-studio)
+    list(APPEND _cd_fault_env "CUBEDAGGER_STUDIO_EXE=$<TARGET_FILE:cubedagger-studio>")
+  endif()
+  cubedagger_add_test(test_cli_faults
+    SOURCES test_cli_faults.cpp
+    LIBS cubedagger::record
+    LABELS record app
+    ENV ${_cd_fault_env}
+    TIMEOUT 240)
+  add_dependencies(test_cli_faults cubedagger cubedagger_eio_shim)
+  if(TARGET cubedagger-studio)
+    add_dependencies(test_cli_faults cubedagger-studio)
+  endif()
 endif()

@@ -10,6 +10,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <sqlite3.h>
+
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -161,6 +164,87 @@ TEST(RecordFaults, FullDiskKeepsCommittedStepsQueuesTheRestAndRecoversWhenSpaceR
   EXPECT_EQ(n, kSteps);
 }
 
+TEST(RecordFaults, ADiskThatStaysFullStopsTheRecordingWithinTheBound) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  Mount tmpfs(dir.path(), "tmpfs", "size=3m");
+  const std::string path = dir.file("s.cdsession");
+  write_filler(dir.file("filler.bin"), 2 * 1024 * 1024);
+  RecorderConfig c = robot_config();
+  c.give_up_after_s = 1.0;
+  Recorder rec(path, c);
+  EpisodeInfo info;
+  info.task = "scoop";
+  rec.begin_episode(info);
+  StepRecord r;
+  r.resize(kK, kA, kS);
+  int s = 0;
+  for (; s < 400; ++s) {
+    test::fill_known_step(r, 0, s);
+    rec.push(r, test::known_reward(0, s));
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  ASSERT_TRUE(wait_until([&] { return rec.status().failures > 0; }, 10.0));
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_until([&] { return rec.status().stopped; }, 10.0));
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("full disk: the recording stopped %.2f s after the first failure (bound 1 s)\n",
+              waited);
+  EXPECT_LT(waited, 2.5);
+  RecorderStatus st = rec.status();
+  EXPECT_FALSE(st.ok);
+  EXPECT_EQ(st.stop_kind, SessionErrorKind::kDiskFull);
+  EXPECT_NE(st.message.find("RECORDING STOPPED"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find(path), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("Free some space"), std::string::npos) << st.message;
+  EXPECT_GT(st.lost_at_stop, 0u);
+  EXPECT_EQ(st.pending(), 0u);
+  // Later steps are refused and counted, never silently dropped.
+  test::fill_known_step(r, 0, s);
+  EXPECT_FALSE(rec.push(r));
+  EXPECT_EQ(rec.status().not_recorded, 1u);
+  EXPECT_FALSE(rec.flush(0.1));
+  EXPECT_FALSE(rec.close(0.1));
+  SessionStore reader(path, OpenMode::kReadOnly);
+  EXPECT_EQ(reader.step_count(0), std::int64_t(st.written));
+}
+
+TEST(RecordFaults, AnIoErrorStopsTheRecordingAtOnce) {
+  TempDir dir;
+  const std::string path = dir.file("s.cdsession");
+  RecorderConfig c = robot_config();
+  std::atomic<int> commits{0};
+  // The disk fails from the fourth transaction on, as a dying one does (EIO).
+  c.before_commit = [&] {
+    if (++commits > 3)
+      throw make_session_error(SQLITE_IOERR_WRITE | (EIO << 16), path,
+                               "cannot write to session file", "disk I/O error");
+  };
+  Recorder rec(path, c);
+  StepRecord r;
+  r.resize(kK, kA, kS);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int s = 0; s < 200 && !rec.status().stopped; ++s) {
+    test::fill_known_step(r, 0, s);
+    rec.push(r, test::known_reward(0, s));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(wait_until([&] { return rec.status().stopped; }, 5.0));
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const RecorderStatus st = rec.status();
+  EXPECT_EQ(st.stop_kind, SessionErrorKind::kIo);
+  EXPECT_EQ(st.failures, 1u) << "an I/O error is not retried";
+  EXPECT_NE(st.message.find("I/O error"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("another disk"), std::string::npos) << st.message;
+  EXPECT_LT(waited, 2.0);
+  rec.close(0.1);
+  SessionStore reader(path, OpenMode::kReadOnly);
+  EXPECT_EQ(reader.step_count(0), std::int64_t(st.written));
+  EXPECT_EQ(reader.integrity_check(), "ok");
+}
+
 TEST(RecordFaults, FullDiskAtCreationIsAClearError) {
   REQUIRE_MOUNTS();
   TempDir dir;
@@ -259,6 +343,47 @@ TEST(RecordFaults, CrashedSessionOnAFolderThatBecameReadOnlyStillReads) {
   Mount ro(dir.path());
   SessionStore reader(path, OpenMode::kReadOnly);
   EXPECT_EQ(reader.step_count(0), 40);
+}
+
+TEST(RecordFaults, ACrashLogWithoutItsIndexOnAReadOnlyFolderSaysWhatToDo) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string path = dir.file("s.cdsession");
+  fflush(nullptr);
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    try {
+      Recorder rec(path, robot_config());
+      StepRecord r;
+      r.resize(kK, kA, kS);
+      for (int s = 0; s < 10; ++s) {
+        test::fill_known_step(r, 0, s);
+        rec.push(r, test::known_reward(0, s));
+      }
+      if (!rec.flush(5.0)) ::_exit(3);
+      ::kill(::getpid(), SIGKILL);
+    } catch (...) {
+      ::_exit(4);
+    }
+    ::_exit(5);
+  }
+  int wstatus = 0;
+  ASSERT_EQ(::waitpid(pid, &wstatus, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(wstatus));
+  std::filesystem::remove(path + "-shm");  // e.g. copied without it
+  ASSERT_TRUE(std::filesystem::exists(path + "-wal"));
+  Mount ro(dir.path());
+  try {
+    SessionStore reader(path, OpenMode::kReadOnly);
+    // Some SQLite builds read it anyway: then every committed step must be there.
+    EXPECT_EQ(reader.step_count(0), 10);
+  } catch (const SessionError& e) {
+    EXPECT_EQ(e.kind(), SessionErrorKind::kReadOnly) << e.what();
+    EXPECT_NE(std::string(e.what()).find("-wal"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("writable folder"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("does not exist"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -99,6 +99,8 @@ DevicePanel::DevicePanel(QWidget* parent) : QWidget(parent) {
   loop_training_jitter_ = make_label("loopTrainingJitter");
   dl->addRow(tr("Robot"), env_status_);
   dl->addRow(tr("Camera"), camera_status_);
+  recording_status_ = make_label("recordingStatus");
+  dl->addRow(tr("Recording"), recording_status_);
   dl->addRow(tr("Control loop"), loop_rate_);
   dl->addRow(tr("Jitter"), loop_jitter_);
   dl->addRow(tr("while training"), loop_training_jitter_);
@@ -129,6 +131,7 @@ void DevicePanel::set_snapshot(const session::Snapshot& s) {
                               ? status_html(s.camera_status) +
                                     QStringLiteral(" &nbsp;%1 fps").arg(s.camera_fps, 0, 'f', 1)
                               : status_html(s.camera_status));
+  recording_status_->setText(status_html(s.recording_status));
   env_status_->setText(
       status_html(s.environment_status) +
       QStringLiteral(" &nbsp;<i>%1</i>").arg(QString::fromStdString(s.task).toHtmlEscaped()));

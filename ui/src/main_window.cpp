@@ -801,6 +801,8 @@ void MainWindow::refresh() {
                 .arg(s.training.epoch + 1)
                 .arg(100 * s.training.batches_done / s.training.batches_total)
           : tr("%1 epochs \u00b7 %2 rows  \u2502").arg(s.training.epoch).arg(s.dataset_rows));
+  if (s.recording_status.health == devices::Health::kFailed)
+    show_error(QString::fromStdString(s.recording_status.message));
   update_actions(&s);
   emit snapshot_drawn(s.tick);
 }

@@ -8,8 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cubedagger/cli/interrupt.hpp"
 #include "cubedagger/cli/study.hpp"
 #include "cubedagger/cli/table.hpp"
+#include "cubedagger/file_io.hpp"
 #include "cubedagger/random.hpp"
 #include "cubedagger/record/json.hpp"
 #include "cubedagger/record/recorder.hpp"
@@ -313,6 +315,7 @@ RunResult run_learning(const RunOptions& options,
     rc.action_dim = engine.action_dim();
     rc.heads = engine.heads();
     rc.capacity = std::max<std::size_t>(rc.capacity, static_cast<std::size_t>(steps_cap) + 64);
+    rc.give_up_after_s = options.record_give_up_s;
     rec = std::make_unique<record::Recorder>(options.record_path, rc);
     if (rec->first_free_episode() != result.first_episode) {
       throw std::runtime_error("session file '" + options.record_path +
@@ -321,11 +324,52 @@ RunResult run_learning(const RunOptions& options,
                                std::to_string(result.first_episode) + "); try again");
     }
   }
-  double flush_timeout_s = 60.0;  // shortened once the disk is known to fail
+  const auto should_stop = options.should_stop ? options.should_stop : [] { return interrupted(); };
+  // The recording's end (continue it with --resume), for the messages below.
+  auto session_note = [&](const std::string& what) {
+    std::ostringstream msg;
+    msg << "\n  The session '" << options.record_path << "' keeps what was committed (" << what
+        << "); once the cause is fixed, continue it with: cubedagger run --resume "
+        << options.record_path << " --episodes " << options.episodes << " --out DIR";
+    return msg.str();
+  };
+  // Stop at a signal: close the recording (the episode marked interrupted) within a second.
+  auto stop_if_asked = [&](int episode, double score) {
+    if (!should_stop()) return;
+    std::ostringstream msg;
+    msg << (interrupt_signal_name().empty() ? std::string("stop requested")
+                                            : interrupt_signal_name())
+        << " in training episode " << episode << "; the run did not finish";
+    if (rec) {
+      rec->end_episode(episode, "interrupted", score);
+      rec->close(0.5);
+      msg << session_note("episode " + std::to_string(episode) + " marked interrupted");
+      const std::string problem = recorder_problem(*rec);
+      if (!problem.empty()) msg << "\n  " << problem;
+    }
+    throw Interrupted(msg.str());
+  };
+  // After each episode: wait (bounded, in slices that watch for a signal) until it is on disk.
+  // A recording that stopped ends the run: training on without recording would lose the data.
   std::string last_warning;
-  auto check_recorder = [&] {
+  auto check_recorder = [&](int episode, double score) {
     if (!rec) return;
-    if (!rec->flush(flush_timeout_s)) flush_timeout_s = 0.5;
+    // A disk that hangs without failing (no commit for 30 s) counts as failed too.
+    std::uint64_t written = rec->status().written;
+    auto deadline = Clock::now() + std::chrono::seconds(30);
+    while (!rec->flush(0.05) && !rec->status().stopped && Clock::now() < deadline) {
+      stop_if_asked(episode, score);
+      if (rec->status().written != written) {
+        written = rec->status().written;
+        deadline = Clock::now() + std::chrono::seconds(30);
+      }
+    }
+    const record::RecorderStatus st = rec->status();
+    if (st.stopped || !rec->flush(0)) {
+      const std::string problem = recorder_problem(*rec);
+      rec->close(0.5);
+      throw std::runtime_error(problem + session_note(std::to_string(st.written) + " steps"));
+    }
     const std::string problem = recorder_problem(*rec);
     if (!problem.empty() && problem != last_warning && options.on_warning)
       options.on_warning(problem);
@@ -349,6 +393,7 @@ RunResult run_learning(const RunOptions& options,
     bool terminated = false;
     const auto t0 = Clock::now();
     for (int t = 0; t < steps_cap; ++t) {
+      stop_if_asked(e, row.score);
       expert->act(obs, expert_action);
       const StepRecord& step_rec = engine.step(obs.data(), expert_action.data(), gate);
       if (hg) {
@@ -397,14 +442,14 @@ RunResult run_learning(const RunOptions& options,
       rec->end_episode(e, terminated ? "failure" : "truncated", row.score);
       rec->save_policy(engine.policy_file(), engine.episode(),
                        engine.training_progress().policy_version);
-      check_recorder();
+      check_recorder(e, row.score);
     }
     result.episodes.push_back(row);
     if (on_episode) on_episode(row);
   }
 
   if (rec) {
-    rec->close(flush_timeout_s);
+    rec->close(options.record_give_up_s + 2);
     result.record_problem = recorder_problem(*rec);
     std::ostringstream summary;
     summary << "recorded " << result.episodes.size() << " episodes (" << recorded_steps
@@ -413,9 +458,18 @@ RunResult run_learning(const RunOptions& options,
     rec.reset();
   }
 
-  result.evaluation =
-      evaluate(*env, Actor::kPolicy, &engine, nullptr, options.seed, options.eval_episodes,
-               options.max_steps, true, true, on_eval, options.departures.disturbance);
+  result.evaluation = evaluate(
+      *env, Actor::kPolicy, &engine, nullptr, options.seed, options.eval_episodes,
+      options.max_steps, true, true,
+      [&](const EvalRow& r) {
+        if (on_eval) on_eval(r);
+        if (should_stop())
+          throw Interrupted(interrupt_signal_name() +
+                            " during the evaluation; the run did not finish" +
+                            (options.record_path.empty() ? std::string()
+                                                         : session_note("every training episode")));
+      },
+      options.departures.disturbance);
   result.policy = engine.policy_file();
   result.total_wall_s = seconds_since(t_start);
   return result;
@@ -456,10 +510,16 @@ void write_run_dir(const fs::path& out, const RunOptions& options, const RunResu
   }
   fs::path parent = out.parent_path();
   if (parent.empty()) parent = ".";
-  fs::create_directories(parent);
   const fs::path tmp = parent / (out.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
+  try {
+    fs::create_directories(parent);
+    fs::remove_all(tmp);
+    fs::create_directories(tmp);
+  } catch (const fs::filesystem_error& e) {
+    throw std::runtime_error("cannot create the run folder '" + out.string() + "' (" +
+                             e.code().message() +
+                             "): " + write_failure_advice(e.code().value(), parent.string()) + ".");
+  }
   try {
     Table metrics(metrics_header());
     for (const auto& r : result.episodes) metrics.add_row(to_cells(r));

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "cubedagger/cli/args.hpp"
+#include "cubedagger/file_io.hpp"
 
 namespace cubedagger::cli {
 
@@ -127,20 +128,8 @@ std::string fmt(double v) {
 }
 
 void write_text_atomic(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw std::runtime_error(file.string() + ": cannot rename into place: " + ec.message());
-  }
+  // Temporary file, fsync, rename; a full, read-only or failing disk is named with its fix.
+  write_file_atomic(file.string(), text.data(), text.size(), "file");
 }
 
 std::string read_text(const fs::path& file) {

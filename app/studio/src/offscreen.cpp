@@ -255,6 +255,11 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
     } else if (snap && snap->phase == session::Phase::kFinished) {
       events.quit();
     }
+    if (snap && snap->recording_status.health == devices::Health::kFailed) {
+      std::fprintf(stderr, "cubedagger-studio: %s\n", snap->recording_status.message.c_str());
+      code = 1;
+      events.quit();
+    }
     if (snap && snap->phase == session::Phase::kFault) {
       std::fprintf(stderr, "cubedagger-studio: %s\n", snap->environment_status.message.c_str());
       code = 1;
@@ -284,6 +289,13 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
   const auto snap = loop->snapshot();
   loop->stop();
   if (!snap) return 1;
+  // Everything recorded must be on disk before the run reports success.
+  const devices::DeviceStatus recording = loop->recording_status(10.0);
+  if (recording.health != devices::Health::kOk &&
+      recording.health != devices::Health::kDisconnected) {
+    if (code == 0) std::fprintf(stderr, "cubedagger-studio: %s\n", recording.message.c_str());
+    code = 1;
+  }
 
   std::printf("%-8s %-6s %7s %12s %10s %8s\n", "episode", "kind", "steps", "score", "|a-a^c|",
               "expert");

@@ -98,6 +98,21 @@ record::RecorderStatus SessionRecording::status() const {
   return requested_.recorder ? requested_.recorder->status() : record::RecorderStatus{};
 }
 
+devices::DeviceStatus SessionRecording::device_status(double flush_timeout_s) const {
+  std::shared_ptr<record::Recorder> recorder;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    recorder = requested_.recorder;
+  }
+  if (!recorder) return {devices::Health::kDisconnected, "not recording"};
+  if (flush_timeout_s > 0) recorder->flush(flush_timeout_s);
+  const record::RecorderStatus st = recorder->status();
+  if (st.ok)
+    return {devices::Health::kOk, std::to_string(st.written) + " steps in " + recorder->path()};
+  const bool lost = st.stopped || st.dropped > 0 || st.rejected > 0 || st.not_recorded > 0;
+  return {lost ? devices::Health::kFailed : devices::Health::kConnecting, st.message};
+}
+
 void SessionRecording::save_policy_if_new(const Engine& engine) {
   if (!active_) return;
   const std::int64_t version = engine.training_progress().policy_version;

@@ -49,6 +49,10 @@ class SessionRecording {
   bool active() const { return !path().empty(); }
   /// Status line of the recorder (empty when not recording).
   record::RecorderStatus status() const;
+  /// The recorder's health for the device panel: lost steps (stopped, dropped, rejected) are a
+  /// failure, a full disk still being retried is not yet one. With `flush_timeout_s` > 0 it
+  /// first waits that long for the writer to commit what it holds.
+  devices::DeviceStatus device_status(double flush_timeout_s) const;
 
   /// After the loop stopped: store the final policy, end an open episode, close the file.
   /// Returns a message when something could not be written (empty otherwise).

@@ -287,6 +287,8 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
   recording_->install(*result);
   if (!path.empty()) recording_->switch_to(path, settings.resume);
   resume_path_ = settings.resume ? path : std::string();
+  result->set_recording_status_source(
+      [rec = recording_](double flush_timeout_s) { return rec->device_status(flush_timeout_s); });
 #else
   if (!settings.record_path.isEmpty())
     throw std::runtime_error(

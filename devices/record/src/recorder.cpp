@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 
 namespace cubedagger::record {
 
@@ -21,6 +22,12 @@ std::int64_t steady_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
 }
 
 // Largest number of steps in one transaction (about 25 MB at the real-robot size).
@@ -55,6 +62,10 @@ bool Recorder::sizes_match(const StepRecord& r) const noexcept {
 }
 
 bool Recorder::push(const StepRecord& rec, double reward, bool in_dataset) noexcept {
+  if (stopped_.load(std::memory_order_relaxed)) {
+    not_recorded_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
   if (!sizes_match(rec)) {
     rejected_.fetch_add(1, std::memory_order_relaxed);
     return false;
@@ -140,6 +151,7 @@ bool Recorder::write_pending() {
 
   const std::int64_t start = steady_ns();
   try {
+    if (config_.before_commit) config_.before_commit();
     store_->begin_transaction();
     std::size_t ei = 0;
     auto apply = [&](const Event& ev) {
@@ -165,14 +177,17 @@ bool Recorder::write_pending() {
     store_->commit();
   } catch (const std::exception& e) {
     // SessionError from the store (disk full, read-only, I/O), or memory exhaustion: keep the
-    // steps in the ring and retry.
+    // steps in the ring; the writer retries or stops (writer_main).
     store_->rollback();
+    const auto* se = dynamic_cast<const SessionError*>(&e);
+    last_error_kind_ = se ? se->kind() : SessionErrorKind::kDiskFull;  // bad_alloc: may pass
+    last_error_ = e.what();
     std::lock_guard<std::mutex> lk(status_mutex_);
     status_.ok = false;
-    status_.message = std::string(e.what()) + " Recording continues in memory (" +
-                      std::to_string(head_.load() - t) + " steps waiting, room for " +
-                      std::to_string(slots_.size()) + "); retrying every " +
-                      std::to_string(config_.retry_period_s) + " s.";
+    status_.message =
+        last_error_ + " Recording continues in memory (" + std::to_string(head_.load() - t) +
+        " steps waiting, room for " + std::to_string(slots_.size()) + "); retrying every " +
+        seconds(config_.retry_period_s) + " for at most " + seconds(config_.give_up_after_s) + ".";
     ++status_.failures;
     return false;
   }
@@ -205,6 +220,7 @@ void Recorder::writer_main() {
   const auto period = std::chrono::duration<double>(config_.batch_period_s);
   const auto retry = std::chrono::duration<double>(config_.retry_period_s);
   bool failing = false;
+  std::int64_t failing_since_ns = 0;
   auto all_committed = [&] {
     if (head_.load(std::memory_order_acquire) != tail_.load(std::memory_order_relaxed))
       return false;
@@ -222,7 +238,16 @@ void Recorder::writer_main() {
       });
       wake_ = false;
     }
+    const bool was_failing = failing;
     failing = !write_pending();
+    if (failing && !was_failing) failing_since_ns = steady_ns();
+    // Only a full disk (or exhausted memory) may mend while we wait; anything else, or a full
+    // disk that stays full past give_up_after_s, stops the recording.
+    if (failing && (last_error_kind_ != SessionErrorKind::kDiskFull ||
+                    double(steady_ns() - failing_since_ns) * 1e-9 >= config_.give_up_after_s)) {
+      stop_recording();
+      break;
+    }
     if (give_up_.load()) break;
     if (stop_.load() && !failing && all_committed()) break;
   }
@@ -238,6 +263,7 @@ bool Recorder::flush(double timeout_s) {
     target_events = events_added_;
   }
   auto done = [&] {
+    if (stopped_.load()) return true;  // nothing more will be committed
     if (tail_.load(std::memory_order_acquire) < target_head) return false;
     std::lock_guard<std::mutex> lk(events_mutex_);
     return events_applied_ >= target_events;
@@ -246,7 +272,39 @@ bool Recorder::flush(double timeout_s) {
   if (!writer_.joinable()) return done();
   wake_ = true;
   wake_cv_.notify_one();
-  return done_cv_.wait_for(lk, std::chrono::duration<double>(timeout_s), done);
+  return done_cv_.wait_for(lk, std::chrono::duration<double>(timeout_s), done) && !stopped_.load();
+}
+
+void Recorder::stop_recording() {
+  const std::uint64_t written = tail_.load(std::memory_order_relaxed);
+  const std::uint64_t waiting = head_.load(std::memory_order_acquire) - written;
+  std::string fix;
+  switch (last_error_kind_) {
+    case SessionErrorKind::kDiskFull:
+      fix = "the disk stayed full for " + seconds(config_.give_up_after_s);
+      break;
+    case SessionErrorKind::kReadOnly:
+      fix = "the disk is read-only";
+      break;
+    default:
+      fix = "the disk reported an error";
+      break;
+  }
+  {
+    std::lock_guard<std::mutex> lk(status_mutex_);
+    status_.ok = false;
+    status_.stopped = true;
+    status_.stop_kind = last_error_kind_;
+    status_.lost_at_stop = waiting;
+    status_.message = "RECORDING STOPPED (" + fix + "): " + last_error_ + " The file keeps the " +
+                      std::to_string(written) + " steps committed before the failure; " +
+                      std::to_string(waiting) +
+                      " steps that were waiting in memory were not written, and later steps are "
+                      "not recorded.";
+  }
+  stopped_.store(true);
+  // Close the connection now: a failing disk gets no more writes from this recording.
+  store_.reset();
 }
 
 RecorderStatus Recorder::status() const {
@@ -259,6 +317,11 @@ RecorderStatus Recorder::status() const {
   s.written = tail_.load(std::memory_order_acquire);
   s.dropped = dropped_.load(std::memory_order_relaxed);
   s.rejected = rejected_.load(std::memory_order_relaxed);
+  s.not_recorded = not_recorded_.load(std::memory_order_relaxed);
+  if (s.not_recorded > 0)
+    s.message.append(" ")
+        .append(std::to_string(s.not_recorded))
+        .append(" steps after the stop were not recorded.");
   if (s.dropped > 0 || s.rejected > 0) {
     s.ok = false;
     std::string loss;
@@ -291,14 +354,15 @@ bool Recorder::close(double timeout_s) {
   wake_cv_.notify_one();
   {
     std::unique_lock<std::mutex> lk(wake_mutex_);
-    done_cv_.wait_for(lk, std::chrono::duration<double>(timeout_s), all_committed);
+    done_cv_.wait_for(lk, std::chrono::duration<double>(timeout_s),
+                      [&] { return stopped_.load() || all_committed(); });
     give_up_.store(true);
   }
   wake_cv_.notify_one();
   if (writer_.joinable()) writer_.join();
   const bool all_written = all_committed();
   const RecorderStatus s = status();
-  if (all_written) store_->close_clean();
+  if (all_written && store_) store_->close_clean();
   store_.reset();
   return all_written && s.ok;
 }

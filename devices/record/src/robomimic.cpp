@@ -3,12 +3,14 @@
 #include <fcntl.h>
 #include <hdf5.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <string>
 
 #include "cubedagger/record/recorder.hpp"
 #include "cubedagger/record/session_config.hpp"
@@ -116,10 +118,75 @@ H5Id make_group(hid_t loc, const char* name) {
   return g;
 }
 
+// HDF5 keeps state per process that a failure can leave broken: a file whose close failed (full
+// disk, I/O error) is closed again by HDF5's exit handler, which then crashes, and a malformed
+// file can crash the library while it is read. So both directions run in a forked child: a crash
+// there becomes a clear message here, and the caller's process never holds a broken HDF5 state.
+// The child reports "<kind digit><message>" through a pipe and leaves with _exit (no exit
+// handlers, so HDF5's cleanup never runs on a failed file).
+template <typename Fn>
+std::string run_in_child(const std::string& path, const std::string& doing, Fn fn) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    throw SessionError(SessionErrorKind::kIo, "cannot " + doing + " '" + path +
+                                                  "': no pipe for the worker (" +
+                                                  std::strerror(errno) + ").");
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw SessionError(SessionErrorKind::kIo, "cannot " + doing + " '" + path +
+                                                  "': cannot start the worker (" +
+                                                  std::strerror(errno) + ").");
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    std::string report;
+    try {
+      report = "-" + fn();
+    } catch (const SessionError& e) {
+      report = std::to_string(int(e.kind())) + e.what();
+    } catch (const std::exception& e) {
+      report = std::to_string(int(SessionErrorKind::kIo)) + e.what();
+    }
+    for (std::size_t done = 0; done < report.size();) {
+      const ssize_t n = ::write(fds[1], report.data() + done, report.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      done += std::size_t(n);
+    }
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string report;
+  char buf[4096];
+  while (true) {
+    const ssize_t n = ::read(fds[0], buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    report.append(buf, std::size_t(n));
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status) || report.empty())
+    throw SessionError(SessionErrorKind::kCorrupt,
+                       "cannot " + doing + " '" + path + "': the HDF5 library crashed (" +
+                           (WIFSIGNALED(status) ? std::string(strsignal(WTERMSIG(status)))
+                                                : std::string("no report")) +
+                           "); the file is malformed or damaged. Nothing was changed.");
+  if (report[0] == '-') return report.substr(1);
+  const int kind = report[0] - '0';
+  throw SessionError(static_cast<SessionErrorKind>(kind), report.substr(1));
+}
 }  // namespace
 
-ExportResult export_robomimic(const SessionStore& store, const std::string& path,
-                              const ExportOptions& options) {
+namespace {
+
+ExportResult export_in_process(const SessionStore& store, const std::string& path,
+                               const ExportOptions& options) {
   quiet_hdf5();
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
@@ -267,6 +334,33 @@ ExportResult export_robomimic(const SessionStore& store, const std::string& path
   return res;
 }
 
+}  // namespace
+
+ExportResult export_robomimic(const SessionStore& store, const std::string& path,
+                              const ExportOptions& options) {
+  const std::string session = store.path();
+  std::string report;
+  try {
+    report = run_in_child(path, "export to", [&] {
+      const SessionStore own(session, OpenMode::kReadOnly);  // never a forked SQLite connection
+      const ExportResult r = export_in_process(own, path, options);
+      return std::to_string(r.demos) + " " + std::to_string(r.samples);
+    });
+  } catch (...) {
+    (void)std::remove((path + ".partial").c_str());  // whatever the worker left behind
+    throw;
+  }
+  ExportResult res;
+  long long demos = 0, samples = 0;
+  if (std::sscanf(report.c_str(), "%lld %lld", &demos, &samples) != 2)
+    throw SessionError(SessionErrorKind::kIo, "export to '" + path + "': the worker's report '" +
+                                                  report + "' is unreadable.");
+  res.demos = demos;
+  res.samples = samples;
+  (void)std::remove((path + ".partial").c_str());  // when the worker crashed mid-way
+  return res;
+}
+
 std::int64_t ImportedDemos::samples() const {
   std::int64_t n = 0;
   for (const Demo& d : demos) n += d.samples;
@@ -287,6 +381,10 @@ void ImportedDemos::append_to(Dataset& data) const {
 }
 
 namespace {
+
+// Largest dataset import reads, and the largest state or action width.
+constexpr hsize_t kMaxImportDatasetBytes = hsize_t(2) << 30;
+constexpr hsize_t kMaxImportWidth = 1 << 20;
 
 [[noreturn]] void bad_file(const std::string& path, const std::string& what) {
   throw SessionError(SessionErrorKind::kNotASession,
@@ -331,8 +429,16 @@ std::vector<T> read_all(const std::string& path, hid_t loc, const std::string& n
   H5Id ds(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose);
   if (!ds.valid()) bad_file(path, "cannot open dataset '" + name + "'");
   *shape = shape_of(ds);
+  if (shape->empty() || shape->size() > 4)
+    bad_file(path, "dataset '" + name + "' is not a 1-D to 4-D array");
+  // Bound the size before allocating: no overflow, and no more than kMaxImportDatasetBytes.
   hsize_t count = 1;
-  for (hsize_t d : *shape) count *= d;
+  for (hsize_t d : *shape) {
+    if (d != 0 && count > kMaxImportDatasetBytes / sizeof(T) / d)
+      bad_file(path, "dataset '" + name + "' is larger than " +
+                         std::to_string(kMaxImportDatasetBytes >> 20) + " MiB");
+    count *= d;
+  }
   std::vector<T> out(count);
   if (count > 0 && H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     bad_file(path, "dataset '" + name + "' cannot be read as numbers");
@@ -383,7 +489,9 @@ std::int64_t demo_number(const std::string& name) {
 
 }  // namespace
 
-ImportedDemos import_robomimic(const std::string& path) {
+namespace {
+
+ImportedDemos import_in_process(const std::string& path) {
   quiet_hdf5();
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0)
@@ -426,6 +534,8 @@ ImportedDemos import_robomimic(const std::string& path) {
     d.actions = read_all<double>(path, demo, "actions", H5T_NATIVE_DOUBLE, &shape);
     if (shape.size() != 2) bad_file(path, "'" + where + "/actions' is not a 2-D array");
     d.samples = std::int64_t(shape[0]);
+    if (shape[1] < 1 || shape[1] > kMaxImportWidth)
+      bad_file(path, "'" + where + "/actions' has " + std::to_string(shape[1]) + " columns");
     const int A = int(shape[1]);
     const auto rows = hsize_t(d.samples);
 
@@ -447,10 +557,13 @@ ImportedDemos import_robomimic(const std::string& path) {
         bad_file(path, "'" + where + "/obs/" + k + "' has " +
                            (shape.empty() ? std::string("no") : std::to_string(shape[0])) +
                            " rows, 'actions' has " + std::to_string(rows));
-      int w = 1;
-      for (std::size_t i = 1; i < shape.size(); ++i) w *= int(shape[i]);
-      widths.push_back(w);
-      S += w;
+      hsize_t w = 1;
+      for (std::size_t i = 1; i < shape.size(); ++i) w *= shape[i];  // bounded by read_all
+      if (w < 1 || w + hsize_t(S) > kMaxImportWidth)
+        bad_file(path, "'" + where + "/obs' has more than " + std::to_string(kMaxImportWidth) +
+                           " state dimensions (or an empty key '" + k + "')");
+      widths.push_back(int(w));
+      S += int(w);
     }
     d.states.resize(std::size_t(rows) * std::size_t(S));
     for (hsize_t r = 0; r < rows; ++r) {
@@ -500,6 +613,18 @@ ImportedDemos import_robomimic(const std::string& path) {
     out.demos.push_back(std::move(d));
   }
   return out;
+}
+
+}  // namespace
+
+ImportedDemos import_robomimic(const std::string& path) {
+  // Read it once in a worker process: a file that crashes HDF5 is refused, and only a file that
+  // read cleanly there is read here.
+  run_in_child(path, "import", [&] {
+    (void)import_in_process(path);
+    return std::string();
+  });
+  return import_in_process(path);
 }
 
 void write_imported_session(const ImportedDemos& in, const std::string& session_path) {

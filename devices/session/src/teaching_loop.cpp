@@ -171,6 +171,17 @@ void TeachingLoop::set_episode_start_sink(EpisodeStartSink sink) {
   episode_start_sink_ = std::move(sink);
 }
 
+void TeachingLoop::set_recording_status_source(RecordingStatusSource source) {
+  if (running_.load())
+    throw std::logic_error("TeachingLoop: set the recording status source before start()");
+  recording_source_ = std::move(source);
+}
+
+devices::DeviceStatus TeachingLoop::recording_status(double flush_timeout_s) const {
+  if (!recording_source_) return {devices::Health::kDisconnected, "not recording"};
+  return recording_source_(flush_timeout_s);
+}
+
 void TeachingLoop::add_job(Job job) {
   std::lock_guard<std::mutex> lock(jobs_mutex_);
   jobs_.push_back(std::move(job));
@@ -585,7 +596,9 @@ void TeachingLoop::publish(const Vec& command, double reward) {
     progress_ = engine_->training_progress();
     dataset_rows_ = engine_->dataset().size();
     last_progress_tick_ = ticks_;
+    if (recording_source_) recording_status_ = recording_source_(0.0);
   }
+  s->recording_status = recording_status_;
   s->training = progress_;
   training_now_ = progress_.running;
   s->dataset_rows = dataset_rows_;

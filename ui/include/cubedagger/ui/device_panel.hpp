@@ -42,6 +42,7 @@ class DevicePanel : public QWidget {
   QLabel* input_status_;
   AxesView* axes_;
   QLabel* camera_status_;
+  QLabel* recording_status_;
   QLabel* loop_rate_;
   QLabel* loop_jitter_;
   QLabel* loop_training_jitter_;

@@ -3,9 +3,11 @@
 // lines and messages start with "cubedagger <command>".
 
 #include <functional>
+#include <iostream>
 #include <string>
 #include <utility>
 
+#include "cubedagger/cli/interrupt.hpp"
 #include "cubedagger/options.hpp"
 
 namespace cubedagger::cli {
@@ -22,9 +24,17 @@ class ArgParser : public options::ArgParser {
 };
 
 /// Run a sub-command body, turning exceptions into messages and exit codes: UsageError -> 2 with
-/// a hint to --help, any other std::exception -> 1. `command` is e.g. "run".
+/// a hint to --help, Interrupted (Ctrl-C) -> 130, any other std::exception -> 1. `command` is
+/// e.g. "run".
 inline int guarded(const std::string& command, const std::function<int()>& body) {
-  return options::guarded("cubedagger " + command, body);
+  return options::guarded("cubedagger " + command, [&] {
+    try {
+      return body();
+    } catch (const Interrupted& e) {
+      std::cerr << "cubedagger " << command << ": interrupted: " << e.what() << "\n";
+      return kInterruptedExitCode;
+    }
+  });
 }
 
 }  // namespace cubedagger::cli

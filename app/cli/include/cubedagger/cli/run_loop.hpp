@@ -65,6 +65,11 @@ struct RunOptions {
   /// Called with recording problems as they are found (steps dropped, disk failing); optional.
   std::function<void(const std::string&)> on_warning;
   Departures departures;
+  /// How long a full disk is waited for before the recording, and with it the run, stops.
+  double record_give_up_s = 3.0;
+  /// Checked at every step: true ends the run (the episode is recorded as interrupted) with
+  /// cli::Interrupted. Defaults to cli::interrupted() (SIGINT, SIGTERM).
+  std::function<bool()> should_stop;
 };
 
 /// Metrics of one data-collection episode (one row of metrics.csv).

@@ -4,14 +4,18 @@
 // thread commits what has arrived to the session file every batch period (one SQLite transaction
 // per batch), so that a crash loses at most the last batch period plus one commit.
 //
-// When the disk stalls or fails (full, read-only, I/O error) the writer keeps the uncommitted
-// steps in the ring and retries; the control thread is never blocked: once the ring is full new
-// steps are dropped and counted, and status() says so loudly, naming the file and the fix.
+// When the disk fills up the writer keeps the uncommitted steps in the ring and retries for at
+// most `give_up_after_s`; a read-only disk or an I/O error stops it at once. Either way the wait
+// is bounded: the recording then STOPS (status().stopped, with the reason, the file and the fix),
+// what was committed stays intact, and later steps are counted as not recorded. The control
+// thread is never blocked: once the ring is full new steps are dropped and counted, and status()
+// says so loudly.
 
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -31,20 +35,30 @@ struct RecorderConfig {
   /// Ring slots; at 30 Hz the default holds about 2 minutes of steps during a disk stall.
   std::size_t capacity = 4096;
   double batch_period_s = 0.1;  ///< how often the writer commits (SIGKILL loses at most ~this)
-  double retry_period_s = 0.5;  ///< pause between attempts while the disk fails
+  double retry_period_s = 0.5;  ///< pause between attempts while the disk is full
+  /// How long a full disk is retried before the recording stops (read-only or I/O errors stop it
+  /// at the first failure: waiting does not mend them).
+  double give_up_after_s = 10.0;
+  /// Test hook: called by the writer before every transaction; a SessionError it throws is
+  /// handled exactly like one from the disk (fault injection for I/O errors).
+  std::function<void()> before_commit;
 };
 
 /// What the recorder has done so far (readable from any thread).
 struct RecorderStatus {
-  bool ok = true;              ///< false while writes fail or after steps were dropped/rejected
+  bool ok = true;        ///< false while writes fail or after steps were dropped/rejected
+  bool stopped = false;  ///< the recording stopped for good (message says why)
+  SessionErrorKind stop_kind = SessionErrorKind::kIo;  ///< why, when stopped
   std::string message;         ///< what is wrong and what to do (empty when ok)
   std::uint64_t pushed = 0;    ///< steps accepted into the ring
   std::uint64_t written = 0;   ///< steps committed to the file
   std::uint64_t dropped = 0;   ///< steps lost because the ring was full (disk too slow or failing)
   std::uint64_t rejected = 0;  ///< steps whose sizes differ from the recorder's configuration
-  std::uint64_t pending() const { return pushed - written; }
-  std::uint64_t commits = 0;   ///< transactions committed
-  std::uint64_t failures = 0;  ///< failed write attempts
+  std::uint64_t not_recorded = 0;  ///< steps lost because the recording had stopped
+  std::uint64_t pending() const { return pushed - written - (stopped ? lost_at_stop : 0); }
+  std::uint64_t lost_at_stop = 0;  ///< steps waiting in memory when the recording stopped
+  std::uint64_t commits = 0;       ///< transactions committed
+  std::uint64_t failures = 0;      ///< failed write attempts
   double last_commit_unix_s = 0;
   double max_commit_ms = 0;  ///< slowest transaction so far
 };
@@ -104,7 +118,8 @@ class Recorder {
   };
 
   void writer_main();
-  bool write_pending();  // one transaction; false on failure
+  bool write_pending();   // one transaction; false on failure
+  void stop_recording();  // writer thread: give up for good (status_ says why)
   void add_event(std::shared_ptr<const Event> ev);
   bool sizes_match(const StepRecord& rec) const noexcept;
 
@@ -134,6 +149,10 @@ class Recorder {
   bool wake_ = false;                 // guarded by wake_mutex_
   std::atomic<bool> stop_{false};     // close(): commit what is left, then stop
   std::atomic<bool> give_up_{false};  // close() timed out: stop even with a failing disk
+  std::atomic<bool> stopped_{false};  // the writer gave up for good (status_.message says why)
+  std::atomic<std::uint64_t> not_recorded_{0};
+  SessionErrorKind last_error_kind_ = SessionErrorKind::kIo;  // writer thread only
+  std::string last_error_;                                    // writer thread only
   bool closed_ = false;
   std::thread writer_;
 };

@@ -126,6 +126,8 @@ struct Snapshot {
   devices::DeviceStatus environment_status{devices::Health::kOk, ""};
   devices::DeviceStatus state_status{devices::Health::kOk, ""};
   devices::DeviceStatus camera_status{devices::Health::kDisconnected, "no camera"};
+  /// The session file's recorder (kFailed with the reason once the recording stopped).
+  devices::DeviceStatus recording_status{devices::Health::kDisconnected, "not recording"};
   double camera_fps = 0;
   bool has_camera = false;
 
@@ -178,6 +180,9 @@ using StepSink = std::function<void(const StepRecord& record, const Vec& command
 using EpisodeSink = std::function<void(const EpisodeSummary& summary)>;
 /// Called on the loop thread when an episode begins (between episodes: it may allocate).
 using EpisodeStartSink = std::function<void(std::int64_t episode, bool evaluation)>;
+/// The recorder's health, after waiting up to `flush_timeout_s` (0: do not wait) for the steps
+/// handed over so far to reach the disk. Must not block when the timeout is 0.
+using RecordingStatusSource = std::function<devices::DeviceStatus(double flush_timeout_s)>;
 
 class TeachingLoop {
  public:
@@ -226,6 +231,11 @@ class TeachingLoop {
   void set_step_sink(StepSink sink);
   void set_episode_sink(EpisodeSink sink);
   void set_episode_start_sink(EpisodeStartSink sink);
+  /// Where Snapshot::recording_status comes from; only before start().
+  void set_recording_status_source(RecordingStatusSource source);
+  /// The recording's health now (any thread), after waiting up to `flush_timeout_s` for the
+  /// pending steps; "not recording" without a recorder.
+  devices::DeviceStatus recording_status(double flush_timeout_s = 0) const;
 
   const EngineConfig& engine_config() const { return engine_config_; }
   const LoopConfig& loop_config() const { return loop_config_; }
@@ -278,6 +288,8 @@ class TeachingLoop {
   std::int64_t episodes_started_ = 0;
   bool evaluation_ = false, pending_eval_ = false, pending_finish_ = false;
   devices::DeviceStatus env_status_{devices::Health::kOk, ""};
+  RecordingStatusSource recording_source_;
+  devices::DeviceStatus recording_status_{devices::Health::kDisconnected, "not recording"};
   std::shared_ptr<const std::vector<EpisodeSummary>> episodes_ =
       std::make_shared<const std::vector<EpisodeSummary>>();
   LoopTimer timer_;

@@ -1,0 +1,351 @@
+// The programs on a failing disk, run as a user runs them: `cubedagger run --record`, its run
+// folder, `cubedagger export` and the offscreen studio on a full filesystem (a small tmpfs), a
+// read-only one (a read-only bind mount) and a disk that answers EIO (an LD_PRELOAD shim,
+// eio_shim.c), all inside a private mount namespace of this test. Each must end within a bound,
+// with a message naming the file and the fix and a nonzero exit code; Ctrl-C must end a run at
+// once.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sched.h>
+#include <signal.h>
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "cubedagger/record/session_store.hpp"
+#include "record_test_util.hpp"
+
+namespace cubedagger::record {
+namespace {
+
+namespace fs = std::filesystem;
+using test::TempDir;
+
+class MountNamespace : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    if (::unshare(CLONE_NEWNS) != 0) {
+      error_ = std::string("unshare(CLONE_NEWNS) failed: ") + std::strerror(errno);
+      return;
+    }
+    if (::mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0) {
+      error_ = std::string("making / private failed: ") + std::strerror(errno);
+      return;
+    }
+    ok_ = true;
+  }
+  static bool ok_;
+  static std::string error_;
+};
+bool MountNamespace::ok_ = false;
+std::string MountNamespace::error_;
+[[maybe_unused]] auto* const kEnv = ::testing::AddGlobalTestEnvironment(new MountNamespace);
+
+#define REQUIRE_MOUNTS()                                                       \
+  if (!MountNamespace::ok_)                                                    \
+  GTEST_SKIP() << "needs root (CAP_SYS_ADMIN) for a private mount namespace: " \
+               << MountNamespace::error_
+
+class Mount {
+ public:
+  Mount(const std::string& dir, const char* options) : dir_(dir) {
+    if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, options) != 0)
+      throw std::runtime_error(std::string("mount failed: ") + std::strerror(errno));
+  }
+  explicit Mount(const std::string& dir) : dir_(dir) {
+    if (::mount(dir.c_str(), dir.c_str(), nullptr, MS_BIND, nullptr) != 0 ||
+        ::mount(nullptr, dir.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) != 0)
+      throw std::runtime_error(std::string("read-only bind mount failed: ") + std::strerror(errno));
+  }
+  ~Mount() { ::umount2(dir_.c_str(), MNT_DETACH); }
+
+ private:
+  std::string dir_;
+};
+
+struct Outcome {
+  int code = -1;               ///< exit code, or -signal
+  std::string output;          ///< stdout and stderr
+  double seconds = 0;          ///< from start to exit
+  double after_signal_s = -1;  ///< from the signal to exit, when one was sent
+};
+
+struct Launch {
+  Launch(std::vector<std::string> a) : argv(std::move(a)) {}  // NOLINT: implicit on purpose
+  std::vector<std::string> argv;
+  std::vector<std::string> env;  ///< NAME=VALUE added to the environment
+  double signal_after_s = -1;    ///< send SIGINT this long after the start
+  bool ignore_sigint = false;    ///< start it with SIGINT ignored, as a shell's background job
+  double timeout_s = 60;         ///< SIGKILL after this (the test then fails on the time)
+};
+
+Outcome run(const Launch& l, const std::string& log) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    for (const std::string& e : l.env) ::putenv(const_cast<char*>(e.c_str()));
+    if (l.ignore_sigint) ::signal(SIGINT, SIG_IGN);
+    std::vector<char*> args;
+    for (const std::string& a : l.argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execv(args[0], args.data());
+    ::_exit(127);
+  }
+  Outcome o;
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  bool signalled = false;
+  double signal_at = 0;
+  int status = 0;
+  while (true) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (!signalled && l.signal_after_s >= 0 && elapsed() >= l.signal_after_s) {
+      ::kill(pid, SIGINT);
+      signalled = true;
+      signal_at = elapsed();
+    }
+    if (elapsed() > l.timeout_s) ::kill(pid, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  o.seconds = elapsed();
+  if (signalled) o.after_signal_s = o.seconds - signal_at;
+  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  o.output = test::read_bytes(log);
+  return o;
+}
+
+std::string cli() {
+  const char* exe = std::getenv("CUBEDAGGER_CLI");
+  return exe ? exe : "";
+}
+
+std::vector<std::string> run_args(const std::string& out, const std::string& record,
+                                  int episodes = 20) {
+  std::vector<std::string> a = {cli(),
+                                "run",
+                                "--task",
+                                "pendulum",
+                                "--method",
+                                "C3",
+                                "--episodes",
+                                std::to_string(episodes),
+                                "--eval-episodes",
+                                "1",
+                                "--quiet",
+                                "--out",
+                                out};
+  if (!record.empty()) {
+    a.push_back("--record");
+    a.push_back(record);
+  }
+  return a;
+}
+
+void fill(const std::string& path) {
+  std::ofstream f(path, std::ios::binary);
+  std::vector<char> block(64 * 1024, 'x');
+  while (f.write(block.data(), std::streamsize(block.size()))) {
+  }
+}
+
+bool has(const Outcome& o, const std::string& text) {
+  return o.output.find(text) != std::string::npos;
+}
+
+#define EXPECT_SAYS(o, text) \
+  EXPECT_TRUE(has(o, text)) << "missing '" << text << "' in:\n" << o.output
+
+TEST(CliFaults, RunRecordingToAFullDiskStopsWithinSecondsAndSaysWhy) {
+  REQUIRE_MOUNTS();
+  ASSERT_FALSE(cli().empty());
+  TempDir dir;
+  const std::string disk = dir.file("disk");
+  fs::create_directory(disk);
+  Mount tmpfs(disk, "size=1m");
+  const std::string session = disk + "/s.cdsession";
+  const Outcome o = run({run_args(dir.file("out"), session)}, dir.file("log"));
+  std::printf("full disk: exit %d after %.2f s\n", o.code, o.seconds);
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_LT(o.seconds, 15.0) << o.output;
+  EXPECT_SAYS(o, "RECORDING STOPPED");
+  EXPECT_SAYS(o, "disk is full");
+  EXPECT_SAYS(o, session);
+  EXPECT_SAYS(o, "Free some space");
+  EXPECT_SAYS(o, "--resume " + session);
+  EXPECT_FALSE(fs::exists(dir.file("out")));
+  // What was committed reads back.
+  SessionStore store(session, OpenMode::kReadOnly);
+  EXPECT_GT(store.total_steps(), 0);
+  EXPECT_EQ(store.integrity_check(true), "ok");
+}
+
+TEST(CliFaults, RunRecordingIntoAReadOnlyFolderFailsAtOnce) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string ro = dir.file("ro");
+  fs::create_directory(ro);
+  Mount mount(ro);
+  const Outcome o = run({run_args(dir.file("out"), ro + "/s.cdsession")}, dir.file("log"));
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_LT(o.seconds, 10.0);
+  EXPECT_SAYS(o, "read-only");
+  EXPECT_SAYS(o, ro + "/s.cdsession");
+  EXPECT_SAYS(o, "writable folder");
+}
+
+TEST(CliFaults, RunFolderOnAFullOrReadOnlyDiskIsAClearError) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string disk = dir.file("disk"), ro = dir.file("ro");
+  fs::create_directory(disk);
+  fs::create_directory(ro);
+  Mount tmpfs(disk, "size=64k");
+  fill(disk + "/filler");
+  Mount mount(ro);
+  for (const std::string& out : {disk + "/run", ro + "/run"}) {
+    const Outcome o = run({run_args(out, "", 2)}, dir.file("log"));
+    EXPECT_EQ(o.code, 1) << o.output;
+    EXPECT_SAYS(o, out);
+    EXPECT_TRUE(has(o, "disk is full") || has(o, "read-only")) << o.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+TEST(CliFaults, SigintEndsARunAtOnceAndTheSessionMarksTheEpisode) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string session = dir.file("s.cdsession");
+  for (bool ignored : {false, true}) {
+    fs::remove(session);
+    Launch l{run_args(dir.file("out"), session, 100000)};
+    l.signal_after_s = 1.5;
+    l.ignore_sigint = ignored;  // a background job of a script: Ctrl-C must still work
+    const Outcome o = run(l, dir.file("log"));
+    std::printf("SIGINT%s: exit %d, %.3f s after the signal\n",
+                ignored ? " (inherited ignored)" : "", o.code, o.after_signal_s);
+    EXPECT_EQ(o.code, 130) << o.output;
+    EXPECT_LT(o.after_signal_s, 2.0) << o.output;
+    EXPECT_SAYS(o, "SIGINT");
+    EXPECT_SAYS(o, "--resume " + session);
+    SessionStore store(session, OpenMode::kReadOnly);
+    const auto episodes = store.episodes();
+    ASSERT_FALSE(episodes.empty());
+    EXPECT_EQ(episodes.back().outcome, "interrupted");
+    EXPECT_EQ(store.integrity_check(true), "ok");
+  }
+}
+
+TEST(CliFaults, SigintOnAFullDiskEndsTheRunAtOnce) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string disk = dir.file("disk");
+  fs::create_directory(disk);
+  Mount tmpfs(disk, "size=1m");
+  Launch l{run_args(dir.file("out"), disk + "/s.cdsession", 100000)};
+  l.signal_after_s = 1.0;
+  const Outcome o = run(l, dir.file("log"));
+  std::printf("SIGINT on a full disk: exit %d, %.3f s after the signal\n", o.code,
+              o.after_signal_s);
+  // Either the signal or the full disk ended it, within the bound, never a hang.
+  EXPECT_TRUE(o.code == 130 || o.code == 1) << o.output;
+  EXPECT_LT(o.after_signal_s, 2.0) << o.output;
+}
+
+TEST(CliFaults, AnIoErrorStopsTheRecordingAtOnce) {
+  REQUIRE_MOUNTS();
+  const char* shim = std::getenv("CUBEDAGGER_EIO_SHIM");
+  ASSERT_TRUE(shim) << "CUBEDAGGER_EIO_SHIM is not set (tests/record/CMakeLists.txt sets it)";
+  TempDir dir;
+  const std::string session = dir.file("s.cdsession");
+  Launch l{run_args(dir.file("out"), session)};
+  l.env = {std::string("LD_PRELOAD=") + shim, "CUBEDAGGER_EIO_PATH=" + session,
+           "CUBEDAGGER_EIO_AFTER=60"};
+  const Outcome o = run(l, dir.file("log"));
+  std::printf("EIO: exit %d after %.2f s\n", o.code, o.seconds);
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_LT(o.seconds, 10.0) << o.output;
+  EXPECT_SAYS(o, "I/O error");
+  EXPECT_SAYS(o, session);
+  EXPECT_SAYS(o, "another disk");
+}
+
+// A small finished session to export.
+std::string recorded(const TempDir& dir) {
+  const std::string session = dir.file("s.cdsession");
+  const Outcome o = run({run_args(dir.file("rec"), session, 3)}, dir.file("rec.log"));
+  if (o.code != 0) throw std::runtime_error(o.output);
+  return session;
+}
+
+TEST(CliFaults, ExportToAFullReadOnlyOrFailingDiskIsAClearErrorNeverACrash) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string session = recorded(dir);
+  const std::string disk = dir.file("disk"), ro = dir.file("ro");
+  fs::create_directory(disk);
+  fs::create_directory(ro);
+  Mount tmpfs(disk, "size=20k");
+  Mount mount(ro);
+  struct Case {
+    std::string out, says;
+    std::vector<std::string> env;
+  };
+  const char* shim = std::getenv("CUBEDAGGER_EIO_SHIM");
+  ASSERT_TRUE(shim);
+  const std::vector<Case> cases = {
+      {disk + "/out.hdf5", "disk is full", {}},
+      {ro + "/out.hdf5", "read-only", {}},
+      {dir.file("eio.hdf5"),
+       "Input/output error",
+       {std::string("LD_PRELOAD=") + shim, "CUBEDAGGER_EIO_PATH=eio.hdf5"}},
+  };
+  for (const Case& c : cases) {
+    Launch l{{cli(), "export", session, c.out}};
+    l.env = c.env;
+    const Outcome o = run(l, dir.file("log"));
+    EXPECT_EQ(o.code, 1) << c.out << ":\n" << o.output;  // not a signal
+    EXPECT_SAYS(o, c.says);
+    EXPECT_SAYS(o, c.out);
+    EXPECT_FALSE(fs::exists(c.out));
+    EXPECT_FALSE(fs::exists(c.out + ".partial"));
+  }
+}
+
+TEST(CliFaults, StudioRecordingToAFullDiskStopsAndSaysWhy) {
+  REQUIRE_MOUNTS();
+  const char* studio = std::getenv("CUBEDAGGER_STUDIO_EXE");
+  if (!studio || !*studio) GTEST_SKIP() << "this build has no studio";
+  TempDir dir;
+  const std::string disk = dir.file("disk");
+  fs::create_directory(disk);
+  Mount tmpfs(disk, "size=1m");
+  const std::string session = disk + "/s.cdsession";
+  Launch l{{studio, "--offscreen", "--settings", dir.file("s.ini"), "--task", "pendulum",
+            "--episodes", "12", "--evaluate-every", "0", "--rate", "0", "--steps", "200",
+            "--record", session}};
+  l.env = {"QT_QPA_PLATFORM=offscreen"};
+  const Outcome o = run(l, dir.file("log"));
+  std::printf("studio, full disk: exit %d after %.2f s\n", o.code, o.seconds);
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_LT(o.seconds, 40.0) << o.output;
+  EXPECT_SAYS(o, "RECORDING STOPPED");
+  EXPECT_SAYS(o, session);
+  EXPECT_SAYS(o, "Free some space");
+}
+
+}  // namespace
+}  // namespace cubedagger::record
