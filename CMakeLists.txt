@@ -12,8 +12,17 @@ option(CUBEDAGGER_NATIVE "Optimise for the build machine's CPU (-march=native)" 
 option(CUBEDAGGER_BUILD_TESTS "Build the test suite" ON)
 option(CUBEDAGGER_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(CUBEDAGGER_BUILD_GUI "Build the Qt operator GUI" ON)
+option(CUBEDAGGER_FUZZ "Build the fuzz targets (tests/fuzz) as libFuzzer binaries (clang only)" OFF)
 
 include(cmake/CubeDAggerOptions.cmake)
+if(CUBEDAGGER_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CUBEDAGGER_FUZZ needs clang (CXX=clang++-14); scripts/fuzz.sh sets it up")
+  endif()
+  # Coverage for libFuzzer and AddressSanitizer in every library the fuzz targets link.
+  add_compile_options(-fsanitize=address,fuzzer-no-link -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)

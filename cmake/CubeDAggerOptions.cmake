@@ -9,6 +9,11 @@ function(cubedagger_target_defaults target)
   if(CUBEDAGGER_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
+  if(CUBEDAGGER_FUZZ)
+    # The fuzz build is a diagnostic build with another compiler (clang): its warnings are shown,
+    # not fatal; the g++ build keeps them errors.
+    target_compile_options(${target} PRIVATE -Wno-error)
+  endif()
   target_compile_definitions(${target} PRIVATE EIGEN_NO_DEBUG $<$<CONFIG:Release>:NDEBUG>)
 endfunction()
 

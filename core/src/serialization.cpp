@@ -13,13 +13,18 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "cubedagger/file_io.hpp"
+
 namespace cubedagger {
 
 namespace {
 
 constexpr char kMagic[8] = {'C', 'D', 'A', 'G', 'P', 'O', 'L', '1'};
-constexpr std::size_t kHeaderSize = 8 + 4 + 8;  // magic, version, payload size
-constexpr std::size_t kTrailerSize = 4;         // CRC-32
+constexpr std::size_t kHeaderSize = 8 + 4 + 8;   // magic, version, payload size
+constexpr std::size_t kTrailerSize = 4;          // CRC-32
+constexpr std::int64_t kMaxPolicyDim = 1 << 20;  // any one state, action, head or layer size
+// Largest policy file load_policy_file reads (a policy at the paper's largest size is ~1 MB).
+constexpr std::uint64_t kMaxPolicyFileBytes = std::uint64_t(1) << 30;
 
 // Little-endian writer and bounds-checked reader of the payload.
 class Writer {
@@ -188,11 +193,32 @@ PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::stri
   c.log_scale_min = r.get<float>();
   c.log_scale_max = r.get<float>();
   const float slack = r.get<float>();
-  // Guard against absurd sizes before allocating anything.
-  const double approx = double(c.state_dim) * (c.hidden.empty() ? 1.0 : double(c.hidden[0]));
-  if (c.state_dim <= 0 || c.action_dim <= 0 || c.heads <= 0 ||
-      approx * sizeof(float) > double(r.remaining()))
-    r.corrupt("layer sizes do not match the stored parameters");
+  // Bound every size before allocating anything: each dimension, then the exact number of floats
+  // the configuration needs against the bytes that are left (so a policy never allocates more
+  // than its file holds).
+  auto dim_ok = [](std::int64_t v) { return v > 0 && v <= kMaxPolicyDim; };
+  if (!dim_ok(c.state_dim) || !dim_ok(c.action_dim) || !dim_ok(c.heads))
+    r.corrupt("implausible sizes: state_dim " + std::to_string(c.state_dim) + ", action_dim " +
+              std::to_string(c.action_dim) + ", heads " + std::to_string(c.heads) +
+              " (each must be 1.." + std::to_string(kMaxPolicyDim) + ")");
+  for (std::size_t i = 0; i < c.hidden.size(); ++i)
+    if (!dim_ok(c.hidden[i]))
+      r.corrupt("hidden layer " + std::to_string(i) + " has an implausible size " +
+                std::to_string(c.hidden[i]));
+  {
+    // In double: exact up to 2^53, far above any size that passes the test below.
+    const double S = c.state_dim, A = c.action_dim, K = c.heads;
+    double floats = 2 * S, fan_in = S;
+    for (int h : c.hidden) {
+      floats += double(h) * fan_in + h;
+      fan_in = h;
+    }
+    floats += 2 * K * A * (fan_in + 1) + 2 * A * (fan_in + 1);
+    const double layer_headers = 4.0 + 8.0 * double(c.hidden.size() + 3);
+    if (floats * sizeof(float) + layer_headers > double(r.remaining()))
+      r.corrupt("its sizes need " + std::to_string(floats) + " parameters, more than the " +
+                std::to_string(r.remaining()) + " bytes that follow hold");
+  }
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
@@ -229,54 +255,70 @@ PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::stri
   return f;
 }
 
-void save_policy_file(const std::string& path, const PolicyFile& file) {
-  const std::vector<std::uint8_t> bytes = encode_policy(file);
+std::string write_failure_advice(int err, const std::string& folder) {
+  switch (err) {
+    case ENOSPC:
+    case EDQUOT:
+      return "the disk is full. Free some space on that disk or choose another folder";
+    case EROFS:
+    case EACCES:
+    case EPERM:
+      return "the folder '" + folder +
+             "' is read-only. Choose a writable folder, or make it writable (remount the disk "
+             "read-write, fix its permissions)";
+    case EIO:
+      return "the disk reported an I/O error; it may be failing. Copy your files to another "
+             "disk, check this one (dmesg, smartctl) and save to another disk";
+    case ENOENT:
+      return "the folder '" + folder + "' does not exist. Create it or choose another folder";
+    default:
+      return std::strerror(err);
+  }
+}
+
+void write_file_atomic(const std::string& path, const void* data, std::size_t size,
+                       const std::string& what) {
   std::string dir = ".";
   if (const auto slash = path.find_last_of('/'); slash != std::string::npos)
     dir = slash == 0 ? "/" : path.substr(0, slash);
+  auto fail = [&](const std::string& step, int err) {
+    throw std::runtime_error("cannot save " + what + " '" + path + "': " + step + " failed (" +
+                             std::strerror(err) + "): " + write_failure_advice(err, dir) +
+                             ". The previous file, if any, is unchanged.");
+  };
   std::string tmpl = path + ".tmp.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
   const int fd = ::mkstemp(name.data());
-  if (fd < 0)
-    throw std::runtime_error("cannot save policy file '" + path +
-                             "': cannot create a temporary "
-                             "file in '" +
-                             dir + "' (" + errno_text() +
-                             "); check that the folder exists and is writable");
+  if (fd < 0) fail("creating a temporary file", errno);
   const std::string tmp(name.data());
-  auto fail = [&](const std::string& what) {
-    const std::string err = errno_text();
+  auto fail_open = [&](const std::string& step) {
+    const int err = errno;
     ::close(fd);
     ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot save policy file '" + path + "': " + what + " (" + err +
-                             "); the previous file is unchanged. Free disk space or choose "
-                             "another folder");
+    fail(step, err);
   };
+  const auto* bytes = static_cast<const std::uint8_t*>(data);
   std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+  while (done < size) {
+    const ssize_t n = ::write(fd, bytes + done, size - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      fail("writing failed");
+      fail_open("writing");
     }
     done += static_cast<std::size_t>(n);
   }
-  if (::fchmod(fd, 0644) != 0) fail("setting permissions failed");
-  if (::fsync(fd) != 0) fail("flushing to disk failed");
+  if (::fchmod(fd, 0644) != 0) fail_open("setting permissions");
+  if (::fsync(fd) != 0) fail_open("flushing to disk");
   if (::close(fd) != 0) {
-    const std::string err = errno_text();
+    const int err = errno;
     ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot save policy file '" + path + "': closing failed (" + err +
-                             "); the previous file is unchanged");
+    fail("closing", err);
   }
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string err = errno_text();
+    const int err = errno;
     ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot save policy file '" + path +
-                             "': renaming the temporary "
-                             "file failed (" +
-                             err + "); check the folder's permissions");
+    fail("renaming the temporary file into place", err);
   }
   // Make the rename itself durable.
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
@@ -286,13 +328,27 @@ void save_policy_file(const std::string& path, const PolicyFile& file) {
   }
 }
 
+void save_policy_file(const std::string& path, const PolicyFile& file) {
+  const std::vector<std::uint8_t> bytes = encode_policy(file);
+  write_file_atomic(path, bytes.data(), bytes.size(), "policy file");
+}
+
 PolicyFile load_policy_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw std::runtime_error("cannot open policy file '" + path + "' (" + errno_text() +
                              "); check the path and that the file is readable");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size < 0 || static_cast<std::uint64_t>(size) > kMaxPolicyFileBytes)
+    throw std::runtime_error("policy file '" + path + "' is " + std::to_string(size) +
+                             " bytes, more than any policy this build writes (at most " +
+                             std::to_string(kMaxPolicyFileBytes >> 20) +
+                             " MiB); it is not a policy file or it is damaged");
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  in.read(reinterpret_cast<char*>(bytes.data()), size);
+  if (in.gcount() != size) in.setstate(std::ios::badbit);
   if (in.bad())
     throw std::runtime_error("cannot read policy file '" + path + "' (" + errno_text() +
                              "); check the disk and the file's permissions");

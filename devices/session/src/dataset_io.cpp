@@ -4,8 +4,10 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <stdexcept>
 
+#include "cubedagger/file_io.hpp"
 #include "cubedagger/serialization.hpp"
 
 namespace cubedagger::session {
@@ -48,33 +50,32 @@ void save_dataset(const std::string& path, const Dataset& dataset, std::int64_t 
     body.insert(body.end(), a, a + sizeof(float) * static_cast<std::size_t>(ad));
   }
   const std::uint32_t crc = crc32(body.data(), body.size());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f)
-      throw std::runtime_error("cannot write dataset file '" + tmp +
-                               "': check the folder exists and is writable");
-    f.write(kMagic, sizeof(kMagic));
-    f.write(reinterpret_cast<const char*>(body.data()), static_cast<std::streamsize>(body.size()));
-    f.write(reinterpret_cast<const char*>(&crc), sizeof(crc));
-    f.flush();
-    if (!f) throw std::runtime_error("writing dataset file '" + tmp + "' failed (disk full?)");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error("cannot replace dataset file '" + path + "': " + std::strerror(errno));
-  }
+  std::vector<std::uint8_t> file(kMagic, kMagic + sizeof(kMagic));
+  file.insert(file.end(), body.begin(), body.end());
+  put(file, crc);
+  write_file_atomic(path, file.data(), file.size(), "dataset file");
 }
 
 DatasetRows load_dataset(const std::string& path, int state_dim, int action_dim) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw std::runtime_error("cannot open dataset file '" + path + "': check the path");
-  std::vector<std::uint8_t> all((std::istreambuf_iterator<char>(f)),
-                                std::istreambuf_iterator<char>());
-  if (all.size() < sizeof(kMagic) + 4 || std::memcmp(all.data(), kMagic, sizeof(kMagic)) != 0) {
-    throw std::runtime_error("'" + path +
-                             "' is not a CubeDAgger dataset file (wrong magic): choose a file "
-                             "saved with 'Save dataset'");
-  }
+  f.seekg(0, std::ios::end);
+  const std::streamoff size = f.tellg();
+  f.seekg(0, std::ios::beg);
+  if (size < 0 || static_cast<std::uint64_t>(size) > kMaxDatasetFileBytes)
+    throw std::runtime_error("dataset file '" + path + "' is " + std::to_string(size) +
+                             " bytes, more than this build reads (" +
+                             std::to_string(kMaxDatasetFileBytes >> 20) +
+                             " MiB): it is not a dataset file or it is damaged");
+  std::vector<std::uint8_t> all(static_cast<std::size_t>(size));
+  f.read(reinterpret_cast<char*>(all.data()), size);
+  if (f.gcount() != size)
+    throw std::runtime_error("cannot read dataset file '" + path + "': " + std::strerror(errno));
+  return decode_dataset(all, path, state_dim, action_dim);
+}
+
+DatasetRows decode_dataset(const std::vector<std::uint8_t>& all, const std::string& path,
+                           int state_dim, int action_dim) {
   std::vector<std::uint8_t> body(all.begin() + sizeof(kMagic), all.end() - 4);
   std::uint32_t crc = 0;
   std::memcpy(&crc, all.data() + all.size() - 4, 4);
@@ -90,15 +91,21 @@ DatasetRows load_dataset(const std::string& path, int state_dim, int action_dim)
   r.state_dim = get<int>(body, pos, path);
   r.action_dim = get<int>(body, pos, path);
   r.rows = get<std::int64_t>(body, pos, path);
-  if (r.state_dim <= 0 || r.action_dim <= 0 || r.rows < 0) {
+  // Bound every size before multiplying or allocating: the rows must fit in the bytes present.
+  constexpr int kMaxDim = 1 << 20;
+  if (r.state_dim <= 0 || r.action_dim <= 0 || r.rows < 0 || r.state_dim > kMaxDim ||
+      r.action_dim > kMaxDim) {
     throw std::runtime_error("dataset file '" + path + "' has an invalid header: it is corrupted");
   }
-  const auto expected =
-      static_cast<std::size_t>(r.rows) * static_cast<std::size_t>(r.state_dim + r.action_dim) * 4;
-  if (body.size() - pos != expected) {
-    throw std::runtime_error("dataset file '" + path + "' is truncated (" +
-                             std::to_string(body.size() - pos) + " of " + std::to_string(expected) +
-                             " data bytes): save the dataset again");
+  const std::size_t row_bytes = static_cast<std::size_t>(r.state_dim + r.action_dim) * 4;
+  const std::size_t have = body.size() - pos;
+  const std::size_t expected = static_cast<std::uint64_t>(r.rows) <= have / row_bytes
+                                   ? static_cast<std::size_t>(r.rows) * row_bytes
+                                   : std::numeric_limits<std::size_t>::max();
+  if (have != expected) {
+    throw std::runtime_error("dataset file '" + path + "' is truncated (" + std::to_string(have) +
+                             " data bytes for " + std::to_string(r.rows) +
+                             " rows): save the dataset again");
   }
   if (crc32(body.data(), body.size()) != crc) {
     throw std::runtime_error("dataset file '" + path +

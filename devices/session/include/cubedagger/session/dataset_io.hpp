@@ -28,6 +28,12 @@ struct DatasetRows {
 void save_dataset(const std::string& path, const Dataset& dataset, std::int64_t rows = -1);
 /// Read a dataset file; `state_dim` / `action_dim` > 0 are checked against the file's sizes.
 DatasetRows load_dataset(const std::string& path, int state_dim = 0, int action_dim = 0);
+/// The same from the file's bytes (`path` names it in messages). Every size is bounded by the
+/// bytes present before anything is allocated.
+DatasetRows decode_dataset(const std::vector<std::uint8_t>& bytes, const std::string& path,
+                           int state_dim = 0, int action_dim = 0);
+/// Largest dataset file load_dataset reads.
+inline constexpr std::uint64_t kMaxDatasetFileBytes = std::uint64_t(4) << 30;
 /// Append rows to a dataset (sizes must match).
 void append_rows(const DatasetRows& rows, Dataset& dataset);
 
