@@ -73,7 +73,11 @@ TEST(Recorder, RecordsEpisodesAndStepsInOrder) {
   TempDir dir;
   const std::string path = dir.file("s.cdsession");
   {
-    Recorder rec(path, small_config());
+    // Room for every step: this test is about order and contents, not about a slow writer (a
+    // loaded machine may not schedule it within the 30 ms the pushes take).
+    RecorderConfig c = small_config();
+    c.capacity = 512;
+    Recorder rec(path, c);
     EXPECT_EQ(rec.first_free_episode(), 0);
     StepRecord r;
     r.resize(kK, kA, kS);
