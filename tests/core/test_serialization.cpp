@@ -137,7 +137,7 @@ TEST_F(PolicyFileTest, SaveIntoAMissingFolderNamesTheFile) {
   } catch (const std::runtime_error& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find(path), std::string::npos) << m;
-    EXPECT_NE(m.find("folder exists"), std::string::npos) << m;
+    EXPECT_NE(m.find("does not exist. Create it"), std::string::npos) << m;
   }
 }
 

@@ -76,6 +76,11 @@ DatasetRows load_dataset(const std::string& path, int state_dim, int action_dim)
 
 DatasetRows decode_dataset(const std::vector<std::uint8_t>& all, const std::string& path,
                            int state_dim, int action_dim) {
+  if (all.size() < sizeof(kMagic) + 4 || std::memcmp(all.data(), kMagic, sizeof(kMagic)) != 0) {
+    throw std::runtime_error("'" + path +
+                             "' is not a CubeDAgger dataset file (wrong magic): choose a file "
+                             "saved with 'Save dataset'");
+  }
   std::vector<std::uint8_t> body(all.begin() + sizeof(kMagic), all.end() - 4);
   std::uint32_t crc = 0;
   std::memcpy(&crc, all.data() + all.size() - 4, 4);
