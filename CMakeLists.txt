@@ -8,7 +8,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(CUBEDAGGER_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+# Every build is for Debian's x86-64 baseline unless asked otherwise: the package runs on any
+# x86-64 machine, and its learning engine comes in x86-64-v2/v3/v4 builds that the loader picks
+# at run time (core/CMakeLists.txt). -march=native is an opt-in for local measurements only; a
+# package must never be built with it.
+option(CUBEDAGGER_NATIVE "Optimise every target for the build machine's CPU (-march=native; local builds only, never for a package)" OFF)
 option(CUBEDAGGER_BUILD_TESTS "Build the test suite" ON)
 option(CUBEDAGGER_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(CUBEDAGGER_BUILD_GUI "Build the Qt operator GUI" ON)
@@ -23,6 +27,13 @@ if(CUBEDAGGER_FUZZ)
   add_compile_options(-fsanitize=address,fuzzer-no-link -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address)
 endif()
+
+# Where the package puts its private library (the learning engine) and how the programs find it:
+# relative to their own location, so that an unpacked package runs where it lies.
+set(CUBEDAGGER_INSTALL_PRIVATE_LIBDIR "lib/${CMAKE_LIBRARY_ARCHITECTURE}/cubedagger-studio")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CUBEDAGGER_INSTALL_PRIVATE_LIBDIR}")
+# Eigen's alignment, the same for every x86-64 level (see core/CMakeLists.txt).
+set(CUBEDAGGER_EIGEN_ALIGN_BYTES 32 CACHE STRING "EIGEN_MAX_ALIGN_BYTES of every target")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)

@@ -1,5 +1,6 @@
 # The Debian package of CubeDAgger Studio (CPack's DEB generator): the GUI and command-line
-# programs and tools, a desktop entry, AppStream metadata, manual pages, the copyright file, the
+# programs and tools built for the x86-64 baseline, the learning engine as a private shared
+# library with its x86-64-v2/v3/v4 builds in glibc-hwcaps/ (core/CMakeLists.txt), a desktop entry, AppStream metadata, manual pages, the copyright file, the
 # changelog, and the models and resources under share/cubedagger-studio, where the programs
 # look (relative to their location).
 set(_cd_doc share/doc/cubedagger-studio)
@@ -44,6 +45,10 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 # Library dependencies come from the binaries (dpkg-shlibdeps); the private core library is part
 # of the package. The daemon is recommended for SpaceMouse users, Mesa for the simulated camera.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+if(NOT CUBEDAGGER_NATIVE)
+  # The private engine is part of the package: dpkg-shlibdeps must not look for its package.
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS "${CMAKE_BINARY_DIR}/core")
+endif()
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "spacenavd, libegl-mesa0, libgl1-mesa-dri")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
