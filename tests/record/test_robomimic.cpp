@@ -187,7 +187,35 @@ TEST(Robomimic, H5pyReadsTheExportOutsideOurCode) {
     EXPECT_NEAR(demos[n]["action_sum"].get<double>(), action_sum, 1e-9);
     EXPECT_NEAR(demos[n]["reward_sum"].get<double>(), reward_sum, 1e-9);
     EXPECT_EQ(demos[n]["dones_sum"].get<std::int64_t>(), dones);
+    // next_obs, as robomimic loads it by default: the observation one step later, the last step
+    // its own; its sum is the states' sum minus the first row plus the last row.
+    double first_row = 0, last_row = 0;
+    for (int i = 0; i < kS; ++i) {
+      first_row += double(d.states[std::size_t(i)]);
+      last_row += double(d.states[std::size_t((d.samples - 1) * kS + i)]);
+    }
+    EXPECT_TRUE(demos[n]["next_is_shifted"].get<bool>()) << d.name;
+    EXPECT_NEAR(demos[n]["next_state_sum"].get<double>(), state_sum - first_row + last_row, 1e-6);
+    EXPECT_EQ(demos[n]["states_shape"], Json::array({d.samples, 0}));
   }
+  EXPECT_EQ(j["ac_dim"].get<std::int64_t>(), kA);
+  EXPECT_EQ(j["obs_shapes"], Json::parse(R"({"state":[5]})"));
+  // Filter keys per mode, for robomimic's config.train.hdf5_filter_key.
+  EXPECT_EQ(j["masks"], Json::parse(R"({"deploy":["demo_2"],"teach":["demo_0","demo_1"]})"));
+  // env_args: robomimic's generic type, not robosuite (whose wrapper would be imported).
+  EXPECT_EQ(j["env_args"]["type"].get<int>(), 2);
+
+  // Without next_obs, robomimic's default load fails, and so does the reader.
+  {
+    hid_t f = H5Fopen(dir.file("s.hdf5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    EXPECT_GE(H5Ldelete(f, "data/demo_1/next_obs", H5P_DEFAULT), 0);
+    H5Fclose(f);
+  }
+  const std::string no_next =
+      run_command(std::string(python) + " " + script + " " + dir.file("s.hdf5") + " 2>&1", &status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(no_next.find("demo_1 has no 'next_obs'"), std::string::npos) << no_next;
 
   // The reader is not a rubber stamp: a file without the layout fails it.
   {

@@ -7,9 +7,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <string>
 
 #include "cubedagger/record/recorder.hpp"
@@ -109,6 +111,33 @@ void write_dataset(hid_t loc, const char* name, hid_t file_type, hid_t mem_type,
   H5Id ds(H5Dcreate2(loc, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
   if (!ds.valid()) throw std::runtime_error(std::string("dataset ") + name);
   if (rows > 0 && H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+    throw std::runtime_error(std::string("dataset ") + name);
+}
+
+// A 2-D dataset that may have no columns (robomimic's placeholder `states`).
+void write_empty_columns(hid_t loc, const char* name, hsize_t rows) {
+  hsize_t dims[2] = {rows, 0};
+  H5Id space(H5Screate_simple(2, dims, nullptr), H5Sclose);
+  H5Id ds(H5Dcreate2(loc, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+          H5Dclose);
+  if (!ds.valid()) throw std::runtime_error(std::string("dataset ") + name);
+}
+
+// A 1-D dataset of fixed-length byte strings, as numpy's dtype 'S' (robomimic's filter keys).
+void write_names(hid_t loc, const char* name, const std::vector<std::string>& names) {
+  std::size_t width = 1;
+  for (const std::string& n : names) width = std::max(width, n.size());
+  std::vector<char> packed(names.size() * width, '\0');
+  for (std::size_t i = 0; i < names.size(); ++i)
+    std::copy(names[i].begin(), names[i].end(), packed.begin() + std::ptrdiff_t(i * width));
+  H5Id type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type, width);
+  H5Tset_strpad(type, H5T_STR_NULLPAD);
+  hsize_t dims[1] = {names.size()};
+  H5Id space(H5Screate_simple(1, dims, nullptr), H5Sclose);
+  H5Id ds(H5Dcreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!ds.valid()) throw std::runtime_error(std::string("dataset ") + name);
+  if (!names.empty() && H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data()) < 0)
     throw std::runtime_error(std::string("dataset ") + name);
 }
 
@@ -220,7 +249,8 @@ ExportResult export_in_process(const SessionStore& store, const std::string& pat
         }
       }
       std::int64_t n = 0;
-      std::vector<float> states;
+      std::map<std::string, std::vector<std::string>> masks;  // mode -> demo names
+      std::vector<float> states, next_states;
       std::vector<double> actions, executed, rewards;
       std::vector<std::int64_t> dones;
       std::vector<std::uint8_t> has_expert;
@@ -263,6 +293,16 @@ ExportResult export_in_process(const SessionStore& store, const std::string& pat
         H5Id obs = make_group(demo, "obs");
         write_dataset(obs, "state", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, states.data(), rows,
                       hsize_t(S));
+        // next_obs[t] = obs[t + 1]; the last step has no recorded successor, so it repeats its own
+        // observation (as robomimic's D4RL conversion does); offline RL masks it by `dones`.
+        next_states.assign(states.begin() + S, states.end());
+        next_states.insert(next_states.end(), states.end() - S, states.end());
+        H5Id next_obs = make_group(demo, "next_obs");
+        write_dataset(next_obs, "state", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, next_states.data(), rows,
+                      hsize_t(S));
+        // No simulator state to restore (robomimic's `states` are robosuite's MuJoCo states): an
+        // N x 0 placeholder, as robomimic documents for datasets from other sources.
+        write_empty_columns(demo, "states", rows);
         write_dataset(demo, "actions", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, actions.data(), rows,
                       hsize_t(A));
         write_dataset(demo, "rewards", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rewards.data(), rows, 0);
@@ -277,6 +317,7 @@ ExportResult export_in_process(const SessionStore& store, const std::string& pat
         write_string_attr(demo, "mode", e.mode);
         write_string_attr(demo, "outcome", e.outcome);
         write_double_attr(demo, "score", e.score);
+        masks[e.mode].push_back(name);
         res.samples += std::int64_t(rows);
         ++n;
       }
@@ -290,6 +331,17 @@ ExportResult export_in_process(const SessionStore& store, const std::string& pat
       const Json env = {{"env_name", task}, {"type", 2}, {"env_kwargs", kwargs}};
       write_string_attr(data, "env_args", json_dump(env));
       write_int_attr(data, "total", res.samples);
+      // robomimic's filter keys: mask/<mode> lists the demos of each mode (teach, deploy), for
+      // config.train.hdf5_filter_key.
+      failed_part = "mask";
+      H5Id mask = make_group(file, "mask");
+      for (const auto& [mode, names] : masks) {
+        // A mode is a dataset name: only plain words (a session file may hold anything).
+        const bool plain = !mode.empty() && std::all_of(mode.begin(), mode.end(), [](char c) {
+          return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+        });
+        if (plain) write_names(mask, mode.c_str(), names);
+      }
       write_string_attr(file, "cubedagger_version", CUBEDAGGER_VERSION);
       res.demos = n;
       errno = 0;

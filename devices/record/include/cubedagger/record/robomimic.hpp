@@ -5,12 +5,17 @@
 //   data                      attrs: total (samples), env_args (JSON text)
 //   data/demo_N               attrs: num_samples, cubedagger_episode, method, mode, outcome, score
 //   data/demo_N/obs/state     N x |S| float32   the observation s
+//   data/demo_N/next_obs/state N x |S| float32  the observation after the step (obs[t + 1]; the
+//                                                last step repeats its own observation)
+//   data/demo_N/states        N x 0 float64     placeholder: no MuJoCo state to restore
 //   data/demo_N/actions       N x |A| float64   the labels: the expert's action a where the step
 //                                                had one, else the executed action a^c
 //   data/demo_N/rewards       N float64
 //   data/demo_N/dones         N int64           1 on the last step of an episode that ended
 //   data/demo_N/executed_actions N x |A| float64 a^c, what ran on the robot
 //   data/demo_N/has_expert    N uint8           1 where `actions` is an expert label
+//   mask/<mode>               fixed-length byte strings: the demos of each mode (teach, deploy),
+//                             robomimic's filter keys
 //
 // env_args = {"env_name": task, "type": 2, "env_kwargs": {state_dim, action_dim,
 // control_period_s, method, cubedagger_params}}; type 2 is robomimic's generic (gym) type.
