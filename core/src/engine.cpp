@@ -74,27 +74,6 @@ std::string describe(const PolicyConfig& c) {
 
 }  // namespace
 
-const char* to_string(InputNormalization n) {
-  switch (n) {
-    case InputNormalization::kEveryEpoch:
-      return "every-epoch";
-    case InputNormalization::kFirstEpoch:
-      return "first-epoch";
-    case InputNormalization::kNone:
-      return "none";
-  }
-  return "unknown";
-}
-
-InputNormalization input_normalization_from_string(const std::string& name) {
-  for (auto n : {InputNormalization::kEveryEpoch, InputNormalization::kFirstEpoch,
-                 InputNormalization::kNone}) {
-    if (name == to_string(n)) return n;
-  }
-  throw std::invalid_argument("unknown input normalisation '" + name +
-                              "': use every-epoch, first-epoch or none");
-}
-
 Engine::Engine(const EngineConfig& config)
     : config_((validate(config), config)),
       dataset_(config.policy.state_dim, config.policy.action_dim),

@@ -25,6 +25,25 @@ constexpr EnumName<Activation> kActivations[] = {{Activation::kRelu, "relu"},
 constexpr EnumName<OptimizerKind> kOptimizers[] = {{OptimizerKind::kAdaTerm, "adaterm"},
                                                    {OptimizerKind::kAdam, "adam"}};
 
+constexpr EnumName<InputNormalization> kInputNormalizations[] = {
+    {InputNormalization::kEveryEpoch, "every-epoch"},
+    {InputNormalization::kFirstEpoch, "first-epoch"},
+    {InputNormalization::kNone, "none"}};
+constexpr EnumName<BiasCorrection> kBiasCorrections[] = {{BiasCorrection::kStep, "step"},
+                                                         {BiasCorrection::kAdaptive, "adaptive"}};
+constexpr EnumName<GateNorm> kGateNorms[] = {{GateNorm::kEnsembleDAgger, "ensembledagger"},
+                                             {GateNorm::kMax, "max"}};
+constexpr EnumName<Deployment> kDeployments[] = {{Deployment::kMean, "mean"},
+                                                 {Deployment::kConsensus, "consensus"}};
+constexpr EnumName<DisturbanceMode> kDisturbanceModes[] = {{DisturbanceMode::kReplace, "replace"},
+                                                           {DisturbanceMode::kAdd, "add"}};
+constexpr EnumName<ActionSource> kActionSources[] = {{ActionSource::kExpert, "expert"},
+                                                     {ActionSource::kAgent, "agent"},
+                                                     {ActionSource::kConsensus, "consensus"},
+                                                     {ActionSource::kMixture, "mixture"}};
+constexpr NamedValue kMultiplierLrScales[] = {{"paper", LossConfig::kPaperMultiplierLrScale},
+                                              {"slow", LossConfig::kSlowMultiplierLrScale}};
+
 template <class E>
 const char* name_of(E value) {
   for (const auto& n : enum_names(E{}))
@@ -32,11 +51,13 @@ const char* name_of(E value) {
   return "unknown";
 }
 
+// `meaning` (optional) says what the names stand for.
 template <class E>
-E parse_or_throw(const std::string& name, const char* what) {
+E parse_or_throw(const std::string& name, const char* what, const char* meaning = nullptr) {
   if (auto v = enum_from_name<E>(name)) return *v;
   throw std::invalid_argument("unknown " + std::string(what) + " '" + name + "': use " +
-                              enum_name_list<E>());
+                              enum_name_list<E>() +
+                              (meaning ? " (" + std::string(meaning) + ")" : std::string()));
 }
 
 }  // namespace
@@ -45,11 +66,34 @@ std::span<const EnumName<RuleKind>> enum_names(RuleKind) { return kRules; }
 std::span<const EnumName<NoiseKind>> enum_names(NoiseKind) { return kNoises; }
 std::span<const EnumName<Activation>> enum_names(Activation) { return kActivations; }
 std::span<const EnumName<OptimizerKind>> enum_names(OptimizerKind) { return kOptimizers; }
+std::span<const EnumName<InputNormalization>> enum_names(InputNormalization) {
+  return kInputNormalizations;
+}
+std::span<const EnumName<BiasCorrection>> enum_names(BiasCorrection) { return kBiasCorrections; }
+std::span<const EnumName<GateNorm>> enum_names(GateNorm) { return kGateNorms; }
+std::span<const EnumName<Deployment>> enum_names(Deployment) { return kDeployments; }
+std::span<const EnumName<DisturbanceMode>> enum_names(DisturbanceMode) { return kDisturbanceModes; }
+std::span<const EnumName<ActionSource>> enum_names(ActionSource) { return kActionSources; }
+std::span<const NamedValue> multiplier_lr_scale_names() { return kMultiplierLrScales; }
+
+std::optional<double> multiplier_lr_scale_from_name(std::string_view name) {
+  std::string lower(name);
+  for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+  for (const NamedValue& n : kMultiplierLrScales)
+    if (lower == n.name) return n.value;
+  return std::nullopt;
+}
 
 const char* to_string(RuleKind k) { return name_of(k); }
 const char* to_string(NoiseKind k) { return name_of(k); }
 const char* to_string(Activation a) { return name_of(a); }
 const char* to_string(OptimizerKind k) { return name_of(k); }
+const char* to_string(InputNormalization n) { return name_of(n); }
+const char* to_string(BiasCorrection b) { return name_of(b); }
+const char* to_string(GateNorm g) { return name_of(g); }
+const char* to_string(Deployment d) { return name_of(d); }
+const char* to_string(DisturbanceMode m) { return name_of(m); }
+const char* to_string(ActionSource s) { return name_of(s); }
 
 RuleKind rule_from_string(const std::string& name) {
   return parse_or_throw<RuleKind>(name, "rule");
@@ -66,6 +110,31 @@ Activation activation_from_string(const std::string& name) {
 }
 OptimizerKind optimizer_from_string(const std::string& name) {
   return parse_or_throw<OptimizerKind>(name, "optimizer");
+}
+
+InputNormalization input_normalization_from_string(const std::string& name) {
+  return parse_or_throw<InputNormalization>(
+      name, "input normalisation",
+      "every-epoch = re-fitted before every epoch, first-epoch = fitted once, none = the paper's");
+}
+BiasCorrection bias_correction_from_string(const std::string& name) {
+  return parse_or_throw<BiasCorrection>(name, "bias correction",
+                                        "step = the paper's AdaTerm, adaptive = adabias_corr");
+}
+GateNorm gate_norm_from(const std::string& name) {
+  return parse_or_throw<GateNorm>(name, "gate norm",
+                                  "ensembledagger = Euclidean discrepancy and root mean variance, "
+                                  "the default; max = max norm over dimensions");
+}
+Deployment deployment_from(const std::string& name) {
+  return parse_or_throw<Deployment>(name, "deployment",
+                                    "mean = the ensemble mean, EnsembleDAgger's; consensus = the "
+                                    "Lp consensus over the agent's candidates, CubeDAgger's");
+}
+DisturbanceMode disturbance_mode_from(const std::string& name) {
+  return parse_or_throw<DisturbanceMode>(name, "disturbance mode",
+                                         "replace = the disturbance replaces the action entry, "
+                                         "the default; add = it is added to the entry");
 }
 
 }  // namespace cubedagger

@@ -10,23 +10,6 @@
 
 namespace cubedagger {
 
-const char* to_string(BiasCorrection b) {
-  switch (b) {
-    case BiasCorrection::kStep:
-      return "step";
-    case BiasCorrection::kAdaptive:
-      return "adaptive";
-  }
-  return "unknown";
-}
-
-BiasCorrection bias_correction_from_string(const std::string& name) {
-  if (name == "step") return BiasCorrection::kStep;
-  if (name == "adaptive") return BiasCorrection::kAdaptive;
-  throw std::invalid_argument("unknown bias correction '" + name +
-                              "': use step (the paper's AdaTerm) or adaptive (adabias_corr)");
-}
-
 OptimizerConfig OptimizerConfig::adaterm(double lr) {
   OptimizerConfig c;
   c.kind = OptimizerKind::kAdaTerm;

@@ -10,10 +10,6 @@
 
 namespace cubedagger {
 
-const char* to_string(GateNorm g) { return g == GateNorm::kMax ? "max" : "ensembledagger"; }
-
-const char* to_string(Deployment d) { return d == Deployment::kMean ? "mean" : "consensus"; }
-
 namespace {
 
 std::string lower(const std::string& s) {
@@ -276,24 +272,6 @@ class AgentOnlyRule final : public RuleBase {
 };
 
 }  // namespace
-
-GateNorm gate_norm_from(const std::string& name) {
-  const std::string key = lower(name);
-  if (key == "ensembledagger") return GateNorm::kEnsembleDAgger;
-  if (key == "max") return GateNorm::kMax;
-  throw std::invalid_argument("unknown gate norm '" + name +
-                              "' (known: ensembledagger = Euclidean discrepancy and root mean "
-                              "variance, the default; max = max norm over dimensions)");
-}
-
-Deployment deployment_from(const std::string& name) {
-  const std::string key = lower(name);
-  if (key == "mean") return Deployment::kMean;
-  if (key == "consensus") return Deployment::kConsensus;
-  throw std::invalid_argument("unknown deployment '" + name +
-                              "' (known: mean = the ensemble mean, EnsembleDAgger's; consensus = "
-                              "the Lp consensus over the agent's candidates, CubeDAgger's)");
-}
 
 std::vector<std::string> MethodConfig::names() {
   return {"EV1", "EV2", "C1", "C2", "C3", "BC", "DAgger", "HG-DAgger", "Agent"};

@@ -2,20 +2,6 @@
 
 namespace cubedagger {
 
-const char* to_string(ActionSource s) {
-  switch (s) {
-    case ActionSource::kExpert:
-      return "expert";
-    case ActionSource::kAgent:
-      return "agent";
-    case ActionSource::kConsensus:
-      return "consensus";
-    case ActionSource::kMixture:
-      return "mixture";
-  }
-  return "unknown";
-}
-
 void StepRecord::resize(int heads, int action_dim, int state_dim) {
   state.setZero(state_dim);
   expert_action.setZero(action_dim);

@@ -443,6 +443,12 @@ TEST(EnumNames, OneTableReadsAndWrites) {
   expect_names_round_trip<NoiseKind>();
   expect_names_round_trip<Activation>();
   expect_names_round_trip<OptimizerKind>();
+  expect_names_round_trip<InputNormalization>();
+  expect_names_round_trip<BiasCorrection>();
+  expect_names_round_trip<GateNorm>();
+  expect_names_round_trip<Deployment>();
+  expect_names_round_trip<DisturbanceMode>();
+  expect_names_round_trip<ActionSource>();
   EXPECT_EQ(activation_from_string("Swish"), Activation::kSilu);
   EXPECT_EQ(rule_from_string("Expert-Only"), RuleKind::kExpertOnly);
   try {
@@ -451,6 +457,32 @@ TEST(EnumNames, OneTableReadsAndWrites) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "unknown noise 'pink': use none, white or red");
   }
+  // The parsers of the departures read the same table, and name every choice when refusing.
+  EXPECT_EQ(input_normalization_from_string("First-Epoch"), InputNormalization::kFirstEpoch);
+  EXPECT_EQ(bias_correction_from_string("adaptive"), BiasCorrection::kAdaptive);
+  EXPECT_EQ(gate_norm_from("MAX"), GateNorm::kMax);
+  EXPECT_EQ(deployment_from("consensus"), Deployment::kConsensus);
+  EXPECT_EQ(disturbance_mode_from("add"), DisturbanceMode::kAdd);
+  try {
+    gate_norm_from("l1");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("unknown gate norm 'l1': use ensembledagger or max (", 0),
+              0u)
+        << e.what();
+  }
+  try {
+    input_normalization_from_string("always");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("use every-epoch, first-epoch or none"), std::string::npos)
+        << e.what();
+  }
+  // The named multiplier learning-rate scales.
+  EXPECT_EQ(multiplier_lr_scale_from_name("paper"), LossConfig::kPaperMultiplierLrScale);
+  EXPECT_EQ(multiplier_lr_scale_from_name("Slow"), LossConfig::kSlowMultiplierLrScale);
+  EXPECT_FALSE(multiplier_lr_scale_from_name("0.5").has_value());
+  EXPECT_EQ(multiplier_lr_scale_names().size(), 2u);
 }
 
 }  // namespace

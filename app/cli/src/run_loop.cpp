@@ -117,11 +117,12 @@ void Departures::apply(EngineConfig& config) const {
 std::vector<std::string> Departures::args() const {
   std::vector<std::string> out;
   if (!deployment.empty()) out.insert(out.end(), {"--deploy", deployment});
-  if (gate_norm != "ensembledagger") out.insert(out.end(), {"--gate-norm", gate_norm});
+  if (gate_norm != to_string(GateNorm::kEnsembleDAgger))
+    out.insert(out.end(), {"--gate-norm", gate_norm});
   if (multiplier_lr_scale != LossConfig::kPaperMultiplierLrScale)
     out.insert(out.end(), {"--multiplier-lr-scale", fmt(multiplier_lr_scale)});
   if (disturbance != sim::DisturbanceMode::kReplace)
-    out.insert(out.end(), {"--disturbance", sim::to_string(disturbance)});
+    out.insert(out.end(), {"--disturbance", to_string(disturbance)});
   return out;
 }
 
@@ -129,7 +130,7 @@ void Departures::add_json_members(nlohmann::json& j) const {
   j["deployment"] = deployment.empty() ? "method" : deployment;
   j["gate_norm"] = gate_norm;
   j["multiplier_lr_scale"] = record::json_value(multiplier_lr_scale);
-  j["disturbance"] = sim::to_string(disturbance);
+  j["disturbance"] = to_string(disturbance);
 }
 
 EngineConfig simulation_engine_config(const Environment& env, const std::string& method,

@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "cubedagger/cli/args.hpp"
+#include "cubedagger/names.hpp"
 #include "cubedagger/record/json.hpp"
 
 namespace cubedagger::cli {
@@ -70,16 +71,16 @@ void add_departure_options(ArgParser& p, bool training) {
     p.option("gate-norm", "NORM",
              "switching gates (EV1, EV2, C1): ensembledagger (||a^pi - a||_2 and the root of the\n"
              "      member variance averaged over dimensions) or max (max norms over dimensions)",
-             "ensembledagger");
+             to_string(GateNorm::kEnsembleDAgger));
     p.option("multiplier-lr-scale", "X",
              "learning rate of the lambda and delta heads relative to the policy's: a number,\n"
              "      paper (1, AdaTerm's default for every parameter) or slow (0.01)",
-             "paper");
+             multiplier_lr_scale_names()[0].name);
   }
   p.option("disturbance", "MODE",
            "the evaluation's disturbance replaces the action entry (replace) or is added to it "
            "(add)",
-           "replace");
+           to_string(DisturbanceMode::kReplace));
 }
 
 Departures departures_from(const ArgParser& p, bool training) {
@@ -89,17 +90,13 @@ Departures departures_from(const ArgParser& p, bool training) {
       d.deployment = p.get("deploy");
       deployment_from(d.deployment);
     }
-    d.disturbance = sim::disturbance_mode_from(p.get("disturbance"));
+    d.disturbance = disturbance_mode_from(p.get("disturbance"));
     if (training) {
       d.gate_norm = to_string(gate_norm_from(p.get("gate-norm")));
-      const std::string x = p.get("multiplier-lr-scale");
-      if (x == "paper") {
-        d.multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
-      } else if (x == "slow") {
-        d.multiplier_lr_scale = LossConfig::kSlowMultiplierLrScale;
-      } else {
+      if (auto named = multiplier_lr_scale_from_name(p.get("multiplier-lr-scale")))
+        d.multiplier_lr_scale = *named;
+      else
         d.multiplier_lr_scale = p.get_double("multiplier-lr-scale", 1e-9, 1e9);
-      }
     }
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
@@ -156,7 +153,7 @@ std::vector<Job> plan_jobs(const SweepPlan& plan, const fs::path& dir) {
                 j.out.string(),
                 "--quiet"};
       if (plan.departures.disturbance != sim::DisturbanceMode::kReplace) {
-        j.args.insert(j.args.end(), {"--disturbance", sim::to_string(plan.departures.disturbance)});
+        j.args.insert(j.args.end(), {"--disturbance", to_string(plan.departures.disturbance)});
       }
       jobs.push_back(j);
     }

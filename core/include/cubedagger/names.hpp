@@ -1,6 +1,8 @@
 #pragma once
 // The one table of the names of the engine's enumerations (rules, noises, activations,
-// optimisers): what the command line, the studio, the logs and the session files write and read.
+// optimisers, input normalisations, bias corrections, gate norms, deployments, disturbance modes,
+// action sources) and of the named multiplier learning-rate scales: what the command line, the
+// studio, the logs and the session files write and read.
 // Reading matches ignoring case. Older spellings found in files are mapped by their readers
 // (devices/record: session_config.cpp), not here.
 
@@ -9,6 +11,8 @@
 #include <string>
 #include <string_view>
 
+#include "cubedagger/disturbance_mode.hpp"
+#include "cubedagger/engine.hpp"
 #include "cubedagger/noise.hpp"
 #include "cubedagger/optimizer.hpp"
 #include "cubedagger/policy.hpp"
@@ -26,6 +30,21 @@ std::span<const EnumName<RuleKind>> enum_names(RuleKind);
 std::span<const EnumName<NoiseKind>> enum_names(NoiseKind);
 std::span<const EnumName<Activation>> enum_names(Activation);
 std::span<const EnumName<OptimizerKind>> enum_names(OptimizerKind);
+std::span<const EnumName<InputNormalization>> enum_names(InputNormalization);
+std::span<const EnumName<BiasCorrection>> enum_names(BiasCorrection);
+std::span<const EnumName<GateNorm>> enum_names(GateNorm);
+std::span<const EnumName<Deployment>> enum_names(Deployment);
+std::span<const EnumName<DisturbanceMode>> enum_names(DisturbanceMode);
+std::span<const EnumName<ActionSource>> enum_names(ActionSource);
+
+/// A named value of a numeric option (--multiplier-lr-scale paper|slow|X).
+struct NamedValue {
+  const char* name;
+  double value;
+};
+std::span<const NamedValue> multiplier_lr_scale_names();
+/// The scale named `name` (case ignored), or nothing (then the option is a number).
+std::optional<double> multiplier_lr_scale_from_name(std::string_view name);
 
 /// The value named `name` (case ignored), or nothing.
 template <class E>

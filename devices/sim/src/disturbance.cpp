@@ -13,16 +13,6 @@ void check_probability(double probability) {
 }
 }  // namespace
 
-const char* to_string(DisturbanceMode m) { return m == DisturbanceMode::kAdd ? "add" : "replace"; }
-
-DisturbanceMode disturbance_mode_from(const std::string& name) {
-  if (name == "replace") return DisturbanceMode::kReplace;
-  if (name == "add") return DisturbanceMode::kAdd;
-  throw std::invalid_argument("unknown disturbance mode '" + name +
-                              "' (known: replace = the disturbance replaces the action entry, "
-                              "the default; add = it is added to the entry)");
-}
-
 int apply_disturbance(Vec& action, double scale, Rng& rng, double probability,
                       DisturbanceMode mode) {
   check_probability(probability);

@@ -29,7 +29,7 @@ struct Departures {
   /// consensus for C2, C3 and Agent); "mean" or "consensus" force one for every method.
   std::string deployment;
   /// The switching rule's norms: "ensembledagger" (default) or "max" (GateNorm).
-  std::string gate_norm = "ensembledagger";
+  std::string gate_norm = to_string(GateNorm::kEnsembleDAgger);
   /// Learning rate of the lambda and delta heads relative to the policy's (1 = the paper's).
   double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
   /// How the evaluation's disturbance meets the action.

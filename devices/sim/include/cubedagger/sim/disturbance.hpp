@@ -9,19 +9,15 @@
 
 #include <string>
 
+#include "cubedagger/disturbance_mode.hpp"
 #include "cubedagger/environment.hpp"
 #include "cubedagger/random.hpp"
 #include "cubedagger/types.hpp"
 
 namespace cubedagger::sim {
 
-enum class DisturbanceMode : std::uint8_t {
-  kReplace = 0,  ///< a_i = u (the default)
-  kAdd = 1,      ///< a_i = a_i + u
-};
-const char* to_string(DisturbanceMode m);
-/// "replace" or "add"; throws std::invalid_argument naming both otherwise.
-DisturbanceMode disturbance_mode_from(const std::string& name);
+// The mode and its names are the engine's (cubedagger/disturbance_mode.hpp, cubedagger/names.hpp).
+using cubedagger::DisturbanceMode;
 
 /// Probability per step and per action dimension that the disturbance replaces the action.
 inline constexpr double kDisturbanceProbability = 0.05;
