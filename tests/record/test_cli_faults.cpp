@@ -7,9 +7,7 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sched.h>
 #include <signal.h>
-#include <sys/mount.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,6 +19,7 @@
 #include <thread>
 
 #include "cubedagger/record/session_store.hpp"
+#include "mount_test_util.hpp"
 #include "record_test_util.hpp"
 
 namespace cubedagger::record {
@@ -29,47 +28,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::TempDir;
 
-class MountNamespace : public ::testing::Environment {
- public:
-  void SetUp() override {
-    if (::unshare(CLONE_NEWNS) != 0) {
-      error_ = std::string("unshare(CLONE_NEWNS) failed: ") + std::strerror(errno);
-      return;
-    }
-    if (::mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0) {
-      error_ = std::string("making / private failed: ") + std::strerror(errno);
-      return;
-    }
-    ok_ = true;
-  }
-  static bool ok_;
-  static std::string error_;
-};
-bool MountNamespace::ok_ = false;
-std::string MountNamespace::error_;
-[[maybe_unused]] auto* const kEnv = ::testing::AddGlobalTestEnvironment(new MountNamespace);
-
-#define REQUIRE_MOUNTS()                                                       \
-  if (!MountNamespace::ok_)                                                    \
-  GTEST_SKIP() << "needs root (CAP_SYS_ADMIN) for a private mount namespace: " \
-               << MountNamespace::error_
-
-class Mount {
- public:
-  Mount(const std::string& dir, const char* options) : dir_(dir) {
-    if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, options) != 0)
-      throw std::runtime_error(std::string("mount failed: ") + std::strerror(errno));
-  }
-  explicit Mount(const std::string& dir) : dir_(dir) {
-    if (::mount(dir.c_str(), dir.c_str(), nullptr, MS_BIND, nullptr) != 0 ||
-        ::mount(nullptr, dir.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) != 0)
-      throw std::runtime_error(std::string("read-only bind mount failed: ") + std::strerror(errno));
-  }
-  ~Mount() { ::umount2(dir_.c_str(), MNT_DETACH); }
-
- private:
-  std::string dir_;
-};
+using test::Mount;
 
 struct Outcome {
   int code = -1;               ///< exit code, or -signal
@@ -175,7 +134,7 @@ TEST(CliFaults, RunRecordingToAFullDiskStopsWithinSecondsAndSaysWhy) {
   TempDir dir;
   const std::string disk = dir.file("disk");
   fs::create_directory(disk);
-  Mount tmpfs(disk, "size=1m");
+  Mount tmpfs(disk, "tmpfs", "size=1m");
   const std::string session = disk + "/s.cdsession";
   const Outcome o = run({run_args(dir.file("out"), session)}, dir.file("log"));
   std::printf("full disk: exit %d after %.2f s\n", o.code, o.seconds);
@@ -213,7 +172,7 @@ TEST(CliFaults, RunFolderOnAFullOrReadOnlyDiskIsAClearError) {
   const std::string disk = dir.file("disk"), ro = dir.file("ro");
   fs::create_directory(disk);
   fs::create_directory(ro);
-  Mount tmpfs(disk, "size=64k");
+  Mount tmpfs(disk, "tmpfs", "size=64k");
   fill(disk + "/filler");
   Mount mount(ro);
   for (const std::string& out : {disk + "/run", ro + "/run"}) {
@@ -254,7 +213,7 @@ TEST(CliFaults, SigintOnAFullDiskEndsTheRunAtOnce) {
   TempDir dir;
   const std::string disk = dir.file("disk");
   fs::create_directory(disk);
-  Mount tmpfs(disk, "size=1m");
+  Mount tmpfs(disk, "tmpfs", "size=1m");
   Launch l{run_args(dir.file("out"), disk + "/s.cdsession", 100000)};
   l.signal_after_s = 1.0;
   const Outcome o = run(l, dir.file("log"));
@@ -298,7 +257,7 @@ TEST(CliFaults, ExportToAFullReadOnlyOrFailingDiskIsAClearErrorNeverACrash) {
   const std::string disk = dir.file("disk"), ro = dir.file("ro");
   fs::create_directory(disk);
   fs::create_directory(ro);
-  Mount tmpfs(disk, "size=20k");
+  Mount tmpfs(disk, "tmpfs", "size=20k");
   Mount mount(ro);
   struct Case {
     std::string out, says;
@@ -332,7 +291,7 @@ TEST(CliFaults, StudioRecordingToAFullDiskStopsAndSaysWhy) {
   TempDir dir;
   const std::string disk = dir.file("disk");
   fs::create_directory(disk);
-  Mount tmpfs(disk, "size=1m");
+  Mount tmpfs(disk, "tmpfs", "size=1m");
   const std::string session = disk + "/s.cdsession";
   Launch l{{studio, "--offscreen", "--settings", dir.file("s.ini"), "--task", "pendulum",
             "--episodes", "12", "--evaluate-every", "0", "--rate", "0", "--steps", "200",

@@ -4,9 +4,7 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sched.h>
 #include <signal.h>
-#include <sys/mount.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +21,7 @@
 #include "cubedagger/record/recorder.hpp"
 #include "cubedagger/record/robomimic.hpp"
 #include "cubedagger/record/session_store.hpp"
+#include "mount_test_util.hpp"
 #include "record_test_util.hpp"
 
 namespace cubedagger::record {
@@ -32,50 +31,7 @@ using test::TempDir;
 
 constexpr int kK = 10, kA = 6, kS = 902;  // the real robot's sizes: about 6 KB per step
 
-// Enter a private mount namespace once, while the process has a single thread.
-class MountNamespace : public ::testing::Environment {
- public:
-  void SetUp() override {
-    if (::unshare(CLONE_NEWNS) != 0) {
-      error_ = std::string("unshare(CLONE_NEWNS) failed: ") + std::strerror(errno);
-      return;
-    }
-    if (::mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0) {
-      error_ = std::string("making / private failed: ") + std::strerror(errno);
-      return;
-    }
-    ok_ = true;
-  }
-  static bool ok_;
-  static std::string error_;
-};
-bool MountNamespace::ok_ = false;
-std::string MountNamespace::error_;
-[[maybe_unused]] auto* const kEnv = ::testing::AddGlobalTestEnvironment(new MountNamespace);
-
-#define REQUIRE_MOUNTS()                                                       \
-  if (!MountNamespace::ok_)                                                    \
-  GTEST_SKIP() << "needs root (CAP_SYS_ADMIN) for a private mount namespace: " \
-               << MountNamespace::error_
-
-// Mounts `source` on `dir` and unmounts it at the end of the scope.
-class Mount {
- public:
-  Mount(const std::string& dir, const char* fstype, const char* options) : dir_(dir) {
-    if (::mount(fstype, dir.c_str(), fstype, 0, options) != 0)
-      throw std::runtime_error(std::string("mount failed: ") + std::strerror(errno));
-  }
-  /// A read-only bind mount of `dir` onto itself.
-  explicit Mount(const std::string& dir) : dir_(dir) {
-    if (::mount(dir.c_str(), dir.c_str(), nullptr, MS_BIND, nullptr) != 0 ||
-        ::mount(nullptr, dir.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) != 0)
-      throw std::runtime_error(std::string("read-only bind mount failed: ") + std::strerror(errno));
-  }
-  ~Mount() { ::umount2(dir_.c_str(), MNT_DETACH); }
-
- private:
-  std::string dir_;
-};
+using test::Mount;
 
 RecorderConfig robot_config() {
   RecorderConfig c;
