@@ -10,7 +10,9 @@
 //
 // It prints "listening on ADDR:PORT camera http://ADDR:Q/" once ready (port 0: any free port)
 // and a summary at the end (after --duration, SIGINT or SIGTERM). The log has the receiver's
-// lines (t_ms=... event=state from=... to=... age_ms=...) plus one line per episode. After a safe
+// lines (t_ms=... event=state from=... to=... age_ms=... pose=...: the measured torso pose at the
+// change) plus one line per episode. A protective-stop datagram stops the torso where it is
+// measured; a hold datagram keeps the last target. After a safe
 // stop, the next command starts a new episode: the balls are set out again (seed + episode), as
 // an operator would between two episodes while the robot stands.
 
@@ -178,6 +180,15 @@ class MjpegServer {
   std::thread accept_thread_;
 };
 
+// The measured torso pose, "x,y,z,rx,ry,rz" (m, rad), as the log reports it.
+std::string pose_text(const scoop::ScoopRobot& robot) {
+  const Vec p = robot.torso_pose();
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f,%.4f,%.4f", p[0], p[1], p[2], p[3], p[4],
+                p[5]);
+  return buf;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -307,8 +318,9 @@ int main(int argc, char** argv) {
       state = logic.update(now_ns());
       if (state != before) {
         if (log)
-          std::fprintf(log, "t_ms=%.3f event=state from=%s to=%s age_ms=%.3f\n", t_ms(now_ns()),
-                       to_string(before), to_string(state), logic.age_ms(now_ns()));
+          std::fprintf(log, "t_ms=%.3f event=state from=%s to=%s age_ms=%.3f pose=%s\n",
+                       t_ms(now_ns()), to_string(before), to_string(state), logic.age_ms(now_ns()),
+                       pose_text(*robot).c_str());
         if (state == RobotState::kStopped || state == RobotState::kProtectiveStop) {
           // A safe stop holds the torso where it is now.
           hold = robot->to_normalised(robot->torso_pose());
@@ -363,14 +375,14 @@ int main(int argc, char** argv) {
     std::fprintf(log,
                  "t_ms=%.3f event=summary datagrams=%lld accepted=%lld missing=%lld late=%lld "
                  "duplicates=%lld bad=%lld holds=%lld stops=%lld episodes=%lld steps=%lld "
-                 "frames_streamed=%lld state=%s\n",
+                 "frames_streamed=%lld state=%s pose=%s\n",
                  t_ms(now_ns()), static_cast<long long>(c.datagrams),
                  static_cast<long long>(c.accepted), static_cast<long long>(c.missing),
                  static_cast<long long>(c.late), static_cast<long long>(c.duplicates),
                  static_cast<long long>(c.bad), static_cast<long long>(c.holds),
                  static_cast<long long>(c.stops), static_cast<long long>(episode + 1),
                  static_cast<long long>(steps), static_cast<long long>(stream.frames_sent()),
-                 to_string(logic.state()));
+                 to_string(logic.state()), pose_text(*robot).c_str());
     if (log != stdout) std::fclose(log);
   }
   std::printf(

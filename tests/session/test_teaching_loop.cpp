@@ -139,6 +139,9 @@ TEST(TeachingLoop, ProtectiveStopHoldsWhereTheRobotIsAndEndsTheEpisodeAsStopped)
   }
   EXPECT_GT(task->x(), 0.5);
   EXPECT_EQ(loop.engine().dataset().size(), rows);  // nothing recorded while stopped
+  // The robot is told it is stopped (a robot over the link gets its protective-stop flag).
+  EXPECT_GE(task->stop_ticks(), 20);
+  EXPECT_EQ(task->hold_ticks(), 0);
   // Starting, resuming and evaluating are refused while latched; a second stop changes nothing.
   loop.protective_stop();
   loop.post(Command::kStartEpisode);
@@ -214,6 +217,8 @@ TEST(TeachingLoop, PauseHoldsTheRobotWhileThePhysicsRuns) {
   EXPECT_GT(task->steps_taken(), physics_before + 10);  // the robot does not freeze
   EXPECT_LE(loop.engine().dataset().size(), rows + 1);
   EXPECT_GE(later->episode_held_ticks, 20);
+  EXPECT_GE(task->hold_ticks(), 20);  // a hold, not a stop
+  EXPECT_EQ(task->stop_ticks(), 0);
   loop.post(Command::kResume);
   EXPECT_TRUE(
       wait_for(loop, [&](const Snapshot& s) { return s.episode_step > paused->episode_step; }));

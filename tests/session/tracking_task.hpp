@@ -3,6 +3,7 @@
 // (x, target, velocity of the target); the action moves x by 0.1 a per step.
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -88,9 +89,16 @@ class PoseTask final : public Environment {
     observe(obs);
     return {-std::abs(x_ - 0.6), false};
   }
+  // Counts how the loop holds, then holds as the default does (the step of the hold action).
+  StepResult hold(HoldKind kind, const Vec& a, VecF& obs) override {
+    ++(kind == HoldKind::kStop ? stops_ : holds_);
+    return step(a, obs);
+  }
   double x() const { return x_; }
   double last_action() const { return last_action_; }
   int steps_taken() const { return k_; }
+  int stop_ticks() const { return stops_.load(); }  ///< hold(kStop) calls
+  int hold_ticks() const { return holds_.load(); }  ///< hold(kHold) calls
 
  private:
   void observe(VecF& obs) const {
@@ -100,6 +108,7 @@ class PoseTask final : public Environment {
   int steps_;
   double x_ = 0, last_action_ = 0;
   int k_ = 0;
+  std::atomic<int> stops_{0}, holds_{0};
 };
 
 // Drives the pose target straight to 0.6.

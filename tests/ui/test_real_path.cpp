@@ -3,13 +3,36 @@
 // HTTP; the studio (offscreen) teaches it a few episodes through the link, the camera stream
 // (OpenCV), the encoder and the echo-state network. Halfway, the studio is frozen (SIGSTOP) for a
 // second: the robot side must hold the last target 100 ms after the last datagram and stop
-// safely at 500 ms, and go on when the commands come back.
+// safely at 500 ms, and go on when the commands come back. And the protective stop, sent by the
+// studio's teaching loop over the link, stops the robot where it is (measured on the robot side).
 
 #include <signal.h>
 
 #include <QProcess>
 #include <QRegularExpression>
 #include <QtTest>
+
+#include "cubedagger/scoop/scoop_robot.hpp"
+#include "cubedagger/session/teaching_loop.hpp"
+#include "linked_robot.hpp"
+
+namespace {
+
+using namespace cubedagger;
+
+// Asks for one fixed pose target (normalised), far from the home pose and from the middle of the
+// range, so that a stop that sent either would show.
+class FixedTargetExpert final : public Expert {
+ public:
+  explicit FixedTargetExpert(Vec target) : target_(std::move(target)) {}
+  std::string name() const override { return "fixed target"; }
+  void act(const VecF&, Vec& action) override { action = target_; }
+
+ private:
+  Vec target_;
+};
+
+}  // namespace
 
 class RealPathTest : public QObject {
   Q_OBJECT
@@ -21,19 +44,34 @@ class RealPathTest : public QObject {
     return f.open(QIODevice::ReadOnly) ? QString::fromUtf8(f.readAll()) : QString();
   }
 
+  // Starts the robot server; returns its "listening on" match (address, port, camera URL).
+  static QRegularExpressionMatch start_robot(QProcess& robot, const QString& log) {
+    robot.start(env("CUBEDAGGER_SCOOP_SERVER_EXE"),
+                {"--port", "0", "--camera-port", "0", "--log", log, "--seed", "4"});
+    if (!robot.waitForStarted(10000)) return {};
+    QElapsedTimer t;
+    t.start();
+    while (!robot.canReadLine() && t.elapsed() < 20000) QTest::qWait(20);
+    const QString ready = QString::fromUtf8(robot.readLine()).trimmed();
+    return QRegularExpression("^listening on ([0-9.]+):([0-9]+) camera (http://\\S+)$")
+        .match(ready);
+  }
+
+  static std::array<double, 6> pose_of(const QString& line) {
+    std::array<double, 6> p{};
+    const auto m = QRegularExpression("pose=(\\S+)").match(line);
+    const QStringList parts = m.captured(1).split(',');
+    for (int i = 0; i < 6 && i < parts.size(); ++i) p[std::size_t(i)] = parts[i].toDouble();
+    return p;
+  }
+
  private slots:
   void teachesTheLinkedRobotThroughItsCameraStream() {
     QTemporaryDir dir;
     const QString log = dir.filePath("robot.log");
     QProcess robot;
-    robot.start(env("CUBEDAGGER_SCOOP_SERVER_EXE"),
-                {"--port", "0", "--camera-port", "0", "--log", log, "--seed", "4"});
-    QVERIFY2(robot.waitForStarted(10000), qPrintable(robot.errorString()));
-    QTRY_VERIFY_WITH_TIMEOUT(robot.canReadLine(), 20000);
-    const QString ready = QString::fromUtf8(robot.readLine()).trimmed();
-    const QRegularExpression re("^listening on ([0-9.]+):([0-9]+) camera (http://\\S+)$");
-    const auto m = re.match(ready);
-    QVERIFY2(m.hasMatch(), qPrintable(ready + robot.readAllStandardError()));
+    const auto m = start_robot(robot, log);
+    QVERIFY2(m.hasMatch(), qPrintable(robot.errorString() + robot.readAllStandardError()));
 
     QProcess studio;
     studio.start(env("CUBEDAGGER_STUDIO_EXE"), {"--offscreen",
@@ -116,6 +154,86 @@ class RealPathTest : public QObject {
     QVERIFY2(text.contains("frames_streamed=") && !text.contains("frames_streamed=0 "),
              qPrintable(text.right(1000)));
     qInfo("%s", qPrintable(text.section('\n', -2).trimmed()));
+  }
+
+  // The studio's teaching loop drives the robot over the link to a pose far from home, then the
+  // protective stop is pressed: the robot side must stop the torso where it is and keep it there,
+  // not move it to the home pose or the middle of the range (which the action zero would be).
+  void aProtectiveStopOverTheLinkHoldsTheRobotWhereItIs() {
+    QTemporaryDir dir;
+    const QString log = dir.filePath("robot.log");
+    QProcess robot;
+    const auto m = start_robot(robot, log);
+    QVERIFY2(m.hasMatch(), qPrintable(robot.errorString() + robot.readAllStandardError()));
+
+    std::unique_ptr<session::TeachingLoop> loop;
+    {
+      scoop::ScoopRobot sim;
+      studio::LinkedRobotConfig lc;
+      lc.host = m.captured(1).toStdString();
+      lc.port = m.captured(2).toInt();
+      lc.lower = sim.pose_lower();
+      lc.upper = sim.pose_upper();
+      VecF obs;
+      sim.reset(0, obs);
+      const Vec home = sim.target();
+      for (int i = 0; i < 6; ++i) lc.home[std::size_t(i)] = home[i];
+      Vec goal = sim.to_normalised(home);
+      Vec far_pose = home;
+      far_pose[0] = -0.3;  // m: home is at 0, the middle of the range at 0.4
+      goal[0] = sim.to_normalised(far_pose)[0];
+      session::SessionParts parts;
+      parts.environment = std::make_unique<studio::LinkedRobot>(lc);
+      parts.teacher = std::make_unique<session::SimulatedExpertTeacher>(
+          std::make_unique<FixedTargetExpert>(goal));
+      parts.task_name = "scoop over the link";
+      EngineConfig ec;
+      ec.method = MethodConfig::by_name("EV1");  // the teacher acts at first
+      ec.policy.heads = 2;
+      ec.policy.hidden = {16, 16};
+      session::LoopConfig lcfg;
+      lcfg.rate_hz = 30;
+      lcfg.realtime = false;
+      lcfg.episode_steps = 100000;
+      loop = std::make_unique<session::TeachingLoop>(std::move(parts), ec, lcfg);
+    }
+    loop->start();
+    loop->post(session::Command::kStartEpisode);
+    // Two seconds of driving: the torso reaches x = -0.3 m (rate limit 0.6 m/s).
+    QTRY_VERIFY_WITH_TIMEOUT(loop->snapshot() && loop->snapshot()->episode_step > 60, 20000);
+    loop->protective_stop();
+    QTRY_VERIFY_WITH_TIMEOUT(
+        loop->snapshot()->protective_stop && loop->snapshot()->hold == session::HoldReason::kStop,
+        5000);
+    QTest::qWait(1500);  // stopped for 1.5 s, the loop still ticking (stop datagrams)
+    QVERIFY(loop->snapshot()->protective_stop);
+    loop->stop();
+    loop.reset();  // the link's end of stream
+    QTest::qWait(300);
+    robot.terminate();
+    QVERIFY(robot.waitForFinished(20000));
+    const QString text = read_file(log);
+
+    QString stop_line, summary_line;
+    bool tracked_after_stop = false;
+    for (const QString& line : text.split('\n')) {
+      if (line.contains("event=state") && line.contains("to=protective-stop") &&
+          stop_line.isEmpty())
+        stop_line = line;
+      if (!stop_line.isEmpty() && line.contains("to=tracking")) tracked_after_stop = true;
+      if (line.contains("event=summary")) summary_line = line;
+    }
+    QVERIFY2(!stop_line.isEmpty(), qPrintable("no protective stop reached the robot:\n" + text));
+    QVERIFY2(!summary_line.isEmpty(), qPrintable(text.right(2000)));
+    QVERIFY2(!tracked_after_stop, qPrintable(text.right(2000)));
+    const auto at_stop = pose_of(stop_line), at_end = pose_of(summary_line);
+    qInfo("robot side: x %.4f m at the stop, %.4f m 1.8 s later (home 0, middle 0.4)", at_stop[0],
+          at_end[0]);
+    QVERIFY2(at_stop[0] < -0.25, qPrintable(stop_line));  // it had arrived
+    for (int i = 0; i < 3; ++i)
+      QVERIFY2(std::abs(at_end[std::size_t(i)] - at_stop[std::size_t(i)]) < 0.02,
+               qPrintable(stop_line + "\n" + summary_line));
+    QVERIFY2(at_end[0] < -0.25, qPrintable(summary_line));
   }
 };
 

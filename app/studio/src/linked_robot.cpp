@@ -23,12 +23,27 @@ LinkedRobot::LinkedRobot(LinkedRobotConfig config)
 
 LinkedRobot::~LinkedRobot() { sender_.send(target_, devices::link::kFlagEndOfStream); }
 
+double LinkedRobot::normalised(int i) const {
+  const double lo = config_.lower[std::size_t(i)], hi = config_.upper[std::size_t(i)];
+  return hi > lo ? 2.0 * (target_[std::size_t(i)] - lo) / (hi - lo) - 1.0 : 0.0;
+}
+
 void LinkedRobot::observe(VecF& observation) const {
   observation.resize(6);
-  for (int i = 0; i < 6; ++i) {
-    const double lo = config_.lower[std::size_t(i)], hi = config_.upper[std::size_t(i)];
-    observation[i] = float(hi > lo ? 2.0 * (target_[std::size_t(i)] - lo) / (hi - lo) - 1.0 : 0.0);
-  }
+  for (int i = 0; i < 6; ++i) observation[i] = float(normalised(i));
+}
+
+void LinkedRobot::hold_action(Vec& action) const {
+  action.resize(6);
+  for (int i = 0; i < 6; ++i) action[i] = normalised(i);
+}
+
+Environment::StepResult LinkedRobot::hold(HoldKind kind, const Vec& action, VecF& observation) {
+  (void)action;  // the robot knows where it is better than the last target says
+  sender_.send(target_, kind == HoldKind::kStop ? devices::link::kFlagProtectiveStop
+                                                : devices::link::kFlagHold);
+  observe(observation);
+  return {};
 }
 
 void LinkedRobot::reset(std::uint64_t seed, VecF& observation) {

@@ -3,8 +3,9 @@
 // action is sent as the 6-D target pose in physical units, one datagram per step, without ever
 // waiting for the network. The robot side holds the last target after 100 ms without a datagram
 // and stops safely after 500 ms, so a pause, an idle loop between episodes or a lost studio never
-// leaves the robot moving. The observation is the target pose sent last, normalised (what the
-// simulated scooping robot observes too); a real robot reports no reward.
+// leaves the robot moving. A hold or the protective stop goes out as the link's hold or
+// protective-stop flag, never as a target. The observation is the target pose sent last,
+// normalised (what the simulated scooping robot observes too); a real robot reports no reward.
 
 #include <array>
 #include <memory>
@@ -40,14 +41,24 @@ class LinkedRobot final : public Environment {
   int action_dim() const override { return 6; }
   double control_period_s() const override { return config_.control_period_s; }
   int episode_steps() const override { return config_.episode_steps; }
+  /// The action is the robot's absolute pose target: a spring-return teacher drives it by rate
+  /// control.
+  bool action_is_target() const override { return true; }
+  /// The target sent last, normalised: what the robot holds on a hold datagram.
+  void hold_action(Vec& action) const override;
   void reset(std::uint64_t seed, VecF& observation) override;
   StepResult step(const Vec& action, VecF& observation) override;
+  /// Sends the link's own flags, never a target: kHold a hold datagram (the robot keeps its last
+  /// target), kStop a protective-stop datagram (the robot stops where it is and stays stopped
+  /// while they come).
+  StepResult hold(HoldKind kind, const Vec& action, VecF& observation) override;
 
   /// The link's health (the receiver's host reports nobody listening, ...).
   devices::DeviceStatus status() const { return sender_.status(); }
   std::int64_t sent() const { return sender_.sent(); }
 
  private:
+  double normalised(int i) const;  ///< target_[i] in [-1, 1]
   void observe(VecF& observation) const;
   LinkedRobotConfig config_;
   devices::link::RobotLinkSender sender_;

@@ -9,6 +9,12 @@
 
 namespace cubedagger {
 
+/// How a tick that sends no command holds the robot (Environment::hold).
+enum class HoldKind {
+  kHold,  ///< pause, lost teacher, a tick without a fresh command: keep still, ready to go on
+  kStop,  ///< the protective stop: stop where it is and take all authority away
+};
+
 /// Actions are normalised: every dimension lies in [-1, 1] and the environment maps it to its
 /// actuators. Observations are float vectors of observation_dim() entries.
 class Environment {
@@ -40,6 +46,14 @@ class Environment {
   /// Apply a normalised action for one control period. Throws std::runtime_error when the
   /// simulation becomes invalid (a physics error), naming the task and the step.
   virtual StepResult step(const Vec& action, VecF& observation) = 0;
+  /// One control period without a command: the robot holds (kHold) or is stopped (kStop) where it
+  /// is while the physics runs on. `action` is what hold_action() gave this tick. By default the
+  /// step of that action; a robot with a stop and a hold of its own (a robot over a link with
+  /// protective-stop and hold flags) sends those instead.
+  virtual StepResult hold(HoldKind kind, const Vec& action, VecF& observation) {
+    (void)kind;
+    return step(action, observation);
+  }
 };
 
 /// A simulated expert: a deterministic function of what it observes.

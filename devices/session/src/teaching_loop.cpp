@@ -534,7 +534,13 @@ void TeachingLoop::hold_command(HoldReason why) {
 void TeachingLoop::step_environment(bool counts_as_episode_step, double& reward) {
   const bool episode = in_episode(phase_);
   try {
-    const Environment::StepResult r = parts_.environment->step(command_, observation_);
+    // A hold reaches the robot as a hold, the protective stop as a stop (never as a command).
+    const Environment::StepResult r =
+        hold_reason_ == HoldReason::kNone
+            ? parts_.environment->step(command_, observation_)
+            : parts_.environment->hold(
+                  hold_reason_ == HoldReason::kStop ? HoldKind::kStop : HoldKind::kHold, command_,
+                  observation_);
     parts_.teacher->observe_command(command_, hold_reason_ != HoldReason::kNone);
     if (!episode) return;  // holding after the episode ended (protective stop)
     reward = r.reward;
