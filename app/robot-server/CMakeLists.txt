@@ -6,6 +6,6 @@ endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 add_executable(cubedagger-scoop-server scoop_server_main.cpp)
 target_link_libraries(cubedagger-scoop-server PRIVATE cubedagger::scoop cubedagger::link
-  opencv_imgcodecs Threads::Threads)
+  cubedagger::options opencv_imgcodecs Threads::Threads)
 cubedagger_target_defaults(cubedagger-scoop-server)
 install(TARGETS cubedagger-scoop-server RUNTIME DESTINATION bin)

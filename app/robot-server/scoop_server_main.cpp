@@ -7,14 +7,15 @@
 //
 //   cubedagger-scoop-server --port P [--camera-port Q] [--bind ADDR] [--log FILE] [--seed N]
 //                           [--duration S] [--hold-ms MS] [--stop-ms MS]
+// (the project's option parser, devices/options: --name value or --name=value, --help).
 //
 // It prints "listening on ADDR:PORT camera http://ADDR:Q/" once ready (port 0: any free port)
 // and a summary at the end (after --duration, SIGINT or SIGTERM). The log has the receiver's
 // lines (t_ms=... event=state from=... to=... age_ms=... pose=...: the measured torso pose at the
 // change) plus one line per episode. A protective-stop datagram stops the torso where it is
-// measured; a hold datagram keeps the last target. After a safe
-// stop, the next command starts a new episode: the balls are set out again (seed + episode), as
-// an operator would between two episodes while the robot stands.
+// measured; a hold datagram keeps the last target. After a safe stop, the next command starts a
+// new episode: the balls are set out again (seed + episode), as an operator would between two
+// episodes while the robot stands.
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -39,6 +40,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cubedagger/devices/robot_link.hpp"
+#include "cubedagger/options.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 #include "cubedagger/scoop/sim_camera.hpp"
 
@@ -54,30 +56,6 @@ std::int64_t now_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return std::int64_t(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-
-int usage(const char* argv0, const std::string& problem) {
-  std::fprintf(problem.empty() ? stdout : stderr,
-               "%s%s"
-               "usage: %s --port P [--camera-port Q] [--bind ADDR] [--log FILE] [--seed N]\n"
-               "          [--duration S] [--hold-ms MS] [--stop-ms MS]\n"
-               "  --port P         UDP port of the robot link (0: any free port, printed)\n"
-               "  --camera-port Q  TCP port of the MJPEG camera stream (default 0: any free port)\n"
-               "  --bind ADDR      numeric IPv4 address to listen on (default 127.0.0.1)\n"
-               "  --log FILE       the receiver's log ('-': standard output; default none)\n"
-               "  --seed N         seed of the first episode's ball placement (default 0)\n"
-               "  --duration S     exit after S seconds (default: until SIGINT/SIGTERM)\n"
-               "  --hold-ms MS     hold the last target after MS without commands (default 100)\n"
-               "  --stop-ms MS     stop safely after MS without commands (default 500)\n",
-               problem.c_str(), problem.empty() ? "" : "\n", argv0);
-  return problem.empty() ? 0 : 2;
-}
-
-bool parse_number(const char* s, double& out) {
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(s, &end);
-  return errno == 0 && end != s && *end == '\0';
 }
 
 int listen_socket(int type, const std::string& addr_text, int port, int& bound_port,
@@ -189,43 +167,43 @@ std::string pose_text(const scoop::ScoopRobot& robot) {
   return buf;
 }
 
+int serve(const cubedagger::options::ArgParser& p);
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  double port = -1, camera_port = 0, duration_s = 0, seed = 0;
-  std::string log_path, bind_addr = "127.0.0.1";
+  cubedagger::options::ArgParser p(
+      "cubedagger-scoop-server",
+      "The simulated scooping robot behind the robot link, in a process of its own: receives\n"
+      "the target stream over UDP, holds the last target after --hold-ms without commands and\n"
+      "stops safely after --stop-ms, steps the robot at 30 Hz, and streams its onboard camera\n"
+      "as MJPEG over HTTP. Prints \"listening on ADDR:PORT camera http://ADDR:Q/\" once ready\n"
+      "and a summary at the end (after --duration, SIGINT or SIGTERM).");
+  p.option("port", "P", "UDP port of the robot link (0: any free port, printed)", "", true)
+      .option("camera-port", "Q", "TCP port of the MJPEG camera stream (0: any free port)", "0")
+      .option("bind", "ADDR", "numeric IPv4 address to listen on", "127.0.0.1")
+      .option("log", "FILE", "the receiver's log ('-': standard output; default none)", "")
+      .option("seed", "N", "seed of the first episode's ball placement", "0")
+      .option("duration", "S", "exit after S seconds (0: until SIGINT/SIGTERM)", "0")
+      .option("hold-ms", "MS", "hold the last target after MS without commands", "100")
+      .option("stop-ms", "MS", "stop safely after MS without commands", "500");
+  return cubedagger::options::run_main(p, argc, argv, [&] { return serve(p); });
+}
+
+namespace {
+
+int serve(const cubedagger::options::ArgParser& p) {
+  using cubedagger::options::UsageError;
+  const int port = int(p.get_int("port", 0, 65535));
+  const int camera_port = int(p.get_int("camera-port", 0, 65535));
+  const std::string log_path = p.get("log"), bind_addr = p.get("bind");
+  const auto seed = static_cast<std::uint64_t>(p.get_int("seed", 0, 1LL << 62));
+  const double duration_s = p.get_double("duration", 0, 1e9);
   ReceiverLogic::Rule rule;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") return usage(argv[0], "");
-    if (i + 1 >= argc) return usage(argv[0], "unknown argument or missing value: '" + a + "'");
-    const char* v = argv[++i];
-    double num = 0;
-    if (a == "--log") {
-      log_path = v;
-    } else if (a == "--bind") {
-      bind_addr = v;
-    } else if (!parse_number(v, num)) {
-      return usage(argv[0], a + " needs a number, got '" + v + "'");
-    } else if (a == "--port" || a == "--camera-port") {
-      if (num < 0 || num > 65535 || num != double(int(num)))
-        return usage(argv[0], a + " must be an integer 0..65535, got '" + std::string(v) + "'");
-      (a == "--port" ? port : camera_port) = num;
-    } else if (a == "--seed") {
-      seed = num;
-    } else if (a == "--duration") {
-      duration_s = num;
-    } else if (a == "--hold-ms") {
-      rule.hold_after_ms = num;
-    } else if (a == "--stop-ms") {
-      rule.stop_after_ms = num;
-    } else {
-      return usage(argv[0], "unknown argument '" + a + "'");
-    }
-  }
-  if (port < 0) return usage(argv[0], "--port is required");
+  rule.hold_after_ms = p.get_double("hold-ms", 0, 1e9);
+  rule.stop_after_ms = p.get_double("stop-ms", 0, 1e9);
   if (!(rule.hold_after_ms > 0) || !(rule.stop_after_ms > rule.hold_after_ms))
-    return usage(argv[0], "need 0 < --hold-ms < --stop-ms");
+    throw UsageError("need 0 < --hold-ms < --stop-ms");
 
   FILE* log = nullptr;
   if (log_path == "-") {
@@ -241,12 +219,12 @@ int main(int argc, char** argv) {
 
   std::string error;
   int udp_port = 0, http_port = 0;
-  const int udp = listen_socket(SOCK_DGRAM, bind_addr, int(port), udp_port, error);
+  const int udp = listen_socket(SOCK_DGRAM, bind_addr, port, udp_port, error);
   if (udp < 0) {
     std::fprintf(stderr, "cubedagger-scoop-server: %s\n", error.c_str());
     return 1;
   }
-  const int http = listen_socket(SOCK_STREAM, bind_addr, int(camera_port), http_port, error);
+  const int http = listen_socket(SOCK_STREAM, bind_addr, camera_port, http_port, error);
   if (http < 0) {
     std::fprintf(stderr, "cubedagger-scoop-server: %s\n", error.c_str());
     return 1;
@@ -286,7 +264,7 @@ int main(int argc, char** argv) {
 
   std::int64_t episode = 0, steps = 0, episode_steps = 0;
   VecF obs;
-  robot->reset(std::uint64_t(seed), obs);
+  robot->reset(seed, obs);
   Vec action = Vec::Zero(scoop::kPoseDim), hold = robot->to_normalised(robot->torso_pose());
   RobotState state = logic.state();
   bool stopped_since_episode = false;
@@ -333,7 +311,7 @@ int main(int argc, char** argv) {
                          t_ms(now_ns()), static_cast<long long>(episode),
                          static_cast<long long>(episode_steps), robot->score());
           ++episode;
-          robot->reset(std::uint64_t(seed) + std::uint64_t(episode), obs);
+          robot->reset(seed + std::uint64_t(episode), obs);
           episode_steps = 0;
           stopped_since_episode = false;
         }
@@ -365,7 +343,7 @@ int main(int argc, char** argv) {
       robot->step(action.cwiseMax(-1.0).cwiseMin(1.0), obs);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cubedagger-scoop-server: %s; the scene starts over\n", e.what());
-      robot->reset(std::uint64_t(seed) + std::uint64_t(++episode), obs);
+      robot->reset(seed + std::uint64_t(++episode), obs);
     }
     ++steps;
     if (state == RobotState::kTracking) ++episode_steps;
@@ -396,3 +374,5 @@ int main(int argc, char** argv) {
   ::close(udp);
   return 0;
 }
+
+}  // namespace

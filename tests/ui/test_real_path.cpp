@@ -156,6 +156,29 @@ class RealPathTest : public QObject {
     qInfo("%s", qPrintable(text.section('\n', -2).trimmed()));
   }
 
+  // The robot server reads its options with the project's parser: --help answers, a missing or
+  // malformed option is refused with exit code 2 and a message naming it.
+  void theServerRefusesBadOptions() {
+    auto run = [](const QStringList& args, QString& out) {
+      QProcess p;
+      p.start(env("CUBEDAGGER_SCOOP_SERVER_EXE"), args);
+      if (!p.waitForFinished(20000)) return -1;
+      out = QString::fromUtf8(p.readAllStandardOutput() + p.readAllStandardError());
+      return p.exitCode();
+    };
+    QString out;
+    QCOMPARE(run({"--help"}, out), 0);
+    QVERIFY2(out.contains("--camera-port") && out.contains("--hold-ms"), qPrintable(out));
+    QCOMPARE(run({}, out), 2);
+    QVERIFY2(out.contains("--port"), qPrintable(out));
+    QCOMPARE(run({"--port", "seven"}, out), 2);
+    QVERIFY2(out.contains("--port") && out.contains("seven"), qPrintable(out));
+    QCOMPARE(run({"--port=0", "--hold-ms", "600"}, out), 2);
+    QVERIFY2(out.contains("--hold-ms"), qPrintable(out));
+    QCOMPARE(run({"--port", "0", "--colour", "red"}, out), 2);
+    QVERIFY2(out.contains("--colour"), qPrintable(out));
+  }
+
   // The studio's teaching loop drives the robot over the link to a pose far from home, then the
   // protective stop is pressed: the robot side must stop the torso where it is and keep it there,
   // not move it to the home pose or the middle of the range (which the action zero would be).
@@ -183,7 +206,9 @@ class RealPathTest : public QObject {
       far_pose[0] = -0.3;  // m: home is at 0, the middle of the range at 0.4
       goal[0] = sim.to_normalised(far_pose)[0];
       session::SessionParts parts;
-      parts.environment = std::make_unique<studio::LinkedRobot>(lc);
+      auto linked = std::make_unique<studio::LinkedRobot>(lc);
+      parts.environment_status = [r = linked.get()] { return r->status(); };
+      parts.environment = std::move(linked);
       parts.teacher = std::make_unique<session::SimulatedExpertTeacher>(
           std::make_unique<FixedTargetExpert>(goal));
       parts.task_name = "scoop over the link";
@@ -201,12 +226,20 @@ class RealPathTest : public QObject {
     loop->post(session::Command::kStartEpisode);
     // Two seconds of driving: the torso reaches x = -0.3 m (rate limit 0.6 m/s).
     QTRY_VERIFY_WITH_TIMEOUT(loop->snapshot() && loop->snapshot()->episode_step > 60, 20000);
+    // The link's health as the device panel shows it.
+    const auto driving = loop->snapshot()->environment_status;
+    QVERIFY2(driving.ok() && driving.message.find(": tracking, last datagram") != std::string::npos,
+             driving.message.c_str());
     loop->protective_stop();
     QTRY_VERIFY_WITH_TIMEOUT(
         loop->snapshot()->protective_stop && loop->snapshot()->hold == session::HoldReason::kStop,
         5000);
     QTest::qWait(1500);  // stopped for 1.5 s, the loop still ticking (stop datagrams)
     QVERIFY(loop->snapshot()->protective_stop);
+    const auto stopped = loop->snapshot()->environment_status;
+    QVERIFY2(stopped.message.find("PROTECTIVE STOP sent") != std::string::npos,
+             stopped.message.c_str());
+    qInfo("device panel, Robot: %s", stopped.message.c_str());
     loop->stop();
     loop.reset();  // the link's end of stream
     QTest::qWait(300);

@@ -1,7 +1,9 @@
 #include "linked_robot.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace cubedagger::studio {
@@ -14,6 +16,12 @@ std::uint16_t checked_port(int port) {
   return static_cast<std::uint16_t>(port);
 }
 
+std::int64_t steady_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
 }  // namespace
 
 LinkedRobot::LinkedRobot(LinkedRobotConfig config)
@@ -21,7 +29,7 @@ LinkedRobot::LinkedRobot(LinkedRobotConfig config)
       sender_(config_.host, checked_port(config_.port)),
       target_(config_.home) {}
 
-LinkedRobot::~LinkedRobot() { sender_.send(target_, devices::link::kFlagEndOfStream); }
+LinkedRobot::~LinkedRobot() { send(devices::link::kFlagEndOfStream); }
 
 double LinkedRobot::normalised(int i) const {
   const double lo = config_.lower[std::size_t(i)], hi = config_.upper[std::size_t(i)];
@@ -40,10 +48,44 @@ void LinkedRobot::hold_action(Vec& action) const {
 
 Environment::StepResult LinkedRobot::hold(HoldKind kind, const Vec& action, VecF& observation) {
   (void)action;  // the robot knows where it is better than the last target says
-  sender_.send(target_, kind == HoldKind::kStop ? devices::link::kFlagProtectiveStop
-                                                : devices::link::kFlagHold);
+  send(kind == HoldKind::kStop ? devices::link::kFlagProtectiveStop : devices::link::kFlagHold);
   observe(observation);
   return {};
+}
+
+void LinkedRobot::send(std::uint16_t flags) {
+  sender_.send(target_, flags);
+  last_flags_.store(flags);
+  last_send_ns_.store(steady_ns());
+}
+
+devices::DeviceStatus LinkedRobot::status() const {
+  devices::DeviceStatus link = sender_.status();
+  const std::int64_t last = last_send_ns_.load();
+  if (last == 0) return link;  // "sending to robot at ... (nothing sent yet)"
+  const double age_ms = double(steady_ns() - last) * 1e-6;
+  const std::uint16_t flags = last_flags_.load();
+  char age[48];
+  std::snprintf(age, sizeof age, "last datagram %.0f ms ago", age_ms);
+  std::string what;
+  if (flags & devices::link::kFlagEndOfStream) {
+    what = "end of stream sent: the robot stopped";
+  } else if (age_ms >= 500) {
+    what = "nothing sent: by the link's rule the robot stopped (500 ms)";
+  } else if (age_ms >= 100) {
+    what = "nothing sent: by the link's rule the robot holds (100 ms), stops at 500 ms";
+  } else if (flags & devices::link::kFlagProtectiveStop) {
+    what = "PROTECTIVE STOP sent: the robot stops where it is";
+  } else if (flags & devices::link::kFlagHold) {
+    what = "hold sent: the robot holds its last target";
+  } else if (age_ms > 2000.0 * config_.control_period_s) {
+    what = "tracking, late";
+  } else {
+    what = "tracking";
+  }
+  const std::string text = what + ", " + age + " (" + std::to_string(sender_.sent()) + " sent)";
+  if (!link.ok()) return {link.health, link.message + "; " + text};
+  return {devices::Health::kOk, "robot at " + sender_.destination() + ": " + text};
 }
 
 void LinkedRobot::reset(std::uint64_t seed, VecF& observation) {
@@ -65,7 +107,7 @@ Environment::StepResult LinkedRobot::step(const Vec& action, VecF& observation) 
   }
   // Never blocks: a full socket buffer or a missing receiver shows in status(), the robot side
   // sees the gap and holds.
-  sender_.send(target_);
+  send(0);
   observe(observation);
   return {};
 }

@@ -8,6 +8,7 @@
 // normalised (what the simulated scooping robot observes too); a real robot reports no reward.
 
 #include <array>
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -53,16 +54,23 @@ class LinkedRobot final : public Environment {
   /// while they come).
   StepResult hold(HoldKind kind, const Vec& action, VecF& observation) override;
 
-  /// The link's health (the receiver's host reports nobody listening, ...).
-  devices::DeviceStatus status() const { return sender_.status(); }
+  /// The link's health as the studio sees it: the sender's own (the receiver's host reports
+  /// nobody listening, ...), what was sent last and how long ago, and so what the robot does by
+  /// the link's rule: tracking (a target under 100 ms ago; "late" past two periods), holding (a
+  /// hold datagram, or nothing for 100 ms), stopped (a protective stop, nothing for 500 ms).
+  /// Thread-safe.
+  devices::DeviceStatus status() const;
   std::int64_t sent() const { return sender_.sent(); }
 
  private:
   double normalised(int i) const;  ///< target_[i] in [-1, 1]
+  void send(std::uint16_t flags);  ///< target_ with `flags`, noting when
   void observe(VecF& observation) const;
   LinkedRobotConfig config_;
   devices::link::RobotLinkSender sender_;
   std::array<double, 6> target_{};
+  std::atomic<std::int64_t> last_send_ns_{0};  // steady clock; 0 before the first datagram
+  std::atomic<std::uint16_t> last_flags_{0};
 };
 
 }  // namespace cubedagger::studio

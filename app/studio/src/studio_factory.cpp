@@ -184,7 +184,10 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
             "teach a robot over the link with the SpaceMouse or the keyboard");
       };
       scene_.reset();
-      parts.environment = std::make_unique<LinkedRobot>(lc);
+      auto linked = std::make_unique<LinkedRobot>(lc);
+      // The device panel's Robot row: what was sent last, how long ago, what the robot does.
+      parts.environment_status = [r = linked.get()] { return r->status(); };
+      parts.environment = std::move(linked);
     }
 #else
     throw std::runtime_error(

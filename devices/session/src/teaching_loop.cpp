@@ -588,6 +588,8 @@ void TeachingLoop::publish(const Vec& command, double reward) {
   }
   if (parts_.scene_probe) parts_.scene_probe(s->scene);
   s->environment_status = env_status_;
+  if (parts_.environment_status && env_status_.health != devices::Health::kFailed)
+    s->environment_status = parts_.environment_status();
   s->state_status = state_builder_->status();
   if (parts_.camera) {
     s->has_camera = true;

@@ -164,6 +164,10 @@ struct SessionParts {
   /// Optional, called on the loop thread after each reset and step: copies the physics state the
   /// GUI's scene view draws (e.g. MuJoCo qpos) into Snapshot::scene. Must be cheap.
   std::function<void(std::vector<double>&)> scene_probe;
+  /// Optional, called on the loop thread at each publish: the robot's own health (a robot over
+  /// the link: what was sent last and how long ago), shown as Snapshot::environment_status while
+  /// the environment has not failed. Must be cheap and never block.
+  std::function<devices::DeviceStatus()> environment_status;
   std::string task_name;
 };
 
