@@ -40,6 +40,13 @@ if(TARGET cubedagger-scoop-server)
         "CUBEDAGGER_SCOOP_SERVER_EXE=$<TARGET_FILE:cubedagger-scoop-server>"
     TIMEOUT 240)
 endif()
+if(TARGET cubedagger::input AND TARGET cubedagger_fake_spacenavd)
+  cubedagger_add_qt_test(test_ui_spacemouse_settings
+    SOURCES test_spacemouse_settings.cpp
+    ENV QT_QPA_PLATFORM=offscreen
+    TIMEOUT 60)
+  target_link_libraries(test_ui_spacemouse_settings PRIVATE cubedagger_fake_spacenavd)
+endif()
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
   cubedagger_add_qt_test(test_ui_screenshot

@@ -190,6 +190,15 @@ void MainWindow::build_actions() {
          "episode on); the file can be resumed here or by cubedagger run --resume"));
   connect(record_act_, &QAction::triggered, this, &MainWindow::toggle_recording);
   auto* quit = make(tr("Quit"), "quit", QKeySequence::Quit, &MainWindow::close);
+  auto* spacemouse = new QAction(tr("SpaceMouse..."), this);
+  spacemouse->setObjectName("spaceMouseSettings");
+  spacemouse->setToolTip(
+      tr("Axes, signs, scale, rate speed, dead zone and deadman, with a live "
+         "preview of the puck"));
+  connect(spacemouse, &QAction::triggered, this, [this] {
+    if (!factory_.open_spacemouse_settings(this))
+      statusBar()->showMessage(tr("This build has no SpaceMouse support (libspnav)"), 8000);
+  });
 
   file->addActions({new_act_, resume_act_, record_act_});
   file->addSeparator();
@@ -198,6 +207,7 @@ void MainWindow::build_actions() {
   file->addActions({save_policy_act_, load_policy_act_, save_data_act_, load_data_act_});
   file->addSeparator();
   file->addAction(quit);
+  menuBar()->addMenu(tr("Se&ttings"))->addAction(spacemouse);
 
   tb->addAction(new_act_);
   tb->addAction(record_act_);

@@ -33,6 +33,7 @@
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
 #include "cubedagger/devices/simulated_human.hpp"
 #include "cubedagger/devices/spacemouse.hpp"
+#include "spacemouse_dialog.hpp"
 #endif
 
 namespace cubedagger::studio {
@@ -255,8 +256,9 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     const devices::SpaceMouseConfig config =
         devices::load_spacemouse_config_or_defaults(path, &error);
     if (!error.empty()) throw std::runtime_error(error);
-    parts.teacher = device_teacher(std::make_shared<devices::SpaceMouse>(config),
-                                   *parts.environment, config.speed);
+    auto mouse = std::make_shared<devices::SpaceMouse>(config);
+    session_mouse_ = mouse;  // the settings screen's preview reads this one while it runs
+    parts.teacher = device_teacher(mouse, *parts.environment, config.speed);
 #endif
   } else if (teacher == "keyboard") {
     if (!keyboard) throw std::runtime_error("the keyboard teacher needs the GUI window");
@@ -465,5 +467,38 @@ ui::SceneViewStats StudioFactory::scene_stats() const {
 }
 
 void StudioFactory::session_closed() { scene_.reset(); }
+
+bool StudioFactory::open_spacemouse_settings(QWidget* parent) {
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+  // libspnav keeps one connection per process: the preview reads the session's SpaceMouse while
+  // one runs, else opens one for as long as the screen is open.
+  std::shared_ptr<devices::SpaceMouse> mouse = session_mouse_.lock();
+  const bool own = !mouse || !mouse->status().ok();
+  if (own) {
+    mouse = std::make_shared<devices::SpaceMouse>();
+    mouse->start();
+  }
+  auto source = [mouse] {
+    RawSpaceMouseInput in;
+    const devices::InputState s = mouse->latest();
+    in.connected = s.connected;
+    in.buttons = s.buttons;
+    in.raw = mouse->raw_axes();
+    in.status = mouse->status();
+    return in;
+  };
+  SpaceMouseDialog dialog(QString::fromStdString(devices::default_spacemouse_config_path()), source,
+                          parent);
+  // A running session's device takes the new shaping at once; its rate speed at the next session.
+  QObject::connect(&dialog, &SpaceMouseDialog::saved,
+                   [mouse](const devices::SpaceMouseConfig& c) { mouse->set_config(c); });
+  dialog.exec();
+  if (own) mouse->stop();
+  return true;
+#else
+  (void)parent;
+  return false;
+#endif
+}
 
 }  // namespace cubedagger::studio

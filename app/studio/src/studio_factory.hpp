@@ -9,6 +9,10 @@
 
 #include "cubedagger/ui/main_window.hpp"
 
+namespace cubedagger::devices {
+class SpaceMouse;
+}
+
 namespace cubedagger::studio {
 
 class SessionRecording;
@@ -29,6 +33,7 @@ class StudioFactory final : public ui::SessionFactory {
   void scene_mouse(int action, double dx, double dy) override;
   ui::SceneViewStats scene_stats() const override;
   void session_closed() override;
+  bool open_spacemouse_settings(QWidget* parent) override;
   QString prepare(session::TeachingLoop& loop) override;
   QString session_stopped(const session::TeachingLoop& loop) override;
   bool can_record() const override;
@@ -43,6 +48,7 @@ class StudioFactory final : public ui::SessionFactory {
   std::shared_ptr<SessionRecording> recording_;
   std::string resume_path_;
   double scene_fps_ = 30;
+  std::weak_ptr<devices::SpaceMouse> session_mouse_;  // the running session's SpaceMouse
 };
 
 }  // namespace cubedagger::studio

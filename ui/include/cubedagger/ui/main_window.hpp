@@ -68,6 +68,11 @@ class SessionFactory {
     (void)dy;
   }
   virtual SceneViewStats scene_stats() const { return {}; }
+  /// Opens the SpaceMouse settings screen (modal); false when this build has no SpaceMouse.
+  virtual bool open_spacemouse_settings(QWidget* parent) {
+    (void)parent;
+    return false;
+  }
   /// Called when a session ends (the factory may release what it made for it).
   virtual void session_closed() {}
   /// Called once the session's loop runs, before its first episode (e.g. to resume a recorded
