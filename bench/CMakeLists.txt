@@ -4,6 +4,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_core.cpp)
   target_link_libraries(bench_core PRIVATE cubedagger::core benchmark::benchmark)
   cubedagger_target_defaults(bench_core)
 endif()
-foreach(extra bench_consensus.cmake bench_sim.cmake bench_devices.cmake bench_record.cmake bench_ui.cmake)
+foreach(extra bench_consensus.cmake bench_sim.cmake bench_devices.cmake bench_record.cmake
+    bench_teacher.cmake bench_ui.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${extra} OPTIONAL)
 endforeach()

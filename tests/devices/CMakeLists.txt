@@ -27,4 +27,9 @@ add_dependencies(test_robot_link cubedagger-robot-receiver)
 add_executable(cubedagger-devices-measure measure_devices.cpp)
 target_link_libraries(cubedagger-devices-measure PRIVATE cubedagger::input cubedagger::camera
   cubedagger::link cubedagger_fake_spacenavd opencv_videoio)
+if(TARGET cubedagger::scoop AND TARGET cubedagger::session)
+  # Its faults mode runs the teaching loop with the simulated scooping robot.
+  target_link_libraries(cubedagger-devices-measure PRIVATE cubedagger::scoop cubedagger::session)
+  target_compile_definitions(cubedagger-devices-measure PRIVATE CUBEDAGGER_MEASURE_FAULTS=1)
+endif()
 cubedagger_target_defaults(cubedagger-devices-measure)

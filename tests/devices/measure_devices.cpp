@@ -3,7 +3,11 @@
 //     time, against the fake spacenavd in a private mount namespace (needs root).
 //   - Camera: delivered frame rate of a 30 Hz 640x480 file, and the cost of latest().
 //   - Robot link: cost of one send() and the loopback latency of a datagram.
-// Usage: cubedagger-devices-measure [spacemouse|camera|link]... (default: all)
+//   - Faults (docs/gui.md, "Safety"): the time from each teaching fault to the teaching loop
+//     holding the robot (the real SpaceMouse reader, the fake spacenavd, the loop at 30 Hz with
+//     the simulated scooping robot), and the robot side's hold and stop after the link falls
+//     silent (the link's sender and receiver rule over loopback UDP).
+// Usage: cubedagger-devices-measure [spacemouse|camera|link|faults]... (default: all)
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -24,6 +28,16 @@
 #include "cubedagger/devices/spacemouse.hpp"
 #include "cubedagger/devices/video_camera.hpp"
 #include "fake_spacenavd.hpp"
+#ifdef CUBEDAGGER_MEASURE_FAULTS
+#include <poll.h>
+
+#include <atomic>
+#include <functional>
+#include <memory>
+
+#include "cubedagger/scoop/scoop_robot.hpp"
+#include "cubedagger/session/teaching_loop.hpp"
+#endif
 
 using namespace cubedagger::devices;
 using Clock = std::chrono::steady_clock;
@@ -54,9 +68,20 @@ bool wait_until(Pred pred, int timeout_ms) {
   return pred();
 }
 
+// The private /var/run for the fake spacenavd, entered once (while the process has one thread).
+bool private_var_run(std::string& why) {
+  static std::string reason;
+  static const bool ok = [] {
+    std::string dir;
+    return testing::enter_private_var_run(&dir, &reason);
+  }();
+  why = reason;
+  return ok;
+}
+
 int measure_spacemouse() {
-  std::string dir, why;
-  if (!testing::enter_private_var_run(&dir, &why)) {
+  std::string why;
+  if (!private_var_run(why)) {
     std::printf("spacemouse: skipped (%s)\n", why.c_str());
     return 0;
   }
@@ -199,21 +224,233 @@ int measure_link() {
   return 0;
 }
 
+#ifdef CUBEDAGGER_MEASURE_FAULTS
+// One fault, measured over several rounds: from the injection to the device reporting it
+// (latest() disconnected or its deadman released) and to the loop's first snapshot that holds.
+struct FaultRow {
+  std::string fault, loop_state;
+  std::vector<double> device_ms, hold_ms;
+};
+
+void print_row(const FaultRow& r) {
+  const Stats d = stats(r.device_ms), h = stats(r.hold_ms);
+  char dev[64] = "-";
+  if (!r.device_ms.empty()) std::snprintf(dev, sizeof dev, "%.1f / %.1f", d.median, d.max);
+  std::printf("| %s | %s | %.1f / %.1f | %s | %zu |\n", r.fault.c_str(), dev, h.median, h.max,
+              r.loop_state.c_str(), r.hold_ms.size());
+}
+
+int measure_faults(int rounds) {
+  using namespace cubedagger;
+  std::string why;
+  if (!private_var_run(why)) {
+    std::printf("faults: skipped (%s)\n", why.c_str());
+    return 0;
+  }
+  const char* sock = "/var/run/spnav.sock";
+  auto daemon = std::make_unique<testing::FakeSpacenavd>(sock, testing::FakeSpacenavd::Options{});
+  daemon->start();
+  SpaceMouseConfig mc;
+  mc.deadman_button = 1;  // button 0 is HG-DAgger's takeover
+  auto mouse = std::make_shared<SpaceMouse>(mc);
+
+  session::SessionParts parts;
+  auto robot = std::make_unique<scoop::ScoopRobot>();
+  parts.environment = std::move(robot);
+  session::RateControl rate;
+  rate.period_s = 1.0 / 30.0;
+  parts.teacher = std::make_unique<session::RateTeacher>(
+      mouse, session::AxisMap::identity(scoop::kPoseDim), rate);
+  parts.task_name = "scoop";
+  EngineConfig ec;
+  ec.method = MethodConfig::by_name("C3");
+  ec.policy.heads = 2;
+  ec.policy.hidden = {16, 16};
+  session::LoopConfig lc;
+  lc.rate_hz = 30;
+  lc.episode_steps = 1 << 30;
+  session::TeachingLoop loop(std::move(parts), ec, lc);
+  loop.start();  // starts the SpaceMouse reader too
+
+  auto snap = [&] { return loop.snapshot(); };
+  auto teaching = [&] {
+    const auto s = snap();
+    return s && s->phase == session::Phase::kTeaching && s->hold == session::HoldReason::kNone;
+  };
+  // Back to teaching: the device connected with the deadman held, the episode resumed.
+  int phase = 0;
+  auto recover = [&]() -> bool {
+    if (!wait_until([&] { return mouse->status().ok(); }, 5000)) return false;
+    daemon->send_button(1, true);
+    if (!wait_until([&] { return mouse->latest().deadman_ok; }, 2000)) return false;
+    const auto s = snap();
+    if (s && s->phase == session::Phase::kIdle) loop.post(session::Command::kStartEpisode);
+    if (s && s->phase == session::Phase::kPaused) loop.post(session::Command::kResume);
+    if (!wait_until(teaching, 3000)) return false;
+    // A while of teaching, so that faults fall at varying phases of the 33 ms tick (7 steps of
+    // 4.7 ms; 7 is prime to the 5 faults of a round, so each fault meets every phase).
+    std::this_thread::sleep_for(std::chrono::microseconds(200000 + 4700 * (++phase % 7)));
+    return teaching();
+  };
+  // Inject with `inject` at t0; time the device's report (if `device_lost` is given) and the
+  // loop's first holding snapshot with `reason`.
+  auto trial = [&](FaultRow& row, const std::function<void()>& inject,
+                   const std::function<bool()>& device_lost, session::HoldReason reason) {
+    const std::int64_t t0 = now_ns();
+    inject();
+    double device = -1, hold = -1;
+    const auto until = Clock::now() + std::chrono::seconds(3);
+    while (Clock::now() < until && (hold < 0 || (device_lost && device < 0))) {
+      if (device_lost && device < 0 && device_lost()) device = (now_ns() - t0) * 1e-6;
+      const auto s = snap();
+      if (hold < 0 && s && s->hold == reason) {
+        hold = (now_ns() - t0) * 1e-6;
+        row.loop_state = std::string(session::to_string(s->phase)) + ", " +
+                         (reason == session::HoldReason::kStop ? std::string("protective stop")
+                                                               : s->pause_reason.substr(0, 48));
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    }
+    if (device >= 0) row.device_ms.push_back(device);
+    if (hold >= 0) row.hold_ms.push_back(hold);
+    return hold >= 0;
+  };
+  auto lost = [&] { return !mouse->latest().connected; };
+  if (!recover()) {
+    std::printf("faults: the loop never started teaching: %s\n", mouse->status().message.c_str());
+    loop.stop();
+    return 1;
+  }
+  FaultRow unplug{"SpaceMouse unplugged (spacenavd: device removed)", "", {}, {}};
+  FaultRow death{"spacenavd died (socket closed)", "", {}, {}};
+  FaultRow silent{"spacenavd silent (connection open, nothing answered)", "", {}, {}};
+  FaultRow deadman{"deadman button released", "", {}, {}};
+  FaultRow stop{"protective stop (Esc, F12, the red button)", "", {}, {}};
+  for (int r = 0; r < rounds; ++r) {
+    trial(
+        unplug, [&] { daemon->send_device(false); }, lost, session::HoldReason::kTeacherLost);
+    daemon->send_device(true);
+    if (!recover()) break;
+
+    trial(
+        death, [&] { daemon->kill(true); }, lost, session::HoldReason::kTeacherLost);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    daemon = std::make_unique<testing::FakeSpacenavd>(sock, testing::FakeSpacenavd::Options{});
+    daemon->start();
+    if (!recover()) break;
+
+    trial(
+        silent, [&] { daemon->set_silent(true); }, [&] { return !mouse->status().ok(); },
+        session::HoldReason::kTeacherLost);
+    daemon->kill(true);
+    daemon = std::make_unique<testing::FakeSpacenavd>(sock, testing::FakeSpacenavd::Options{});
+    daemon->start();
+    if (!recover()) break;
+
+    trial(
+        deadman, [&] { daemon->send_button(1, false); },
+        [&] { return !mouse->latest().deadman_ok; }, session::HoldReason::kTeacherLost);
+    if (!recover()) break;
+
+    trial(
+        stop, [&] { loop.protective_stop(); }, {}, session::HoldReason::kStop);
+    loop.release_stop();
+    if (!recover()) break;
+  }
+  loop.stop();
+
+  // The link: a sender at 30 Hz, the robot's receiver rule applied at least every 2 ms (as the
+  // reference receiver and the scooping server do); the sender stops at t0.
+  FaultRow link_hold{"robot link silent: robot holds (rule: 100 ms)", "holding", {}, {}};
+  FaultRow link_stop{"robot link silent: robot stops (rule: 500 ms)", "stopped", {}, {}};
+  const int rx = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(rx, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  ::getsockname(rx, reinterpret_cast<sockaddr*>(&a), &len);
+  for (int r = 0; r < rounds; ++r) {
+    link::RobotLinkSender sender("127.0.0.1", ntohs(a.sin_port));
+    link::ReceiverLogic logic;
+    std::atomic<bool> sending{true};
+    std::atomic<std::int64_t> last_sent{0};
+    std::thread tx([&] {
+      auto next = Clock::now();
+      while (sending.load()) {
+        sender.send({0.1, 0.0, 0.4, 0, 0, 0});
+        last_sent.store(now_ns());
+        next += std::chrono::nanoseconds(1'000'000'000LL / 30);
+        std::this_thread::sleep_until(next);
+      }
+    });
+    const std::int64_t start = now_ns();
+    double hold = -1, stop_at = -1;
+    std::uint8_t buf[128];
+    while (now_ns() - start < 3'000'000'000LL && stop_at < 0) {
+      if (sending.load() && now_ns() - start > 1'000'000'000LL + 7'000'000LL * r)
+        sending.store(false);
+      for (;;) {
+        const ssize_t n = ::recv(rx, buf, sizeof buf, 0);
+        if (n < 0) break;
+        link::TargetPacket p;
+        std::int64_t skipped = 0;
+        link::DecodeError e{};
+        logic.on_datagram(buf, std::size_t(n), now_ns(), p, skipped, e);
+      }
+      const link::RobotState before = logic.state();
+      const link::RobotState after = logic.update(now_ns());
+      if (!sending.load() && after != before) {
+        const double since = (now_ns() - last_sent.load()) * 1e-6;
+        if (after == link::RobotState::kHolding) hold = since;
+        if (after == link::RobotState::kStopped) stop_at = since;
+      }
+      pollfd pf{rx, POLLIN, 0};
+      ::poll(&pf, 1, 2);
+    }
+    sending.store(false);
+    tx.join();
+    if (hold >= 0) link_hold.hold_ms.push_back(hold);
+    if (stop_at >= 0) link_stop.hold_ms.push_back(stop_at);
+  }
+  ::close(rx);
+
+  std::printf(
+      "faults: teaching loop at 30 Hz (scooping robot, rate-controlled SpaceMouse teacher, "
+      "deadman button 1), %d rounds each; ms from the fault, median / max\n",
+      rounds);
+  std::printf("| fault | device reports it (ms) | robot held (ms) | loop then | n |\n");
+  std::printf("| --- | --- | --- | --- | --- |\n");
+  for (const FaultRow* r : {&unplug, &death, &silent, &deadman, &stop}) print_row(*r);
+  std::printf(
+      "faults: robot link, ms from the last datagram sent to the robot side's change, median / "
+      "max\n");
+  for (const FaultRow* r : {&link_hold, &link_stop}) print_row(*r);
+  return 0;
+}
+#endif
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> what(argv + 1, argv + argc);
-  if (what.empty()) what = {"spacemouse", "camera", "link"};
+  if (what.empty()) what = {"spacemouse", "camera", "link", "faults"};
   int rc = 0;
   for (const auto& w : what) {
     if (w == "spacemouse")
       rc |= measure_spacemouse();
+    else if (w == "faults")
+#ifdef CUBEDAGGER_MEASURE_FAULTS
+      rc |= measure_faults(10);
+#else
+      std::printf("faults: skipped (this build has no scooping robot)\n");
+#endif
     else if (w == "camera")
       rc |= measure_camera();
     else if (w == "link")
       rc |= measure_link();
     else {
-      std::fprintf(stderr, "unknown measurement '%s': use spacemouse, camera or link\n", w.c_str());
+      std::fprintf(stderr, "unknown measurement '%s': use spacemouse, camera, link or faults\n",
+                   w.c_str());
       return 2;
     }
   }
