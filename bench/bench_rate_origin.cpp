@@ -4,12 +4,17 @@
 // once from the last executed a^c (kExecuted), and prints for each:
 //   - intent error: mean |label - expert's target| (how well the label says what the person
 //     wants), overall and on the steps where the agent's share of a^c is at least half;
-//   - label-follows-agent: on steps where the operator's puck is released, the share of labels
-//     within 1e-6 of the previous a^c while that a^c is more than 0.05 from the intent (a passive
-//     teacher labelling the agent's own motion);
-//   - command jump: mean and max |a^c_t - a^c_{t-1}| (what the robot feels when authority moves);
+//   - label-follows-agent: on steps where the operator's puck is released and the agent had moved
+//     the previous a^c more than 0.02 away from the previous label, the share of labels within
+//     1e-6 of that a^c (a passive teacher labelling the agent's own motion);
+//   - command jump: mean and max over steps of max_i |a^c_t - a^c_{t-1}|, a^c clipped to [-1, 1]
+//     as the robot takes it (what the robot feels when authority moves);
 //   - balls scooped per teaching episode.
 // Usage: bench_rate_origin [episodes (default 4)] [steps per episode (default 900)] [seed]
+//                          [method (default C3)] [DAgger's beta0 (default 0.5)]
+// The agent needs authority for the origins to differ: C3 in a few episodes leaves it to the
+// operator; DAgger with beta0 0.5 gives the agent half or more of a^c from the first step, and
+// "Agent" all of it (the operator only labels).
 
 #include <cmath>
 #include <cstdio>
@@ -33,7 +38,8 @@ struct Result {
   std::int64_t steps = 0, agent_steps = 0, released_steps = 0;
 };
 
-Result run(session::RateOrigin origin, int episodes, int steps, std::uint64_t seed) {
+Result run(session::RateOrigin origin, int episodes, int steps, std::uint64_t seed,
+           const std::string& method, double beta0) {
   scoop::ScoopConfig sc;
   sc.model_path = std::string(CUBEDAGGER_RESOURCE_DIR) + "/models/scoop.xml";
   sc.episode_steps = steps;
@@ -58,7 +64,8 @@ Result run(session::RateOrigin origin, int episodes, int steps, std::uint64_t se
   EngineConfig ec;
   ec.policy.heads = 5;
   ec.policy.hidden = {64, 64};
-  ec.method = MethodConfig::by_name("C3");
+  ec.method = MethodConfig::by_name(method);
+  ec.method.dagger_beta0 = beta0;
   ec.seed = seed;
   session::LoopConfig lc;
   lc.rate_hz = 0;
@@ -66,7 +73,7 @@ Result run(session::RateOrigin origin, int episodes, int steps, std::uint64_t se
   lc.auto_episodes = episodes;
   session::TeachingLoop loop(std::move(parts), ec, lc);
   Result res;
-  Vec prev;
+  Vec prev, prev_label;
   loop.set_step_sink([&](const StepRecord& rec, const Vec& command, double) {
     const Vec intent = op->intent();
     const Vec& label = rec.expert_action;
@@ -79,19 +86,21 @@ Result run(session::RateOrigin origin, int episodes, int steps, std::uint64_t se
       ++res.agent_steps;
     }
     if (prev.size() == command.size()) {
-      const double jump = (command - prev).cwiseAbs().maxCoeff();
+      // What the robot takes: the command clipped to the action range.
+      const double jump = (command.cwiseMax(-1.0).cwiseMin(1.0) - prev.cwiseMax(-1.0).cwiseMin(1.0))
+                              .cwiseAbs()
+                              .maxCoeff();
       res.jump_mean += jump;
       res.jump_max = std::max(res.jump_max, jump);
       bool released = true;
       for (double a : op->latest().axes) released = released && a == 0.0;
-      if (released) {
+      if (released && (prev - prev_label).cwiseAbs().maxCoeff() > 0.02) {
         ++res.released_steps;
-        if ((label - prev).cwiseAbs().maxCoeff() < 1e-6 &&
-            (prev - intent).cwiseAbs().maxCoeff() > 0.05)
-          res.follows_agent += 1;
+        if ((label - prev).cwiseAbs().maxCoeff() < 1e-6) res.follows_agent += 1;
       }
     }
     prev = command;
+    prev_label = label;
     ++res.steps;
   });
   loop.set_episode_sink([&](const session::EpisodeSummary& e) {
@@ -118,21 +127,26 @@ int main(int argc, char** argv) {
   const int episodes = argc > 1 ? std::atoi(argv[1]) : 4;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 900;
   const auto seed = argc > 3 ? std::uint64_t(std::atoll(argv[3])) : 1;
-  if (episodes < 1 || steps < 1) {
-    std::fprintf(stderr, "usage: bench_rate_origin [episodes >= 1] [steps >= 1] [seed]\n");
+  const std::string method = argc > 4 ? argv[4] : "C3";
+  const double beta0 = argc > 5 ? std::atof(argv[5]) : 0.5;
+  if (episodes < 1 || steps < 1 || !(beta0 >= 0 && beta0 <= 1)) {
+    std::fprintf(stderr,
+                 "usage: bench_rate_origin [episodes >= 1] [steps >= 1] [seed] [method] "
+                 "[beta0 in 0..1]\n");
     return 2;
   }
   std::printf(
-      "scooping robot, C3, simulated operator (200 ms, noise 0.05, gain 4), speed 0.5/s, "
+      "scooping robot, %s%s, simulated operator (200 ms, noise 0.05, gain 4), speed 0.5/s, "
       "%d episodes x %d steps, seed %llu\n",
+      method.c_str(), method == "DAgger" ? (" beta0 " + std::to_string(beta0)).c_str() : "",
       episodes, steps, static_cast<unsigned long long>(seed));
   std::printf("%-9s %12s %18s %14s %10s %10s %8s\n", "origin", "intent err", "intent err (agent)",
               "follows agent", "jump mean", "jump max", "balls");
   for (auto origin : {session::RateOrigin::kOwn, session::RateOrigin::kExecuted}) {
-    const Result r = run(origin, episodes, steps, seed);
+    const Result r = run(origin, episodes, steps, seed, method, beta0);
     std::printf(
         "%-9s %12.4f %18.4f %13.1f%% %10.4f %10.4f %8.2f   (%lld steps, %lld agent-led, "
-        "%lld released)\n",
+        "%lld released while the agent led)\n",
         session::to_string(origin), r.intent_error, r.intent_error_agent, 100 * r.follows_agent,
         r.jump_mean, r.jump_max, r.score, static_cast<long long>(r.steps),
         static_cast<long long>(r.agent_steps), static_cast<long long>(r.released_steps));
