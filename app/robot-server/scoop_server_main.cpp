@@ -13,9 +13,10 @@
 // and a summary at the end (after --duration, SIGINT or SIGTERM). The log has the receiver's
 // lines (t_ms=... event=state from=... to=... age_ms=... pose=...: the measured torso pose at the
 // change) plus one line per episode. A protective-stop datagram stops the torso where it is
-// measured; a hold datagram keeps the last target. After a safe stop, the next command starts a
-// new episode: the balls are set out again (seed + episode), as an operator would between two
-// episodes while the robot stands.
+// measured; a hold datagram keeps the last target (before the first target and after a stop:
+// the torso stays where it stands). After a safe stop, the next command starts a new episode:
+// the balls are set out again (seed + episode), as an operator would between two episodes while
+// the robot stands.
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -268,6 +269,10 @@ int serve(const cubedagger::options::ArgParser& p) {
   Vec action = Vec::Zero(scoop::kPoseDim), hold = robot->to_normalised(robot->torso_pose());
   RobotState state = logic.state();
   bool stopped_since_episode = false;
+  // Standing where it is: before the first target and after a stop, a hold (a hold datagram or a
+  // silence under 500 ms) keeps the torso where it stands; there is no last target to hold (or
+  // only one from before the stop, which the robot no longer tracks).
+  bool standing = true;
   std::printf("listening on %s:%d camera http://%s:%d/\n", bind_addr.c_str(), udp_port,
               bind_addr.c_str(), http_port);
   std::fflush(stdout);
@@ -303,6 +308,7 @@ int serve(const cubedagger::options::ArgParser& p) {
           // A safe stop holds the torso where it is now.
           hold = robot->to_normalised(robot->torso_pose());
           stopped_since_episode = true;
+          standing = true;
         }
         if (state == RobotState::kTracking && stopped_since_episode && episode_steps > 0) {
           // Commands again after a stop: the next episode, with the balls set out anew.
@@ -315,6 +321,7 @@ int serve(const cubedagger::options::ArgParser& p) {
           episode_steps = 0;
           stopped_since_episode = false;
         }
+        if (state == RobotState::kTracking) standing = false;
       }
       if (now >= next) break;
       pollfd p{udp, POLLIN, 0};
@@ -325,7 +332,7 @@ int serve(const cubedagger::options::ArgParser& p) {
 
     // The 30 Hz step: track the newest target, or hold the last one, or stand where stopped.
     const auto& target = logic.commanded();
-    switch (state) {
+    switch (standing && state == RobotState::kHolding ? RobotState::kWaiting : state) {
       case RobotState::kTracking:
       case RobotState::kHolding: {
         Vec physical(scoop::kPoseDim);

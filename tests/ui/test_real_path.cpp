@@ -141,6 +141,13 @@ class RealPathTest : public QObject {
     QVERIFY2(hold_ms >= 100 && hold_ms < 200, qPrintable(text.right(3000)));
     QVERIFY2(stop_ms >= 500 && stop_ms < 600, qPrintable(text.right(3000)));
     QVERIFY2(text.contains("event=episode index=0"), qPrintable(text.right(3000)));
+    // Until its first camera frame the studio holds (hold datagrams): the robot, with no target
+    // yet, stands at its home pose (z 0.40 m) instead of moving to a target of zeros.
+    const auto first_tracking =
+        QRegularExpression("event=state from=\\w+ to=tracking .*pose=\\S+").match(text);
+    QVERIFY2(first_tracking.hasMatch(), qPrintable(text.left(2000)));
+    const double z = pose_of(first_tracking.captured(0))[2];
+    QVERIFY2(std::abs(z - 0.40) < 0.01, qPrintable(text.left(2000)));
     const auto summary = QRegularExpression(
                              "event=summary datagrams=([0-9]+) accepted=([0-9]+) "
                              "missing=[0-9]+ late=[0-9]+ duplicates=[0-9]+ "
