@@ -20,8 +20,16 @@ int cmd_scoop_study(const Args& args) {
         "DIR/summary.md, summary.csv and scoop_study.{png,svg}. Run it again to resume:\n"
         "finished trials are kept, an interrupted trial starts again. See docs/learning.md.");
     p.option("out", "DIR", "output directory (created; resumed when it exists)", "", true)
-        .option("conditions", "LIST", "EV1, C3-white, C3, C2, BC", "EV1,C3-white,C3")
+        .option("conditions", "LIST", "EV1, C3-white, C3, C2, BC, DAgger, Agent", "EV1,C3-white,C3")
         .option("teachers", "LIST", "expert (scripted), human (simulated human)", "expert")
+        .option("expert", "KIND",
+                "the scripted expert: field (a smooth function of the state), reactive (a "
+                "function of the state with sharp switches) or phased (a phase machine)",
+                "field")
+        .option("expert-labels", "KIND",
+                "rate: the current target moved toward the expert's goal at the robot's speed "
+                "limits, as a person with a SpaceMouse gives it; goal: the expert's goal itself",
+                "rate")
         .option("trials", "N", "trials per condition and teacher", "3")
         .option("episodes", "N", "teaching episodes per trial", "30")
         .option("steps", "N", "control steps per episode (30 Hz)", "1800")
@@ -31,12 +39,16 @@ int cmd_scoop_study(const Args& args) {
                 "visual (902-D), blind (visual, image features zeroed), privileged", "visual")
         .option("pose", "KIND",
                 "pose in the state: measured (the torso's) or target (the commanded pose, the "
-                "previous action)",
+                "previous action; with --state privileged: the measured pose and the target)",
                 "target")
+        .option("ball-frame", "KIND",
+                "with --state privileged: the balls' positions in the world or the net frame",
+                "world")
         .option("camera", "WxH", "rendered frame size (the encoder pools to 128x128)", "160x120")
         .option("hidden", "LIST", "hidden layer sizes", "512,256")
         .option("heads", "K", "ensemble heads", "10")
         .option("lr", "X", "learning rate", "1e-4")
+        .option("optimizer", "NAME", "adaterm (the paper's) or adam", "adaterm")
         .option("epochs", "N", "passes over the dataset after every episode (the paper: 1)", "1")
         .option("itp", "N", "ITP iteration budget of the consensus", "8")
         .option("normalization", "KIND",
@@ -46,17 +58,29 @@ int cmd_scoop_study(const Args& args) {
                 "AdaTerm bias correction: adaptive (reference code's adabias_corr) or step (the "
                 "paper's default)",
                 "adaptive")
-        .option("multiplier-lr", "X", "learning rate of the lambda and delta heads, x lr", "0.01")
+        .option("multiplier-lr", "X",
+                "learning rate of the lambda and delta heads, x lr (the paper: 1)", "1")
+        .option("nll-beta", "X",
+                "beta of the beta-NLL, 0 to 1 (0: the paper's Gaussian NLL; 1: the means learn "
+                "as with a squared error)",
+                "0")
         .option("end-teaching-after", "N",
                 "end a teaching episode N steps after all three balls counted (-1: never, the "
                 "paper's)",
                 "-1")
         .option("human-delay-ms", "MS", "the simulated human's reaction delay", "200")
         .option("human-noise", "X", "the simulated human's noise std (normalised units)", "0.05")
+        .option("teach-noise", "X",
+                "perturbed demonstrations: std of a smooth deviation added to the executed action "
+                "while teaching (labels stay the teacher's; 0: off, the paper's)",
+                "0")
         .option("seed", "S", "seed of the trials", "0")
         .option("jobs", "N", "trials run side by side (at most 2 on a shared machine)", "1")
         .flag("test-untrained", "also test the untrained agent before the first episode")
         .flag("full-tests", "run every test for all its steps (no early end at three balls)")
+        .flag("trace-tests",
+              "write test_N_trace.csv per test: pose, action and the expert's label every 5th "
+              "step")
         .flag("report", "only rewrite the report of DIR")
         .flag("quiet", "no progress bar");
     if (!p.parse(args)) return 0;
@@ -78,6 +102,10 @@ int cmd_scoop_study(const Args& args) {
     if (pose != "measured" && pose != "target")
       throw UsageError("--pose must be measured or target, not '" + pose + "'");
     o.measured_pose = pose == "measured";
+    const std::string frame = p.get("ball-frame");
+    if (frame != "world" && frame != "net")
+      throw UsageError("--ball-frame must be world or net, not '" + frame + "'");
+    o.balls_in_net_frame = frame == "net";
     const std::string cam = p.get("camera");
     const auto x = cam.find('x');
     long long w = 0, h = 0;
@@ -95,24 +123,36 @@ int cmd_scoop_study(const Args& args) {
     }
     o.heads = int(p.get_int("heads", 1, 100));
     o.lr = p.get_double("lr", 0, 1);
+    const std::string optimizer = p.get("optimizer");
+    if (optimizer != "adaterm" && optimizer != "adam")
+      throw UsageError("--optimizer must be adaterm or adam, not '" + optimizer + "'");
+    o.adam = optimizer == "adam";
     o.itp_budget = int(p.get_int("itp", 1, 64));
     o.epochs_per_episode = int(p.get_int("epochs", 1, 1000));
     try {
       o.normalization = input_normalization_from_string(p.get("normalization"));
       o.bias_correction = bias_correction_from_string(p.get("bias-correction"));
+      o.expert = scoop::scoop_expert_from_string(p.get("expert"));
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }
     o.normalization_floor = p.get_double("normalization-floor", 1e-9, 1e9);
     o.multiplier_lr_scale = p.get_double("multiplier-lr", 1e-9, 1e3);
+    o.nll_beta = p.get_double("nll-beta", 0, 1);
     o.end_teaching_after_done = int(p.get_int("end-teaching-after", -1, 1000000));
     o.human_delay_ms = p.get_double("human-delay-ms", 0, 10000);
     o.human_noise = p.get_double("human-noise", 0, 10);
+    o.teach_noise = p.get_double("teach-noise", 0, 10);
     o.seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
     o.jobs = int(p.get_int("jobs", 1, 2));
     o.test_untrained = p.flag_set("test-untrained");
     o.end_test_when_done = !p.flag_set("full-tests");
     o.progress = !p.flag_set("quiet");
+    o.trace_tests = p.flag_set("trace-tests");
+    const std::string labels = p.get("expert-labels");
+    if (labels != "rate" && labels != "goal")
+      throw UsageError("--expert-labels must be rate or goal, not '" + labels + "'");
+    o.expert_rate_limited = labels == "rate";
     return run_scoop_study(o);
   });
 }

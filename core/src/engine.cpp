@@ -28,6 +28,7 @@ LossConfig loss_config_of(const EngineConfig& c) {
   l.sigma_bar = c.method.sigma_bar;
   l.eps = c.eps;
   l.multiplier_lr_scale = c.multiplier_lr_scale;
+  l.nll_beta = c.nll_beta;
   return l;
 }
 
@@ -42,6 +43,7 @@ void validate(const EngineConfig& c) {
   if (!(c.eps > 0 && c.eps < 0.5)) err << "eps must lie in (0, 0.5); ";
   if (!(c.multiplier_lr_scale > 0) || !std::isfinite(c.multiplier_lr_scale))
     err << "multiplier_lr_scale must be finite and positive; ";
+  if (!(c.nll_beta >= 0 && c.nll_beta <= 1)) err << "nll_beta must be in [0, 1]; ";
   if (!(c.normalization_std_floor > 0) || !std::isfinite(c.normalization_std_floor))
     err << "normalization_std_floor must be finite and positive; ";
   if (c.consensus.itp_budget < 1) err << "the ITP budget must be at least 1; ";

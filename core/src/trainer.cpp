@@ -164,6 +164,9 @@ PolicyTrainer::PolicyTrainer(EnsemblePolicy& policy, const OptimizerConfig& opt,
   if (!(loss_.multiplier_lr_scale > 0) || !std::isfinite(loss_.multiplier_lr_scale))
     throw std::invalid_argument("multiplier_lr_scale must be finite and > 0 (got " +
                                 std::to_string(loss_.multiplier_lr_scale) + ")");
+  if (!(loss_.nll_beta >= 0 && loss_.nll_beta <= 1))
+    throw std::invalid_argument("nll_beta must be in [0, 1] (got " +
+                                std::to_string(loss_.nll_beta) + ")");
   if (!(loss_.e_bar_fraction >= 0 && loss_.e_bar_fraction <= 1))
     throw std::invalid_argument("e_bar_fraction must lie in [0, 1] (got " +
                                 std::to_string(loss_.e_bar_fraction) + ")");
@@ -236,6 +239,7 @@ double PolicyTrainer::loss_and_gradient(const MatF& states, const MatF& actions,
   const float inv_bf = static_cast<float>(inv_b);
   const float ls_min = c.log_scale_min, ls_max = c.log_scale_max;
   const double sigma_bar = loss_.sigma_bar, eps = loss_.eps;
+  const float beta = static_cast<float>(loss_.nll_beta);
   const double Dm = loss_.domain(), e_bar = loss_.e_bar_fraction * Dm;
   const double g_lo = std::log(2.0 * eps), g_hi = std::log1p(eps);
   double nll = 0, constraint = 0, lambda_loss = 0, delta_loss = 0, g_sum = 0;
@@ -252,8 +256,10 @@ double PolicyTrainer::loss_and_gradient(const MatF& states, const MatF& actions,
       const float inv_sigma = std::exp(-ls);
       const float zz = (a_i - mu) * inv_sigma;
       nll += double(ls) + 0.5 * double(zz) * double(zz) + kHalfLog2Pi;
-      d[j] = -zz * inv_sigma * inv_bf;
-      d[KA + j] = (raw > ls_min && raw < ls_max) ? (1.0f - zz * zz) * inv_bf : 0.0f;
+      // beta-NLL: sigma^(2 beta) as a constant weight (exactly 1 for the paper's beta = 0).
+      const float w = beta > 0 ? std::exp(2.0f * beta * ls) * inv_bf : inv_bf;
+      d[j] = -zz * inv_sigma * w;
+      d[KA + j] = (raw > ls_min && raw < ls_max) ? (1.0f - zz * zz) * w : 0.0f;
     }
     if (!ctrl) continue;
     const float* hd = m.heads.data() + static_cast<Eigen::Index>(s) * 2 * A;

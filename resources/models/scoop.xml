@@ -4,6 +4,7 @@
      Timestep 1/450 s: 5 physics steps per 90 Hz controller tick, 15 per 30 Hz action.
      Names read by the code: joints torso_x torso_y torso_z torso_yaw torso_pitch torso_roll,
      actuators of the same order, bodies torso ball_front ball_right ball_left, site net_center,
+     (the net body and its net_lift joint are not read),
      camera front_camera. -->
 <mujoco model="scoop">
   <compiler angle="radian" autolimits="true"/>
@@ -57,7 +58,7 @@
     <body name="torso" pos="0 0 0">
       <joint name="torso_x" type="slide" axis="1 0 0" range="-0.6 1.4"/>
       <joint name="torso_y" type="slide" axis="0 1 0" range="-1.2 1.2"/>
-      <joint name="torso_z" type="slide" axis="0 0 1" range="0.265 0.55"/>
+      <joint name="torso_z" type="slide" axis="0 0 1" range="0.235 0.55"/>
       <joint name="torso_yaw" type="hinge" axis="0 0 1" range="-2.0 2.0"/>
       <joint name="torso_pitch" type="hinge" axis="0 1 0" range="-0.35 0.35"/>
       <joint name="torso_roll" type="hinge" axis="1 0 0" range="-0.3 0.3"/>
@@ -65,17 +66,24 @@
       <geom name="head" type="box" pos="0.19 0 0.035" size="0.025 0.05 0.02" material="torso" mass="0.1"/>
       <camera name="front_camera" pos="0.215 0 0.04" xyaxes="0 -1 0 0.643 0 0.766" fovy="75"/>
       <!-- The net: a basket open to the front, its floor 0.264 m below the torso origin (1 mm above
-           the ground at the lowest pose), with a thin lip sloping 6 degrees down in front that dips 3 mm
-           below the ground at the lowest pose. Pushed under a ball, the lip lifts it onto the slippery
-           floor of the net (the balls' rolling friction keeps them from rolling away). Net geoms
-           have priority 1 so that their low friction holds in their contacts. -->
-      <geom name="net_floor" class="net" pos="0.15 0 -0.262" size="0.15 0.13 0.002" material="net_floor" condim="1" priority="1"/>
-      <geom name="net_lip" class="net" pos="0.338 0 -0.265" size="0.0382 0.13 0.001" euler="0 0.105 0" material="net_floor" condim="1" priority="1"/>
-      <geom name="net_left" class="net" pos="0.15 0.13 -0.21" size="0.15 0.004 0.05"/>
-      <geom name="net_right" class="net" pos="0.15 -0.13 -0.21" size="0.15 0.004 0.05"/>
-      <geom name="net_back" class="net" pos="0.0 0 -0.19" size="0.004 0.13 0.07"/>
-      <geom name="strut_left" type="capsule" fromto="0 0.12 -0.04 0 0.12 -0.12" size="0.008" material="strut" mass="0.02"/>
-      <geom name="strut_right" type="capsule" fromto="0 -0.12 -0.04 0 -0.12 -0.12" size="0.008" material="strut" mass="0.02"/>
+           the ground when the torso stands at 0.265 m), with a thin lip sloping 6 degrees down in
+           front that dips 3 mm below the ground there. Pushed under a ball, the lip lifts it onto
+           the slippery floor of the net (the balls' rolling friction keeps them from rolling away).
+           Net geoms have priority 1 so that their low friction holds in their contacts.
+           The net hangs on a sprung vertical slide (net_lift, 0 to 3 cm up): in the air it rests
+           on its lower stop; with the torso lower than 0.265 m the floor pushes it up and it rides
+           along the ground, as a scoop pressed onto the floor does, so that the lip stays on the
+           ground for torso heights from 0.235 m to 0.265 m. -->
+      <body name="net" pos="0 0 0">
+        <joint name="net_lift" type="slide" axis="0 0 1" range="0 0.03" stiffness="60" damping="4"/>
+        <geom name="net_floor" class="net" pos="0.15 0 -0.262" size="0.15 0.13 0.002" material="net_floor" condim="1" priority="1"/>
+        <geom name="net_lip" class="net" pos="0.338 0 -0.265" size="0.0382 0.13 0.001" euler="0 0.105 0" material="net_floor" condim="1" priority="1"/>
+        <geom name="net_left" class="net" pos="0.15 0.13 -0.21" size="0.15 0.004 0.05"/>
+        <geom name="net_right" class="net" pos="0.15 -0.13 -0.21" size="0.15 0.004 0.05"/>
+        <geom name="net_back" class="net" pos="0.0 0 -0.19" size="0.004 0.13 0.07"/>
+        <geom name="strut_left" type="capsule" fromto="0 0.12 -0.04 0 0.12 -0.12" size="0.008" material="strut" mass="0.02"/>
+        <geom name="strut_right" type="capsule" fromto="0 -0.12 -0.04 0 -0.12 -0.12" size="0.008" material="strut" mass="0.02"/>
+      </body>
       <site name="net_center" pos="0.15 0 -0.20" size="0.01" rgba="0 0 0 0"/>
     </body>
 
@@ -98,7 +106,7 @@
          code from the torso's mass). ctrlrange = the pose bounds. -->
     <general name="torso_x" joint="torso_x" ctrlrange="-0.6 1.4" gainprm="3000" biasprm="0 -3000 -200" forcerange="-300 300"/>
     <general name="torso_y" joint="torso_y" ctrlrange="-1.2 1.2" gainprm="3000" biasprm="0 -3000 -200" forcerange="-300 300"/>
-    <general name="torso_z" joint="torso_z" ctrlrange="0.265 0.55" gainprm="3000" biasprm="0 -3000 -200" forcerange="-300 300"/>
+    <general name="torso_z" joint="torso_z" ctrlrange="0.235 0.55" gainprm="3000" biasprm="0 -3000 -200" forcerange="-300 300"/>
     <general name="torso_yaw" joint="torso_yaw" ctrlrange="-2.0 2.0" gainprm="150" biasprm="0 -150 -7" forcerange="-40 40"/>
     <general name="torso_pitch" joint="torso_pitch" ctrlrange="-0.35 0.35" gainprm="150" biasprm="0 -150 -7" forcerange="-40 40"/>
     <general name="torso_roll" joint="torso_roll" ctrlrange="-0.3 0.3" gainprm="150" biasprm="0 -150 -7" forcerange="-40 40"/>

@@ -501,6 +501,33 @@ TEST(Trainer, BadBatchesAreRefusedAndNonFiniteLossSkipsTheStep) {
   EXPECT_NE(p.policy.parameters(), before);
 }
 
+// beta-NLL: each sample's NLL gradient is scaled by sigma^(2 beta). With every head's log scale
+// the same constant c, beta = 1 multiplies the whole gradient by exp(2c); beta = 0 is the plain
+// NLL, whose gradient the finite-difference checks above cover.
+TEST(TrainerGradient, BetaNllScalesEachSamplesGradientBySigmaSquared) {
+  Problem p = small_problem(Activation::kTanh, 3);
+  auto& out = p.policy.layers()[std::size_t(p.policy.output_layer())];
+  const Eigen::Index KA = out.weight.rows() / 2;
+  const float c = -1.3f;
+  out.weight.bottomRows(KA).setZero();
+  out.bias.tail(KA).setConstant(c);
+  VecF g0, g1;
+  LossConfig plain;
+  PolicyTrainer t0(p.policy, OptimizerConfig::adaterm(), plain);
+  const double loss0 = t0.loss_and_gradient(p.states, p.actions, &g0);
+  LossConfig beta = plain;
+  beta.nll_beta = 1.0;
+  PolicyTrainer t1(p.policy, OptimizerConfig::adaterm(), beta);
+  const double loss1 = t1.loss_and_gradient(p.states, p.actions, &g1);
+  EXPECT_EQ(loss0, loss1);  // the loss reported is the NLL either way
+  ASSERT_EQ(g0.size(), g1.size());
+  const float scale = std::exp(2.0f * c);
+  EXPECT_GT(g0.cwiseAbs().maxCoeff(), 1e-3f);
+  EXPECT_LT((g1 - scale * g0).cwiseAbs().maxCoeff(), 1e-5f * g0.cwiseAbs().maxCoeff());
+  beta.nll_beta = 1.5;
+  EXPECT_THROW(PolicyTrainer(p.policy, OptimizerConfig::adaterm(), beta), std::invalid_argument);
+}
+
 TEST(Trainer, InvalidLossConfigurationsAreRefused) {
   EnsemblePolicy p(PolicyConfig::simulation(4, 2), 1);
   LossConfig lc;

@@ -89,3 +89,95 @@ TEST(ScoopExpert, RandomPolicyScoopsAlmostNothing) {
   }
   EXPECT_LE(total, 1);
 }
+
+// The state-feedback experts: three balls on most seeds, and an action that depends on the
+// state alone (the same positions give the same label whatever came before).
+class StateFeedbackExpert : public ::testing::TestWithParam<ScoopExpertKind> {};
+
+TEST_P(StateFeedbackExpert, ScoopsAllThreeOnMostSeeds) {
+  ScoopRobot r(config());
+  const auto expert = make_scoop_expert(GetParam(), r);
+  VecF obs;
+  Vec a;
+  int all_three = 0;
+  const int seeds = 4;
+  for (int seed = 0; seed < seeds; ++seed) {
+    r.reset(std::uint64_t(20 + seed), obs);
+    expert->reset();
+    for (int t = 0; t < 400; ++t) {
+      expert->act(obs, a);
+      ASSERT_LE(a.cwiseAbs().maxCoeff(), 1.0);
+      r.step(a, obs);
+    }
+    if (r.score() == kBalls) ++all_three;
+  }
+  EXPECT_GE(all_three, 3) << to_string(GetParam()) << " scooped all three balls on only "
+                          << all_three << " of " << seeds << " seeds within 400 steps";
+}
+
+TEST_P(StateFeedbackExpert, ItsLabelIsAFunctionOfTheStateAlone) {
+  ScoopRobot r(config()), copy(config());
+  const auto e1 = make_scoop_expert(GetParam(), r);
+  const auto e2 = make_scoop_expert(GetParam(), copy);
+  VecF obs, obs2;
+  Vec a, a_copy;
+  r.reset(5, obs);
+  e1->reset();
+  copy.reset(99, obs2);
+  for (int t = 0; t < 300; ++t) {
+    e1->act(obs, a);
+    if (t % 25 == 0) {
+      // A second robot, another history, placed where the first one stands now.
+      copy.set_torso_pose(r.torso_pose());
+      const PrivilegedObservation p = r.privileged();
+      for (int b = 0; b < kBalls; ++b) copy.place_ball(b, p.ball_position[std::size_t(b)]);
+      e2->reset();
+      e2->act(obs2, a_copy);
+      EXPECT_LT((a - a_copy).cwiseAbs().maxCoeff(), 1e-9) << "step " << t;
+    }
+    r.step(a, obs);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Kinds, StateFeedbackExpert,
+                         ::testing::Values(ScoopExpertKind::kReactive, ScoopExpertKind::kField),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+TEST(ScoopExpertKind, NamesRoundTripAndUnknownNamesAreRefused) {
+  for (auto k : {ScoopExpertKind::kPhased, ScoopExpertKind::kReactive, ScoopExpertKind::kField})
+    EXPECT_EQ(scoop_expert_from_string(to_string(k)), k);
+  try {
+    scoop_expert_from_string("clever");
+    FAIL() << "an unknown expert was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("field"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RateLimitedScoopExpert, EachLabelIsTheTargetOneBoundedStepTowardTheGoal) {
+  ScoopRobot r(config());
+  const auto goal_expert = make_scoop_expert(ScoopExpertKind::kField, r);
+  RateLimitedScoopExpert expert(*goal_expert, r);
+  VecF obs;
+  Vec a, goal;
+  r.reset(1, obs);
+  expert.reset();
+  // x moves at most 0.6 m/s over half a range of 1 m per 1/30 s; yaw 1.5 rad/s over 2 rad.
+  EXPECT_NEAR(expert.step()[0], 0.6 / 30.0 / 1.0, 1e-12);
+  EXPECT_NEAR(expert.step()[5], 1.5 / 30.0 / 2.0, 1e-12);
+  int moved = 0;
+  for (int t = 0; t < 400; ++t) {
+    const Vec target = r.to_normalised(r.target());
+    goal_expert->act(obs, goal);
+    expert.act(obs, a);
+    for (int i = 0; i < kPoseDim; ++i) {
+      ASSERT_LE(std::abs(a[i] - target[i]), expert.step()[i] + 1e-12) << "step " << t;
+      // Toward the goal, never past it.
+      ASSERT_LE(std::abs(goal[i] - a[i]), std::abs(goal[i] - target[i]) + 1e-12);
+    }
+    if ((a - target).cwiseAbs().maxCoeff() > 1e-6) ++moved;
+    r.step(a, obs);
+  }
+  EXPECT_GT(moved, 50);
+  EXPECT_EQ(r.score(), kBalls) << "the rate-limited expert should still scoop all three";
+}

@@ -64,7 +64,7 @@ TEST(ScoopRobot, ActionsMapToThePoseBoundsAndAreClipped) {
   ScoopRobot r = make_robot();
   const Vec lo = r.to_physical(Vec::Constant(6, -1.0));
   const Vec hi = r.to_physical(Vec::Constant(6, 5.0));  // clipped to +1
-  const double expect_lo[6] = {-0.6, -1.2, 0.265, -0.3, -0.35, -2.0};
+  const double expect_lo[6] = {-0.6, -1.2, 0.235, -0.3, -0.35, -2.0};
   const double expect_hi[6] = {1.4, 1.2, 0.55, 0.3, 0.35, 2.0};
   for (int i = 0; i < 6; ++i) {
     EXPECT_DOUBLE_EQ(lo[i], expect_lo[i]);
@@ -92,8 +92,19 @@ TEST(ScoopRobot, TheLowestPosePutsTheNetOnTheFloor) {
   Vec a = r.to_normalised(r.torso_pose());
   a[2] = -1.0;
   for (int t = 0; t < 60; ++t) r.step(a, obs);
-  // Net floor 0.264 m under the torso origin: it rests within a few mm of the ground.
-  EXPECT_NEAR(r.torso_pose()[2] - 0.264, 0.0, 0.004);
+  // The torso reaches its lowest pose, 0.235 m; the net, whose floor hangs 0.264 m under the
+  // torso origin, rides up its slide by the difference and rests within a few mm of the ground.
+  EXPECT_NEAR(r.torso_pose()[2], 0.235, 0.004);
+  EXPECT_NEAR(r.torso_pose()[2] - 0.264 + r.net_lift(), 0.0, 0.004);
+  // At 0.265 m the net sits on its lower stop with its floor just above the ground.
+  a[2] = r.to_normalised(Vec((Vec(6) << 0, 0, 0.265, 0, 0, 0).finished()))[2];
+  for (int t = 0; t < 60; ++t) r.step(a, obs);
+  EXPECT_NEAR(r.torso_pose()[2], 0.265, 0.004);
+  EXPECT_LT(r.net_lift(), 0.004);
+  // In the air it hangs on its stop.
+  a[2] = 1.0;
+  for (int t = 0; t < 60; ++t) r.step(a, obs);
+  EXPECT_LT(r.net_lift(), 1e-3);
 }
 
 TEST(ScoopRobot, InternalControllerSmoothsAtNinetyHertz) {

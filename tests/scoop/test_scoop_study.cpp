@@ -3,6 +3,7 @@
 // the learning ladder that zeroes the camera features.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -109,6 +110,26 @@ TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
   EXPECT_THROW(run_scoop_trial(o, "EV3", "expert", 0), std::invalid_argument);
   EXPECT_THROW(run_scoop_trial(o, "C3", "robot", 0), std::invalid_argument);
   fs::remove_all(dir);
+}
+
+// The test traces hold, every 5th step, the agent's pose and action and the expert's label in the
+// agent's state; with rate labels the expert's label is the target one bounded step on.
+TEST(ScoopStudy, TestTracesHoldTheExpertsLabelInTheAgentsState) {
+  ScoopStudyOptions o = short_protocol();
+  o.episodes = 1;
+  o.steps = 60;
+  o.test_every = 0;
+  o.final_tests = 1;
+  o.test_untrained = true;
+  o.trace_tests = true;
+  const ScoopTrialResult r = run_scoop_trial(o, "BC", "expert", 0);
+  ASSERT_EQ(r.traces.size(), 2u);
+  EXPECT_EQ(r.traces[0].first, 0);
+  EXPECT_EQ(r.traces[1].first, 1);
+  const std::string& csv = r.traces[1].second;
+  EXPECT_EQ(csv.rfind("step,x,y,z,pitch,yaw,a_x", 0), 0u) << csv.substr(0, 80);
+  // 60 steps, every 5th: 12 rows and the header.
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);
 }
 
 // The ladder's control rung: with the camera features zeroed, the state's 384 feature entries

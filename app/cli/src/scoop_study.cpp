@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "cubedagger/cli/progress.hpp"
 #include "cubedagger/cli/table.hpp"
 #include "cubedagger/devices/simulated_human.hpp"
@@ -27,10 +29,12 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr std::uint64_t kTeachStream = 0x7363'7465'6163'6800ULL;  // "scteach"
-constexpr std::uint64_t kTestStream = 0x7363'7465'7374'0000ULL;   // "sctest"
-constexpr std::uint64_t kEngineStream = 0x7363'656e'6700ULL;      // "sceng"
-constexpr std::uint64_t kHumanStream = 0x7363'6875'6d00ULL;       // "schum"
+constexpr std::uint64_t kTeachStream = 0x7363'7465'6163'6800ULL;    // "scteach"
+constexpr std::uint64_t kTestStream = 0x7363'7465'7374'0000ULL;     // "sctest"
+constexpr std::uint64_t kEngineStream = 0x7363'656e'6700ULL;        // "sceng"
+constexpr std::uint64_t kHumanStream = 0x7363'6875'6d00ULL;         // "schum"
+constexpr std::uint64_t kPerturbStream = 0x7363'7065'7274'0000ULL;  // "scpert"
+constexpr double kPerturbCorrelation = 0.95;  // AR(1) coefficient per control step
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -47,7 +51,8 @@ ScoopEnv make_env(const ScoopStudyOptions& o) {
   robot.episode_steps = o.steps;
   ScoopEnv e;
   if (o.state == ScoopState::kPrivileged) {
-    auto p = std::make_unique<scoop::PrivilegedScoopEnvironment>(robot);
+    auto p = std::make_unique<scoop::PrivilegedScoopEnvironment>(robot, !o.measured_pose,
+                                                                 o.balls_in_net_frame);
     e.robot = &p->robot();
     e.env = std::move(p);
   } else {
@@ -167,7 +172,7 @@ EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& 
   c.policy.action_dim = scoop::kPoseDim;
   c.policy.heads = o.heads;
   c.policy.hidden = o.hidden;
-  c.optimizer = OptimizerConfig::adaterm(o.lr);
+  c.optimizer = o.adam ? OptimizerConfig::adam(o.lr) : OptimizerConfig::adaterm(o.lr);
   c.optimizer.bias_correction = o.bias_correction;
   c.consensus.itp_budget = o.itp_budget;
   c.control_period_s = 1.0 / 30.0;
@@ -175,6 +180,7 @@ EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& 
   c.epochs_per_episode = o.epochs_per_episode;
   c.normalization_std_floor = o.normalization_floor;
   c.multiplier_lr_scale = o.multiplier_lr_scale;
+  c.nll_beta = o.nll_beta;
   c.training = TrainingMode::kSynchronous;
   c.seed = seed;
   return c;
@@ -189,7 +195,11 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     throw std::invalid_argument("unknown teacher '" + teacher + "': use expert or human");
   ScoopEnv se = make_env(o);
   Environment& env = *se.env;
-  scoop::ScoopExpert expert(*se.robot);
+  const std::unique_ptr<Expert> goal_expert = scoop::make_scoop_expert(o.expert, *se.robot);
+  std::unique_ptr<Expert> rate_expert;
+  if (o.expert_rate_limited)
+    rate_expert = std::make_unique<scoop::RateLimitedScoopExpert>(*goal_expert, *se.robot);
+  Expert& expert = rate_expert ? *rate_expert : *goal_expert;
   std::unique_ptr<devices::SimulatedHuman> human;
   if (teacher == "human") {
     devices::SimulatedHumanOptions h;
@@ -220,16 +230,33 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     t.env_seed = scoop_test_seed(o.seed, trial, test_index++);
     env.reset(t.env_seed, obs);
     expert.reset();
+    std::unique_ptr<Table> trace;
+    if (o.trace_tests)
+      trace = std::make_unique<Table>(std::vector<std::string>{
+          "step", "x", "y", "z", "pitch", "yaw", "a_x", "a_y", "a_z", "a_pitch", "a_yaw", "e_x",
+          "e_y", "e_z", "e_pitch", "e_yaw", "score"});
     for (int s = 0; s < o.steps; ++s) {
       const StepRecord& rec = engine.deploy_step(obs.data());
       // EnsembleDAgger deploys the mean of its ensemble; CubeDAgger its agent-only consensus.
       action = mean_deploy && !rec.policy_fault ? rec.agent_action : rec.executed;
+      if (trace && s % 5 == 0) {
+        // The expert's label in the agent's state (it does not act).
+        expert.act(obs, expert_action);
+        const Vec q = se.robot->to_normalised(se.robot->torso_pose());
+        std::vector<std::string> row{std::to_string(s)};
+        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(q[i]));
+        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(action[i]));
+        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(expert_action[i]));
+        row.push_back(std::to_string(se.robot->score()));
+        trace->add_row(row);
+      }
       env.step(action, obs);
       t.steps = s + 1;
       if (on_step) on_step();
       if (o.end_test_when_done && se.robot->score() == scoop::kBalls) break;
     }
     t.score = se.robot->score();
+    if (trace) result.traces.emplace_back(test_index - 1, trace->to_csv());
     result.tests.push_back(t);
     if (on_change) on_change(result);
   };
@@ -241,6 +268,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     expert.reset();
     if (human) human->reset();
     engine.begin_episode();
+    Rng perturb_rng(Rng::derive(
+        Rng::derive(Rng::derive(o.seed, kPerturbStream), std::uint64_t(trial)), std::uint64_t(e)));
+    Vec perturb = Vec::Zero(scoop::kPoseDim);
     int done_at = -1;
     int steps = 0;
     for (int s = 0; s < o.steps; ++s) {
@@ -258,6 +288,17 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
       }
       const StepRecord& rec = engine.step(obs.data(), teach);
       action = rec.executed;
+      if (o.teach_noise > 0) {
+        // Perturbed demonstrations: the executed action drifts off the teacher's by a smooth
+        // AR(1) deviation while the label stays the teacher's, so the data shows how the teacher
+        // corrects a deviation (the states an imitator's own errors lead to).
+        for (int i = 0; i < scoop::kPoseDim; ++i) {
+          perturb[i] = kPerturbCorrelation * perturb[i] +
+                       std::sqrt(1 - kPerturbCorrelation * kPerturbCorrelation) * o.teach_noise *
+                           perturb_rng.normal();
+          action[i] = std::clamp(action[i] + perturb[i], -1.0, 1.0);
+        }
+      }
       env.step(action, obs);
       steps = s + 1;
       if (on_step) on_step();
@@ -293,46 +334,40 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
 
 namespace {
 
-// Condition and teacher names are checked words; quotes and backslashes are escaped all the same.
-std::string quoted(const std::string& v) {
-  std::string out = "\"";
-  for (char ch : v) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    out += ch;
-  }
-  return out + "\"";
-}
-
 std::string options_json(const ScoopStudyOptions& o) {
-  std::ostringstream j;
-  auto list = [](const std::vector<std::string>& v) {
-    std::string s = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + quoted(v[i]);
-    return s + "]";
-  };
-  std::string hidden = "[";
-  for (std::size_t i = 0; i < o.hidden.size(); ++i)
-    hidden += (i ? ", " : "") + std::to_string(o.hidden[i]);
-  hidden += "]";
-  j << "{\n  \"conditions\": " << list(o.conditions) << ",\n  \"teachers\": " << list(o.teachers)
-    << ",\n  \"trials\": " << o.trials << ",\n  \"episodes\": " << o.episodes
-    << ",\n  \"steps\": " << o.steps << ",\n  \"test_every\": " << o.test_every
-    << ",\n  \"final_tests\": " << o.final_tests
-    << ",\n  \"test_untrained\": " << (o.test_untrained ? "true" : "false")
-    << ",\n  \"end_test_when_done\": " << (o.end_test_when_done ? "true" : "false")
-    << ",\n  \"end_teaching_after_done\": " << o.end_teaching_after_done << ",\n  \"state\": \""
-    << to_string(o.state) << "\",\n  \"pose\": \"" << (o.measured_pose ? "measured" : "target")
-    << "\",\n  \"camera\": [" << o.camera_width << ", " << o.camera_height
-    << "],\n  \"hidden\": " << hidden << ",\n  \"heads\": " << o.heads
-    << ",\n  \"lr\": " << fmt(o.lr) << ",\n  \"epochs_per_episode\": " << o.epochs_per_episode
-    << ",\n  \"itp_budget\": " << o.itp_budget << ",\n  \"normalization\": \""
-    << to_string(o.normalization)
-    << "\",\n  \"normalization_floor\": " << fmt(o.normalization_floor)
-    << ",\n  \"bias_correction\": \"" << to_string(o.bias_correction)
-    << "\",\n  \"multiplier_lr_scale\": " << fmt(o.multiplier_lr_scale)
-    << ",\n  \"human_delay_ms\": " << fmt(o.human_delay_ms)
-    << ",\n  \"human_noise\": " << fmt(o.human_noise) << ",\n  \"seed\": " << o.seed << "\n}\n";
-  return j.str();
+  nlohmann::ordered_json j;
+  j["conditions"] = o.conditions;
+  j["teachers"] = o.teachers;
+  j["expert"] = scoop::to_string(o.expert);
+  j["expert_rate_limited"] = o.expert_rate_limited;
+  j["trials"] = o.trials;
+  j["episodes"] = o.episodes;
+  j["steps"] = o.steps;
+  j["test_every"] = o.test_every;
+  j["final_tests"] = o.final_tests;
+  j["test_untrained"] = o.test_untrained;
+  j["end_test_when_done"] = o.end_test_when_done;
+  j["end_teaching_after_done"] = o.end_teaching_after_done;
+  j["state"] = to_string(o.state);
+  j["pose"] = o.measured_pose ? "measured" : "target";
+  j["ball_frame"] = o.balls_in_net_frame ? "net" : "world";
+  j["camera"] = {o.camera_width, o.camera_height};
+  j["hidden"] = o.hidden;
+  j["heads"] = o.heads;
+  j["lr"] = o.lr;
+  j["optimizer"] = o.adam ? "adam" : "adaterm";
+  j["epochs_per_episode"] = o.epochs_per_episode;
+  j["itp_budget"] = o.itp_budget;
+  j["normalization"] = to_string(o.normalization);
+  j["normalization_floor"] = o.normalization_floor;
+  j["bias_correction"] = to_string(o.bias_correction);
+  j["multiplier_lr_scale"] = o.multiplier_lr_scale;
+  j["nll_beta"] = o.nll_beta;
+  j["human_delay_ms"] = o.human_delay_ms;
+  j["human_noise"] = o.human_noise;
+  j["teach_noise"] = o.teach_noise;
+  j["seed"] = o.seed;
+  return j.dump(2) + "\n";
 }
 
 }  // namespace
@@ -400,6 +435,10 @@ int run_scoop_study(const ScoopStudyOptions& o) {
         auto on_change = [&](const ScoopTrialResult& r) {
           write_text_atomic(j.dir / "episodes.csv", episodes_table(r).to_csv());
           write_text_atomic(j.dir / "tests.csv", tests_table(r).to_csv());
+          for (const auto& [index, csv] : r.traces) {
+            const fs::path f = j.dir / ("test_" + std::to_string(index) + "_trace.csv");
+            if (!fs::exists(f)) write_text_atomic(f, csv);
+          }
         };
         const ScoopTrialResult r =
             run_scoop_trial(o, j.condition, j.teacher, j.trial, on_step, on_change);

@@ -49,6 +49,8 @@ struct EngineConfig {
   double eps = 1e-3;               ///< epsilon of the controlled-uncertainty constraint
   /// Learning rate of the lambda and delta heads relative to the policy's (LossConfig).
   double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
+  /// beta of the beta-NLL (LossConfig::nll_beta; 0: the paper's plain NLL).
+  double nll_beta = 0;
   int batch_size = 50;
   /// Passes over the whole dataset at the end of every episode (the paper: 1).
   int epochs_per_episode = 1;

@@ -26,6 +26,11 @@ struct LossConfig {
   static constexpr double kSlowMultiplierLrScale = 0.01;
   /// Learning rate of the lambda and delta heads relative to the policy's.
   double multiplier_lr_scale = kPaperMultiplierLrScale;
+  /// beta of the beta-NLL (Seitzer et al., 2022): each sample's NLL gradient is scaled by its
+  /// sigma^(2 beta), held constant. 0 is the plain Gaussian NLL (the paper's); 1 gives the means
+  /// the gradient of a squared error, so that rows the heads fit with a tiny sigma (a teacher
+  /// holding still) no longer outweigh the hard rows by 1/sigma^2 (docs/learning.md).
+  double nll_beta = 0;
   /// D = ln(1 + eps) - ln(2 eps)
   double domain() const;
 };

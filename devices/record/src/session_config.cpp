@@ -78,6 +78,7 @@ Json engine_config_json(const EngineConfig& c) {
           {"control_period_s", json_value(c.control_period_s)},
           {"eps", json_value(c.eps)},
           {"multiplier_lr_scale", json_value(c.multiplier_lr_scale)},
+          {"nll_beta", json_value(c.nll_beta)},
           {"batch_size", c.batch_size},
           {"training", c.training == TrainingMode::kBackground ? "background" : "synchronous"},
           // Seeds are 64-bit: as a decimal string so that no reader loses a bit to a double.
@@ -150,6 +151,7 @@ EngineConfig engine_config_from_json(const Json& j) {
   read(j, "control_period_s", c.control_period_s, "configuration");
   read(j, "eps", c.eps, "configuration");
   read(j, "multiplier_lr_scale", c.multiplier_lr_scale, "configuration");
+  read(j, "nll_beta", c.nll_beta, "configuration");
   read(j, "batch_size", c.batch_size, "configuration");
   if (j.contains("training")) {
     const std::string& t = json_string(j["training"], "training");

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace cubedagger::scoop {
 namespace {
 
 constexpr double kHighZ = 0.50;       // m, travel height (net well above the balls)
-constexpr double kLowZ = 0.265;       // m, net on the floor
+constexpr double kLowZ = 0.265;       // m, net on the floor (on its lower stop)
+constexpr double kPressZ = 0.245;     // m, net pressed 2 cm up its sprung slide (field form)
 constexpr double kCarryPitch = -0.2;  // rad, nose up: held balls roll to the back wall
 constexpr double kApproach = 0.5;     // m, torso to ball distance at the approach point
 constexpr double kSweepEnd = 0.08;    // m, torso to ball distance at the end of the sweep
@@ -144,6 +146,260 @@ void ScoopExpert::act(const VecF& /*observation*/, Vec& action) {
   }
   action = robot_.to_normalised(target);
   for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+}
+
+namespace {
+
+// The reactive expert's geometry (see the class comment). Heights and tilts as above.
+constexpr double kLaneHigh = 0.04;    // m, lateral offset of the ball that starts a lowering
+constexpr double kLaneLow = 0.08;     // m, lateral offset tolerated once the net is low
+constexpr double kLaneYaw = 0.25;     // rad, bearing error tolerated in the lane
+constexpr double kLaneFar = 0.62;     // m, farthest ball distance ahead that counts as the lane
+constexpr double kLowerMin = 0.38;    // m, the net is lowered only this far behind the ball
+constexpr double kSweepLead = 0.10;   // m, sweep target ahead of the torso (speed: rate limit)
+constexpr double kLowTol = 0.03;      // m above kLowZ counts as low
+constexpr double kTakenDepth = 0.17;  // m, a ball this deep in the net box is taken
+constexpr double kTakenLift = 0.03;   // m, or this far off the floor inside the net box
+constexpr double kBallRest = 0.035;   // m, a resting ball's centre height (its radius)
+
+// The field form: the same decisions as weights that change smoothly with the state.
+constexpr double kLaneIn = 0.05, kLaneOut = 0.12;    // m, lateral offset: fully in / out
+constexpr double kYawIn = 0.08, kYawOut = 0.30;      // rad, heading error: fully in / out
+constexpr double kBehindFar = 0.75;                  // m behind the ball: lane starts (out)
+constexpr double kBehindFarIn = 0.62;                // m behind the ball: lane fully in
+constexpr double kNearHigh = 0.45, kNearLow = 0.06;  // m behind the ball where the lane ends
+constexpr double kNearBand = 0.05;                   // m, width of that end
+constexpr double kLowIn = 0.02, kLowOut = 0.04;      // m above kLowZ: low / not low
+constexpr double kHighIn = 0.15, kHighOut = 0.06;    // m below kHighZ: free to travel
+
+// 0 at `out`, 1 at `in`, smooth in between (either order).
+double ramp(double x, double out, double in) {
+  double t = (x - out) / (in - out);
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * (3 - 2 * t);
+}
+
+}  // namespace
+
+bool ReactiveScoopExpert::taken(const Eigen::Vector3d& in_net_frame, const Eigen::Vector3d& world) {
+  return ScoopRobot::inside_net_box(in_net_frame) &&
+         (in_net_frame.x() < kTakenDepth || world.z() > kBallRest + kTakenLift);
+}
+
+void ReactiveScoopExpert::act(const VecF& observation, Vec& action) {
+  if (field_) {
+    act_field(observation, action);
+    return;
+  }
+  const PrivilegedObservation o = robot_.privileged();
+  const Vec pose = o.torso_pose;
+  const auto& lower = robot_.pose_lower();
+  const auto& upper = robot_.pose_upper();
+  Vec target = pose;  // x y z roll pitch yaw, physical
+  target[3] = 0;
+  const Eigen::Vector2d torso = pose.head<2>();
+  const double yaw = pose[5];
+  const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw));
+  const Eigen::Vector2d left(-fwd.y(), fwd.x());
+
+  // The first ball not yet taken whose approach point lies inside the workspace.
+  ball_ = -1;
+  Eigen::Vector2d dir = fwd, station = torso;
+  for (int b = 0; b < kBalls && ball_ < 0; ++b) {
+    const auto& w = o.ball_position[std::size_t(b)];
+    if (taken(o.ball_in_net_frame[std::size_t(b)], w)) continue;
+    // Approached along the ray from the home position, as the phased expert does: a direction
+    // that depends on the ball alone, within the torso's yaw range wherever the torso stands.
+    const Eigen::Vector2d d = w.head<2>();
+    const Eigen::Vector2d u = d.norm() > 1e-6 ? Eigen::Vector2d(d / d.norm()) : fwd;
+    const Eigen::Vector2d s = w.head<2>() - kApproach * u;
+    if (s.x() < lower[0] || s.x() > upper[0] || s.y() < lower[1] || s.y() > upper[1]) continue;
+    ball_ = b;
+    dir = u;
+    station = s;
+  }
+  if (ball_ < 0) {
+    decision_ = Decision::kDone;
+    target[2] = kHighZ;
+    target[4] = kCarryPitch;
+  } else {
+    const Eigen::Vector2d d = o.ball_position[std::size_t(ball_)].head<2>() - torso;
+    const double ahead = d.dot(fwd), side = d.dot(left);
+    const double bearing = std::atan2(dir.y(), dir.x());
+    const bool low = pose[2] < kLowZ + kLowTol;
+    const bool level = std::abs(pose[4]) < kArriveLevel;
+    const bool in_lane = std::abs(side) < (low ? kLaneLow : kLaneHigh) && ahead > kSweepEnd &&
+                         ahead < kLaneFar && std::abs(wrap(bearing - yaw)) < kLaneYaw;
+    if (in_lane && low && level) {
+      decision_ = Decision::kSweep;
+      const Eigen::Vector2d goal = torso + kSweepLead * fwd + side * left;
+      target[0] = goal.x();
+      target[1] = goal.y();
+      target[2] = kLowZ;
+      target[4] = 0;
+      target[5] = ahead > 0.2 ? bearing : yaw;
+    } else if (in_lane && ahead > kLowerMin) {
+      decision_ = Decision::kLower;
+      target[0] = station.x();
+      target[1] = station.y();
+      target[2] = kLowZ;
+      target[4] = 0;
+      target[5] = bearing;
+    } else if (pose[2] < kHighZ - kArriveHighZ) {
+      decision_ = Decision::kRaise;
+      target[2] = kHighZ;
+      target[4] = kCarryPitch;
+    } else {
+      decision_ = Decision::kTravel;
+      target[0] = station.x();
+      target[1] = station.y();
+      target[2] = kHighZ;
+      target[4] = kCarryPitch;
+      target[5] = bearing;
+    }
+  }
+  action = robot_.to_normalised(target);
+  for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+}
+
+// The field form of the same rule: the lane weight c says how far the torso stands in the ball's
+// lane (lateral offset, heading, distance behind the ball, with the near end moving from 0.38 m
+// to 0.06 m as the net comes down); the net goes low and level as c rises and high and tilted
+// as it falls; the torso moves toward the approach point out of the lane, holds its place while
+// the net comes down, sweeps forward once the net is low; away from the lane it travels only as
+// fast as the net has risen. No two nearby states get opposite labels, so a learner that blurs
+// the function a little still moves along the expert's path instead of stopping between two.
+void ReactiveScoopExpert::act_field(const VecF& /*observation*/, Vec& action) {
+  const PrivilegedObservation o = robot_.privileged();
+  const Vec pose = o.torso_pose;
+  const auto& lower = robot_.pose_lower();
+  const auto& upper = robot_.pose_upper();
+  Vec target = pose;
+  target[3] = 0;
+  const Eigen::Vector2d torso = pose.head<2>();
+  const double yaw = pose[5];
+  const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw));
+
+  // A ball in the net's mouth, on the floor (entering, or a carried one that rolled forward as
+  // the net came level): keep sweeping forward until it lies deep in the net.
+  double mouth = 0;
+  for (int b = 0; b < kBalls; ++b) {
+    const auto& n = o.ball_in_net_frame[std::size_t(b)];
+    if (!ScoopRobot::inside_net_box(n)) continue;
+    const double on_floor = ramp(o.ball_position[std::size_t(b)].z(), kBallRest + kTakenLift,
+                                 kBallRest + 0.5 * kTakenLift);
+    mouth = std::max(mouth, on_floor * ramp(n.x(), kTakenDepth, kTakenDepth + 0.03));
+  }
+  mouth *= ramp(pose[2] - kLowZ, kLowOut, kLowIn);
+
+  ball_ = -1;
+  Eigen::Vector2d u = fwd, station = torso, ball = torso;
+  for (int b = 0; b < kBalls && ball_ < 0; ++b) {
+    const auto& w = o.ball_position[std::size_t(b)];
+    if (ScoopRobot::inside_net_box(o.ball_in_net_frame[std::size_t(b)])) continue;
+    const Eigen::Vector2d d = w.head<2>();
+    const Eigen::Vector2d ub = d.norm() > 1e-6 ? Eigen::Vector2d(d / d.norm()) : fwd;
+    const Eigen::Vector2d st = d - kApproach * ub;
+    if (st.x() < lower[0] || st.x() > upper[0] || st.y() < lower[1] || st.y() > upper[1]) continue;
+    ball_ = b;
+    u = ub;
+    station = st;
+    ball = d;
+  }
+  if (ball_ < 0) {
+    decision_ = Decision::kDone;
+    target[2] = kHighZ;
+    target[4] = kCarryPitch;
+  } else {
+    const Eigen::Vector2d perp(-u.y(), u.x());
+    const Eigen::Vector2d rel = torso - ball;
+    const double behind = -rel.dot(u);  // distance behind the ball along the approach ray
+    const double lat = rel.dot(perp);
+    const double heading = std::atan2(u.y(), u.x());
+    const double yaw_err = wrap(yaw - heading);
+    const double height = pose[2] - kLowZ;
+    const double low = ramp(height, kLowOut, kLowIn);
+    const double free = ramp(height, (kHighZ - kLowZ) - kHighIn, (kHighZ - kLowZ) - kHighOut);
+    const double near_end = kNearHigh + (kNearLow - kNearHigh) * low;
+    const double c =
+        ramp(std::abs(lat), kLaneOut, kLaneIn) * ramp(std::abs(yaw_err), kYawOut, kYawIn) *
+        ramp(behind, kBehindFar, kBehindFarIn) * ramp(behind, near_end - kNearBand, near_end);
+    // Along the ray: out of the lane to the approach point; in it, hold, then sweep once low.
+    const double along_goal =
+        (1 - c) * kApproach + c * std::max(behind - kSweepLead * low, kSweepEnd - 0.05);
+    const double lat_goal = 0;
+    Eigen::Vector2d goal = ball - along_goal * u + lat_goal * perp;
+    // Low and out of the lane: rise before travelling (the net would drag through the balls).
+    const double move = std::max(c, free);
+    goal = torso + move * (goal - torso);
+    target[0] = goal.x();
+    target[1] = goal.y();
+    target[2] = kHighZ + (kPressZ - kHighZ) * c;
+    target[4] = kCarryPitch * (1 - c);
+    // Turn toward the ball only as the net rises (or in the lane), like the travel.
+    target[5] = yaw + move * wrap(heading - yaw);
+    if (c > 0.5)
+      decision_ = low > 0.5 ? Decision::kSweep : Decision::kLower;
+    else
+      decision_ = free < 0.5 ? Decision::kRaise : Decision::kTravel;
+  }
+  if (mouth > 0) {
+    const Eigen::Vector2d ahead = torso + kSweepLead * fwd;
+    target[0] += mouth * (ahead.x() - target[0]);
+    target[1] += mouth * (ahead.y() - target[1]);
+    target[2] += mouth * (kPressZ - target[2]);
+    target[4] += mouth * (0 - target[4]);
+    target[5] += mouth * wrap(yaw - target[5]);
+    if (mouth > 0.5) decision_ = Decision::kSweep;
+  }
+  action = robot_.to_normalised(target);
+  for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+}
+
+RateLimitedScoopExpert::RateLimitedScoopExpert(Expert& inner, const ScoopRobot& robot)
+    : inner_(inner), robot_(robot), step_(kPoseDim), goal_(kPoseDim) {
+  const double dt = robot.control_period_s();
+  for (int i = 0; i < kPoseDim; ++i) {
+    const double half =
+        0.5 * (robot.pose_upper()[std::size_t(i)] - robot.pose_lower()[std::size_t(i)]);
+    const double v =
+        i < 3 ? robot.config().max_linear_speed_m_s : robot.config().max_angular_speed_rad_s;
+    step_[i] = v * dt / half;
+  }
+}
+
+void RateLimitedScoopExpert::act(const VecF& observation, Vec& action) {
+  inner_.act(observation, goal_);
+  const Vec t = robot_.to_normalised(robot_.target());
+  action.resize(kPoseDim);
+  for (int i = 0; i < kPoseDim; ++i)
+    action[i] = std::clamp(t[i] + std::clamp(goal_[i] - t[i], -step_[i], step_[i]), -1.0, 1.0);
+}
+
+const char* to_string(ScoopExpertKind k) {
+  switch (k) {
+    case ScoopExpertKind::kPhased:
+      return "phased";
+    case ScoopExpertKind::kReactive:
+      return "reactive";
+    case ScoopExpertKind::kField:
+      return "field";
+  }
+  return "unknown";
+}
+
+ScoopExpertKind scoop_expert_from_string(const std::string& name) {
+  for (auto k : {ScoopExpertKind::kPhased, ScoopExpertKind::kReactive, ScoopExpertKind::kField})
+    if (name == to_string(k)) return k;
+  throw std::invalid_argument("unknown scooping expert '" + name +
+                              "': use field (a smooth function of the state), reactive (a "
+                              "function of the state with sharp switches) or phased (a phase "
+                              "machine)");
+}
+
+std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot) {
+  if (kind == ScoopExpertKind::kPhased) return std::make_unique<ScoopExpert>(robot);
+  return std::make_unique<ReactiveScoopExpert>(robot, kind == ScoopExpertKind::kField);
 }
 
 }  // namespace cubedagger::scoop

@@ -71,6 +71,8 @@ ScoopRobot::ScoopRobot(ScoopConfig config) : config_(std::move(config)) {
   }
   torso_body_ = mj_name2id(m, mjOBJ_BODY, "torso");
   if (torso_body_ < 0) model_error(path, "missing body 'torso'");
+  const int lift = mj_name2id(m, mjOBJ_JOINT, "net_lift");  // optional: a rigid net has none
+  net_lift_adr_ = lift >= 0 ? m->jnt_qposadr[lift] : -1;
   for (int b = 0; b < kBalls; ++b) {
     const int body = mj_name2id(m, mjOBJ_BODY, kBallBody[std::size_t(b)]);
     if (body < 0 || m->body_jntnum[body] != 1 || m->jnt_type[m->body_jntadr[body]] != mjJNT_FREE) {
@@ -123,6 +125,10 @@ Vec ScoopRobot::torso_pose() const {
   Vec p(kPoseDim);
   for (int i = 0; i < kPoseDim; ++i) p[i] = data_->qpos[qpos_adr_[std::size_t(i)]];
   return p;
+}
+
+double ScoopRobot::net_lift() const {
+  return net_lift_adr_ >= 0 ? data_->qpos[net_lift_adr_] : 0.0;
 }
 
 void ScoopRobot::hold_action(Vec& action) const {

@@ -1,9 +1,11 @@
 // cubedagger-scoop-score: the scripted expert's and a random policy's scores on the scooping
 // robot, one line per seed, then the means and the physics cost per control step.
-//   cubedagger-scoop-score [--seeds N] [--steps N]      (defaults: 10 seeds, 1800 steps)
+//   cubedagger-scoop-score [--seeds N] [--steps N] [--expert phased|reactive|field] [--rate]
+//                          [--trace SEED]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 
 #include "cubedagger/options.hpp"
@@ -17,6 +19,12 @@ int main(int argc, char** argv) {
                        "The scripted expert's and a random policy's scores on the scooping robot,\n"
                        "one line per seed, then the means and the physics cost per control step.");
   p.option("seeds", "N", "number of seeds", "10").option("steps", "N", "steps per episode", "1800");
+  p.option("expert", "NAME",
+           "phased (a phase machine), reactive (a function of the state with sharp switches) or "
+           "field (a smooth function of the state)",
+           "phased");
+  p.flag("rate", "label the target moved toward the expert's goal at the robot's speed limits");
+  p.option("trace", "SEED", "print the expert's pose and decision every 10 steps of this seed");
   return options::run_main(p, argc, argv, [&] {
     const int seeds = int(p.get_int("seeds", 1, 100000));
     const int steps = int(p.get_int("steps", 1, 10000000));
@@ -24,7 +32,21 @@ int main(int argc, char** argv) {
       scoop::ScoopConfig cfg;
       cfg.episode_steps = steps;
       scoop::ScoopRobot robot(cfg);
-      scoop::ScoopExpert expert(robot);
+      const std::string kind = p.get("expert");
+      scoop::ScoopExpertKind k{};
+      try {
+        k = scoop::scoop_expert_from_string(kind);
+      } catch (const std::invalid_argument& e) {
+        throw options::UsageError(std::string("--expert: ") + e.what());
+      }
+      std::unique_ptr<Expert> goal_expert = scoop::make_scoop_expert(k, robot);
+      auto* reactive = dynamic_cast<scoop::ReactiveScoopExpert*>(goal_expert.get());
+      std::unique_ptr<Expert> rate_expert;
+      if (p.flag_set("rate"))
+        rate_expert = std::make_unique<scoop::RateLimitedScoopExpert>(*goal_expert, robot);
+      Expert* expert_ptr = rate_expert ? rate_expert.get() : goal_expert.get();
+      Expert& expert = *expert_ptr;
+      const long long trace = p.has("trace") ? p.get_int("trace", 0, 1000000) : -1;
       VecF obs;
       Vec a(6);
       double expert_sum = 0, random_sum = 0, physics_s = 0;
@@ -38,6 +60,20 @@ int main(int argc, char** argv) {
         const auto t0 = std::chrono::steady_clock::now();
         for (int t = 0; t < steps; ++t) {
           expert.act(obs, a);
+          if (seed == trace && t % 10 == 0) {
+            const Vec q = robot.torso_pose();
+            const auto pv = robot.privileged();
+            std::printf("  t %4d  pose %6.3f %6.3f %5.3f  pitch %6.3f yaw %6.3f  ball %d  %d ", t,
+                        q[0], q[1], q[2], q[4], q[5],
+                        reactive != nullptr ? reactive->current_ball() : -1,
+                        reactive != nullptr ? int(reactive->decision()) : -1);
+            for (int b = 0; b < scoop::kBalls; ++b) {
+              const auto& n = pv.ball_in_net_frame[std::size_t(b)];
+              std::printf(" | %c%d %5.2f %5.2f %5.2f", pv.in_net[std::size_t(b)] ? '*' : ' ',
+                          int(pv.scooped[std::size_t(b)]), n.x(), n.y(), n.z());
+            }
+            std::printf("\n");
+          }
           robot.step(a, obs);
           const auto p = robot.privileged();
           for (int b = 0; b < scoop::kBalls; ++b) {

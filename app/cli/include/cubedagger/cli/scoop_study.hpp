@@ -9,9 +9,11 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cubedagger/engine.hpp"
+#include "cubedagger/scoop/scoop_expert.hpp"
 
 namespace cubedagger::cli {
 
@@ -32,6 +34,13 @@ struct ScoopStudyOptions {
   /// Teachers: "expert" (the scripted expert) and "human" (the simulated human: the scripted
   /// expert answering after a reaction delay, with Gaussian noise).
   std::vector<std::string> teachers{"expert"};
+  /// The scripted expert behind both teachers (docs/learning.md): field, a smooth function of the
+  /// state; reactive, the same with sharp switches; phased, the phase machine of the first studies.
+  scoop::ScoopExpertKind expert = scoop::ScoopExpertKind::kField;
+  /// The expert's labels move the current target toward its goal by at most the robot's speed
+  /// limits per step, as a person with a rate-controlled SpaceMouse gives them (the paper's
+  /// teacher); false: the expert's absolute goals.
+  bool expert_rate_limited = true;
   int trials = 3;
   int episodes = 30;  ///< teaching episodes per trial
   int steps = 1800;   ///< control steps per episode (60 s at 30 Hz)
@@ -46,21 +55,31 @@ struct ScoopStudyOptions {
   ScoopState state = ScoopState::kVisual;
   bool measured_pose =
       false;  ///< the measured torso pose in the state (false: the commanded target)
+  /// With kPrivileged: the balls in the net (torso) frame instead of the world frame.
+  bool balls_in_net_frame = false;
   int camera_width = 160, camera_height = 120;
   std::vector<int> hidden{512, 256};
   int heads = 10;
   double lr = 1e-4;
+  bool adam = false;  ///< Adam instead of AdaTerm (a departure: the paper trains with AdaTerm)
   int epochs_per_episode = 1;  ///< the paper: 1
   int itp_budget = 8;
   InputNormalization normalization = InputNormalization::kNone;  ///< the paper's
   double normalization_floor = 1e-3;  ///< smallest std the normalisation divides by
   BiasCorrection bias_correction = BiasCorrection::kAdaptive;  ///< a departure (docs/learning.md)
-  double multiplier_lr_scale = 0.01;
+  double nll_beta = 0;  ///< the paper's plain NLL; 1: beta-NLL (a departure, docs/learning.md)
+  double multiplier_lr_scale = 1.0;  ///< the paper: every parameter at the same rate
   double human_delay_ms = 200;
   double human_noise = 0.05;
+  /// > 0: perturbed demonstrations (a departure): a smooth AR(1) deviation of this stationary std
+  /// (normalised units) is added to the executed action of teaching episodes; labels stay clean.
+  double teach_noise = 0;
   std::uint64_t seed = 0;
   int jobs = 1;  ///< trials run side by side
   bool progress = true;
+  /// Write test_N_trace.csv per test: the agent's pose and action and the expert's label in the
+  /// agent's state, every 5th step.
+  bool trace_tests = false;
 };
 
 /// One test of the agent alone.
@@ -89,6 +108,8 @@ struct ScoopEpisode {
 struct ScoopTrialResult {
   std::vector<ScoopEpisode> episodes;
   std::vector<ScoopTest> tests;
+  /// With trace_tests: per test index, a CSV of every 5th step (pose, action, the expert's label).
+  std::vector<std::pair<int, std::string>> traces;
   double wall_s = 0;
 };
 

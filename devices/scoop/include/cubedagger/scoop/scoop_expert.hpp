@@ -3,6 +3,8 @@
 // left) from the privileged observation (ball positions, measured torso pose).
 
 #include <cstdint>
+#include <memory>
+#include <string>
 
 #include "cubedagger/environment.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
@@ -38,5 +40,74 @@ class ScoopExpert final : public Expert {
   Eigen::Vector2d push_xy_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d sweep_goal_ = Eigen::Vector2d::Zero();
 };
+
+/// A scripted expert whose action is a function of the current state alone: the measured torso
+/// pose and the three balls' positions, which the privileged learning state holds. It keeps no
+/// phase, no timer and no fixed goal, so every state has exactly one label and a learner that
+/// reproduces the function reproduces the expert (the phased ScoopExpert above labels the same
+/// pose "up" in one phase and "down" in another; docs/learning.md measures what that does to
+/// behaviour cloning). Each step it reads the situation off the state:
+///   - the ball to scoop is the first of front, right, left that is not yet taken (inside the
+///     net box and either deep in it or lifted off the floor); none left: hold high;
+///   - the net low and level with that ball ahead in its lane: sweep forward through it;
+///   - the ball ahead in the lane, far enough, the net not yet low: lower the net where it is;
+///   - otherwise with the net low: raise it; with the net high: travel to the approach point
+///     0.5 m before the ball on the ray from the home position to it, yawed along that ray.
+/// A missed sweep ends with the ball behind the net's opening, which is "not in the lane" and
+/// so starts the next attempt by itself.
+class ReactiveScoopExpert final : public Expert {
+ public:
+  /// field: the same rule with smooth weights in place of the switches (act_field in the .cpp).
+  explicit ReactiveScoopExpert(const ScoopRobot& robot, bool field = false)
+      : robot_(robot), field_(field) {}
+  std::string name() const override { return field_ ? "scoop-field" : "scoop-reactive"; }
+  void reset() override {}
+  void act(const VecF& observation, Vec& action) override;
+
+  /// What act() decided at the last call, for tests and traces.
+  enum class Decision : std::uint8_t { kSweep, kLower, kRaise, kTravel, kDone };
+  Decision decision() const { return decision_; }
+  int current_ball() const { return ball_; }
+  /// Is this ball taken, from its position in the net frame and in the world?
+  static bool taken(const Eigen::Vector3d& in_net_frame, const Eigen::Vector3d& world);
+
+ private:
+  void act_field(const VecF& observation, Vec& action);
+
+  const ScoopRobot& robot_;
+  bool field_ = false;
+  Decision decision_ = Decision::kTravel;
+  int ball_ = 0;
+};
+
+/// A scripted expert as a person with a rate-controlled device gives it (the paper's teacher
+/// drives the pose target with a SpaceMouse): each label is the robot's current target moved
+/// toward the inner expert's goal by at most what the robot's setpoint travels in one control
+/// period (its linear and angular speed limits), so that consecutive labels never jump and every
+/// label is "the target, one step on". With the target in the learning state, as the paper's
+/// state has it, the label stays a function of the state (docs/learning.md).
+class RateLimitedScoopExpert final : public Expert {
+ public:
+  /// Does not own `inner`, which must outlive this expert.
+  RateLimitedScoopExpert(Expert& inner, const ScoopRobot& robot);
+  std::string name() const override { return inner_.name() + "-rate"; }
+  void reset() override { inner_.reset(); }
+  void act(const VecF& observation, Vec& action) override;
+  /// Largest change of each normalised action dimension per label.
+  const Vec& step() const { return step_; }
+
+ private:
+  Expert& inner_;
+  const ScoopRobot& robot_;
+  Vec step_, goal_;
+};
+
+/// The scooping robot's scripted experts, by the names the tools take.
+enum class ScoopExpertKind : std::uint8_t { kPhased, kReactive, kField };
+const char* to_string(ScoopExpertKind k);  ///< "phased", "reactive", "field"
+/// Throws std::invalid_argument naming the choices.
+ScoopExpertKind scoop_expert_from_string(const std::string& name);
+/// A new expert of this kind reading `robot`.
+std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot);
 
 }  // namespace cubedagger::scoop

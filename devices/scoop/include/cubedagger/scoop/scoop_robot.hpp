@@ -4,7 +4,8 @@
 //
 // Action (6, normalised [-1, 1]): the torso target pose x, y, z (m), roll, pitch, yaw (rad),
 // mapped linearly between the lower and upper pose bounds (the torso joints' ranges in the model:
-// x [-0.6, 1.4], y [-1.2, 1.2], z [0.265, 0.55] where the net touches the floor at 0.265, roll
+// x [-0.6, 1.4], y [-1.2, 1.2], z [0.235, 0.55] where the net touches the floor at 0.265 and
+// rides up its sprung slide below that (the model's net_lift joint), roll
 // [-0.3, 0.3], pitch [-0.35, 0.35], yaw [-2, 2]). Actions arrive at 30 Hz; the internal
 // controller runs at 90 Hz: a first-order filter with a rate limit moves its setpoint toward the
 // target, and joint-space PD actuators track the setpoint over 5 physics steps per tick.
@@ -94,6 +95,9 @@ class ScoopRobot final : public Environment {
 
   /// Measured torso pose (physical units).
   Vec torso_pose() const;
+  /// How far the floor has pushed the net up its sprung slide (m; 0 in the air, and for a
+  /// model without the net_lift joint).
+  double net_lift() const;
   /// The internal controller's setpoint and the last target (physical units).
   Vec setpoint() const;
   Vec target() const;
@@ -104,6 +108,7 @@ class ScoopRobot final : public Environment {
   static constexpr int kPhysicsPerTick = 5;  ///< 450 Hz / 90 Hz
 
   PrivilegedObservation privileged() const;
+  const ScoopConfig& config() const { return config_; }
   int score() const;
   std::int64_t step_index() const { return step_; }
 
@@ -140,6 +145,7 @@ class ScoopRobot final : public Environment {
   std::array<int, kBalls> ball_dof_adr_{};
   std::array<int, kBalls> ball_body_{};
   int torso_body_ = -1;
+  int net_lift_adr_ = -1;
   std::array<double, kPoseDim> lower_{}, upper_{};
   Vec target_, setpoint_;
   std::array<int, kBalls> hold_{};
