@@ -128,6 +128,7 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
   session::SessionParts parts;
   parts.task_name = task;
   std::function<std::unique_ptr<Expert>()> make_expert;
+  std::function<std::unique_ptr<Expert>()> make_goal_expert;  ///< the operator's aim, if other
   if (task == "scoop") {
 #ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
     // The scooping robot: simulated in this process, or a robot over the UDP link. Its camera
@@ -155,7 +156,14 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
         scoop::PhysicsSnapshot snap;
         if (r->wait_snapshot(snap, -1, 0)) qpos = std::move(snap.qpos);
       };
-      make_expert = [r] { return std::make_unique<scoop::ScoopExpert>(*r); };
+      // The field expert with rate labels (docs/learning.md); the simulated operator aims at the
+      // field expert's goals and drives the target itself.
+      make_expert = [r] {
+        return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r, true);
+      };
+      make_goal_expert = [r] {
+        return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r);
+      };
       scene_ = std::make_unique<Scene>();
       scene_->keep_alive = r->model();
       scene_->painter = make_scoop_painter(r->model().get());
@@ -240,7 +248,8 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
                                   task + "' takes efforts: choose the simulated human");
     devices::SimulatedOperatorOptions o;
     o.control_period_s = parts.environment->control_period_s();
-    auto op = std::make_shared<devices::SimulatedOperator>(make_expert(), action_dim, o);
+    auto op = std::make_shared<devices::SimulatedOperator>(
+        make_goal_expert ? make_goal_expert() : make_expert(), action_dim, o);
     auto rate = device_teacher(op, *parts.environment, devices::SpaceMouseConfig{}.speed);
     auto& rt = static_cast<session::RateTeacher&>(*rate);
     rt.set_before_act([op](const VecF& obs, const Vec& target) { op->observe(obs, target); });

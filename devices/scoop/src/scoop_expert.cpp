@@ -356,6 +356,12 @@ void ReactiveScoopExpert::act_field(const VecF& /*observation*/, Vec& action) {
   for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
 }
 
+RateLimitedScoopExpert::RateLimitedScoopExpert(std::unique_ptr<Expert> inner,
+                                               const ScoopRobot& robot)
+    : RateLimitedScoopExpert(*inner, robot) {
+  owned_ = std::move(inner);
+}
+
 RateLimitedScoopExpert::RateLimitedScoopExpert(Expert& inner, const ScoopRobot& robot)
     : inner_(inner), robot_(robot), step_(kPoseDim), goal_(kPoseDim) {
   const double dt = robot.control_period_s();
@@ -397,9 +403,15 @@ ScoopExpertKind scoop_expert_from_string(const std::string& name) {
                               "machine)");
 }
 
-std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot) {
-  if (kind == ScoopExpertKind::kPhased) return std::make_unique<ScoopExpert>(robot);
-  return std::make_unique<ReactiveScoopExpert>(robot, kind == ScoopExpertKind::kField);
+std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot,
+                                          bool rate_labels) {
+  std::unique_ptr<Expert> e;
+  if (kind == ScoopExpertKind::kPhased)
+    e = std::make_unique<ScoopExpert>(robot);
+  else
+    e = std::make_unique<ReactiveScoopExpert>(robot, kind == ScoopExpertKind::kField);
+  if (!rate_labels) return e;
+  return std::make_unique<RateLimitedScoopExpert>(std::move(e), robot);
 }
 
 }  // namespace cubedagger::scoop

@@ -90,6 +90,8 @@ class RateLimitedScoopExpert final : public Expert {
  public:
   /// Does not own `inner`, which must outlive this expert.
   RateLimitedScoopExpert(Expert& inner, const ScoopRobot& robot);
+  /// Owns `inner` (not null).
+  RateLimitedScoopExpert(std::unique_ptr<Expert> inner, const ScoopRobot& robot);
   std::string name() const override { return inner_.name() + "-rate"; }
   void reset() override { inner_.reset(); }
   void act(const VecF& observation, Vec& action) override;
@@ -97,6 +99,7 @@ class RateLimitedScoopExpert final : public Expert {
   const Vec& step() const { return step_; }
 
  private:
+  std::unique_ptr<Expert> owned_;
   Expert& inner_;
   const ScoopRobot& robot_;
   Vec step_, goal_;
@@ -107,7 +110,8 @@ enum class ScoopExpertKind : std::uint8_t { kPhased, kReactive, kField };
 const char* to_string(ScoopExpertKind k);  ///< "phased", "reactive", "field"
 /// Throws std::invalid_argument naming the choices.
 ScoopExpertKind scoop_expert_from_string(const std::string& name);
-/// A new expert of this kind reading `robot`.
-std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot);
+/// A new expert of this kind reading `robot`; with rate_labels, inside a RateLimitedScoopExpert.
+std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot,
+                                          bool rate_labels = false);
 
 }  // namespace cubedagger::scoop
