@@ -112,6 +112,34 @@ TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
   fs::remove_all(dir);
 }
 
+// The learning works on the ladder's easiest rung: behaviour cloning on the privileged state with
+// the default expert (field, rate labels) and the paper's learning settings, 10 short episodes.
+// The agent alone, on held-apart seeds, scoops more than the untrained agent (docs/learning.md:
+// 4 balls in these 4 final tests against 0 untrained, about 15 s).
+TEST(ScoopStudy, TrainedAgentAloneScoopsMoreThanTheUntrainedOne) {
+  ScoopStudyOptions o;
+  o.state = ScoopState::kPrivileged;
+  o.episodes = 10;
+  o.steps = 900;
+  o.test_every = 0;
+  o.final_tests = 4;
+  o.test_untrained = true;
+  o.hidden = {512, 256};
+  o.heads = 4;
+  o.progress = false;
+  const ScoopTrialResult r = run_scoop_trial(o, "BC", "expert", 0);
+  ASSERT_EQ(r.tests.size(), 5u);
+  ASSERT_EQ(r.tests[0].after_episode, 0);
+  int trained = 0;
+  for (std::size_t i = 1; i < r.tests.size(); ++i) trained += r.tests[i].score;
+  const int untrained = r.tests[0].score * (int(r.tests.size()) - 1);
+  EXPECT_GE(trained, untrained + 1)
+      << "trained: " << trained << " balls in 4 tests; untrained: " << r.tests[0].score
+      << " in one";
+  for (const auto& e : r.episodes)
+    EXPECT_EQ(e.score, 3) << "the expert teaches episode " << e.episode;
+}
+
 // The test traces hold, every 5th step, the agent's pose and action and the expert's label in the
 // agent's state; with rate labels the expert's label is the target one bounded step on.
 TEST(ScoopStudy, TestTracesHoldTheExpertsLabelInTheAgentsState) {
