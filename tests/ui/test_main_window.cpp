@@ -174,7 +174,11 @@ class MainWindowTest : public QObject {
   }
 
   void keyboardTeachesThroughQtKeyEvents() {
-    QVERIFY(window_->start_session(test::small_pendulum("keyboard")));
+    // An episode long enough (30 s at 200 Hz) that it is still running when the key is
+    // released on a loaded machine: a finished episode records no step after the release.
+    auto s = test::small_pendulum("keyboard");
+    s.episode_steps = 6000;
+    QVERIFY(window_->start_session(s));
     window_->activateWindow();
     window_->start_episode();
     QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 3, 10000);
