@@ -43,8 +43,12 @@ function(cubedagger_core_library target march)
     VISIBILITY_INLINES_HIDDEN ON
     LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core.map)
   target_link_options(${target} PRIVATE
-    -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/core.map -Wl,-Bsymbolic-functions
-    -Wl,--no-undefined)
+    -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/core.map -Wl,-Bsymbolic-functions)
+  # Every symbol resolved when the library is linked; not in the fuzzing build, where the
+  # sanitizer's runtime comes with the program that loads the library.
+  if(NOT CUBEDAGGER_FUZZ)
+    target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  endif()
   cubedagger_target_defaults(${target})
   if(march)
     target_compile_options(${target} PRIVATE -march=${march})

@@ -1125,7 +1125,10 @@ std::string SessionStore::verify() const {
                                 {sqlite3_column_int64(st, 15),
                                  static_cast<std::uint32_t>(sqlite3_column_int64(st, 16))}});
           });
-  for (const auto& [e, want] : episodes) {
+  for (const auto& episode : episodes) {
+    // Not a structured binding: clang 14 (the fuzzing build) cannot capture one in a lambda.
+    const std::int64_t e = episode.first;
+    const auto& want = episode.second;
     std::int64_t count = 0;
     std::uint32_t chain = 0;
     checked(std::string("SELECT ") + kStepColumns +
