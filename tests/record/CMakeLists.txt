@@ -62,7 +62,8 @@ cubedagger_add_test(test_robomimic
   LIBS cubedagger::record ${HDF5_C_LIBRARIES}
   LABELS record
   ENV "CUBEDAGGER_PYTHON=${CUBEDAGGER_H5PY_PYTHON}"
-      "CUBEDAGGER_READ_ROBOMIMIC=${_cd_reader}")
+      "CUBEDAGGER_READ_ROBOMIMIC=${_cd_reader}"
+      "CUBEDAGGER_HDF5_LOOPING_FILE=${CMAKE_CURRENT_SOURCE_DIR}/../fuzz/corpus/robomimic/hdf5-loops-on-a-damaged-heap.hdf5")
 target_include_directories(test_robomimic SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 
 # The command-line front-end's session sub-commands (when the CLI is part of this build).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -318,6 +319,21 @@ TEST(Robomimic, ImportRefusesFilesOutsideTheLayout) {
   }
   const std::string rows = import_error(dir.file("rows.hdf5"));
   EXPECT_NE(rows.find("has 3 rows, 'actions' has 4"), std::string::npos) << rows;
+}
+
+// A file found by fuzzing on which HDF5 itself loops forever (reading a string attribute through a
+// damaged global heap): the import's worker is stopped after its time bound and the file refused.
+TEST(Robomimic, ImportRefusesAFileOnWhichHdf5Loops) {
+  const char* looping = std::getenv("CUBEDAGGER_HDF5_LOOPING_FILE");
+  ASSERT_TRUE(looping) << "CUBEDAGGER_HDF5_LOOPING_FILE must be set (tests/record/CMakeLists.txt)";
+  ASSERT_TRUE(std::filesystem::exists(looping)) << looping;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string error = import_error(looping);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(error.find("did not finish reading it within 5 s"), std::string::npos) << error;
+  EXPECT_NE(error.find("malformed or damaged"), std::string::npos) << error;
+  EXPECT_LT(seconds, 30.0);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <poll.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,6 +11,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -152,9 +156,12 @@ H5Id make_group(hid_t loc, const char* name) {
 // file can crash the library while it is read. So both directions run in a forked child: a crash
 // there becomes a clear message here, and the caller's process never holds a broken HDF5 state.
 // The child reports "<kind digit><message>" through a pipe and leaves with _exit (no exit
-// handlers, so HDF5's cleanup never runs on a failed file).
+// handlers, so HDF5's cleanup never runs on a failed file). HDF5 also loops forever on some
+// malformed files (a damaged global heap under a string attribute): with `limit_s` > 0 a child
+// that has not reported within that many seconds is killed and the file refused.
 template <typename Fn>
-std::string run_in_child(const std::string& path, const std::string& doing, Fn fn) {
+std::string run_in_child(const std::string& path, const std::string& doing, Fn fn,
+                         double limit_s = 0) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
     throw SessionError(SessionErrorKind::kIo, "cannot " + doing + " '" + path +
@@ -190,15 +197,38 @@ std::string run_in_child(const std::string& path, const std::string& doing, Fn f
   ::close(fds[1]);
   std::string report;
   char buf[4096];
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
+  bool timed_out = false;
   while (true) {
+    if (limit_s > 0) {
+      const double left =
+          std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
+      pollfd pfd{fds[0], POLLIN, 0};
+      const int ready = left > 0 ? ::poll(&pfd, 1, int(std::ceil(left * 1000))) : 0;
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready == 0) {
+        timed_out = true;
+        break;
+      }
+    }
     const ssize_t n = ::read(fds[0], buf, sizeof buf);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     report.append(buf, std::size_t(n));
   }
   ::close(fds[0]);
+  if (timed_out) ::kill(pid, SIGKILL);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out) {
+    char limit[32];
+    std::snprintf(limit, sizeof limit, "%.0f", limit_s);
+    throw SessionError(SessionErrorKind::kCorrupt,
+                       "cannot " + doing + " '" + path +
+                           "': the HDF5 library did not finish reading it within " + limit +
+                           " s (it loops on this file); the file is malformed or damaged. "
+                           "Nothing was changed.");
   }
   if (WIFSIGNALED(status) || report.empty())
     throw SessionError(SessionErrorKind::kCorrupt,
@@ -433,6 +463,10 @@ void ImportedDemos::append_to(Dataset& data) const {
 }
 
 namespace {
+
+// How long the worker may take to read a file before it is refused: a base and a slowest rate.
+constexpr double kImportBaseLimitS = 5.0;
+constexpr double kImportMinBytesPerS = 20e6;
 
 // Largest dataset import reads, and the largest state or action width.
 constexpr hsize_t kMaxImportDatasetBytes = hsize_t(2) << 30;
@@ -672,10 +706,17 @@ ImportedDemos import_in_process(const std::string& path) {
 ImportedDemos import_robomimic(const std::string& path) {
   // Read it once in a worker process: a file that crashes HDF5 is refused, and only a file that
   // read cleanly there is read here.
-  run_in_child(path, "import", [&] {
-    (void)import_in_process(path);
-    return std::string();
-  });
+  // HDF5 reads a well-formed file at far more than 20 MB/s; the bound only ends a library that
+  // loops on a malformed one.
+  struct stat st {};
+  const double bytes = ::stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
+  run_in_child(
+      path, "import",
+      [&] {
+        (void)import_in_process(path);
+        return std::string();
+      },
+      kImportBaseLimitS + bytes / kImportMinBytesPerS);
   return import_in_process(path);
 }
 
