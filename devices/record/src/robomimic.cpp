@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -168,6 +169,7 @@ std::string run_in_child(const std::string& path, const std::string& doing, Fn f
                                                   "': no pipe for the worker (" +
                                                   std::strerror(errno) + ").");
   std::fflush(nullptr);
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
@@ -177,6 +179,9 @@ std::string run_in_child(const std::string& path, const std::string& doing, Fn f
                                                   std::strerror(errno) + ").");
   }
   if (pid == 0) {
+    // A worker never outlives its caller (a caller killed while HDF5 loops in the worker).
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(0);  // it died before the line above
     ::close(fds[0]);
     std::string report;
     try {
