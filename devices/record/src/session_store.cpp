@@ -1096,7 +1096,12 @@ std::string SessionStore::verify() const {
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
       RowHash h;
       for (int i = 0; i < columns; ++i) h.column(st, i);
-      const auto stored = static_cast<std::uint32_t>(sqlite3_column_int64(st, columns));
+      // A CRC-32 is stored as an integer in [0, 2^32): anything else (a flipped high byte, another
+      // storage type) is damage, not a value to truncate into range.
+      const std::int64_t raw = sqlite3_column_int64(st, columns);
+      const bool in_range = sqlite3_column_type(st, columns) == SQLITE_INTEGER && raw >= 0 &&
+                            raw <= std::int64_t{0xFFFFFFFF};
+      const auto stored = in_range ? static_cast<std::uint32_t>(raw) : ~h.value();
       row(st, h.value(), stored);
     }
     if ((rc & 0xff) == SQLITE_CORRUPT || (rc & 0xff) == SQLITE_NOTADB)
