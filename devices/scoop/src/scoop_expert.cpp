@@ -382,25 +382,28 @@ void RateLimitedScoopExpert::act(const VecF& observation, Vec& action) {
     action[i] = std::clamp(t[i] + std::clamp(goal_[i] - t[i], -step_[i], step_[i]), -1.0, 1.0);
 }
 
+namespace {
+constexpr EnumName<ScoopExpertKind> kExpertNames[] = {
+    {ScoopExpertKind::kPhased, "phased"},
+    {ScoopExpertKind::kReactive, "reactive"},
+    {ScoopExpertKind::kField, "field"},
+};
+}  // namespace
+
+std::span<const EnumName<ScoopExpertKind>> enum_names(ScoopExpertKind) { return kExpertNames; }
+
 const char* to_string(ScoopExpertKind k) {
-  switch (k) {
-    case ScoopExpertKind::kPhased:
-      return "phased";
-    case ScoopExpertKind::kReactive:
-      return "reactive";
-    case ScoopExpertKind::kField:
-      return "field";
-  }
+  for (const auto& n : kExpertNames)
+    if (n.value == k) return n.name;
   return "unknown";
 }
 
 ScoopExpertKind scoop_expert_from_string(const std::string& name) {
-  for (auto k : {ScoopExpertKind::kPhased, ScoopExpertKind::kReactive, ScoopExpertKind::kField})
-    if (name == to_string(k)) return k;
-  throw std::invalid_argument("unknown scooping expert '" + name +
-                              "': use field (a smooth function of the state), reactive (a "
-                              "function of the state with sharp switches) or phased (a phase "
-                              "machine)");
+  if (const auto k = enum_from_name<ScoopExpertKind>(name)) return *k;
+  throw std::invalid_argument("unknown scooping expert '" + name + "': use " +
+                              enum_name_list<ScoopExpertKind>() +
+                              " (field: a smooth function of the state; reactive: the same with "
+                              "sharp switches; phased: a phase machine)");
 }
 
 std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot,

@@ -4,9 +4,11 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "cubedagger/environment.hpp"
+#include "cubedagger/names.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 
 namespace cubedagger::scoop {
@@ -107,6 +109,9 @@ class RateLimitedScoopExpert final : public Expert {
 
 /// The scooping robot's scripted experts, by the names the tools take.
 enum class ScoopExpertKind : std::uint8_t { kPhased, kReactive, kField };
+/// Its names in the form of the engine's one table (cubedagger/names.hpp), found by
+/// enum_from_name and enum_name_list.
+std::span<const EnumName<ScoopExpertKind>> enum_names(ScoopExpertKind);
 const char* to_string(ScoopExpertKind k);  ///< "phased", "reactive", "field"
 /// Throws std::invalid_argument naming the choices.
 ScoopExpertKind scoop_expert_from_string(const std::string& name);
