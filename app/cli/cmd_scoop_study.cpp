@@ -123,16 +123,13 @@ int cmd_scoop_study(const Args& args) {
     }
     o.heads = int(p.get_int("heads", 1, 100));
     o.lr = p.get_double("lr", 0, 1);
-    const std::string optimizer = p.get("optimizer");
-    if (optimizer != "adaterm" && optimizer != "adam")
-      throw UsageError("--optimizer must be adaterm or adam, not '" + optimizer + "'");
-    o.adam = optimizer == "adam";
     o.itp_budget = int(p.get_int("itp", 1, 64));
     o.epochs_per_episode = int(p.get_int("epochs", 1, 1000));
     try {
       o.normalization = input_normalization_from_string(p.get("normalization"));
       o.bias_correction = bias_correction_from_string(p.get("bias-correction"));
       o.expert = scoop::scoop_expert_from_string(p.get("expert"));
+      o.optimizer = optimizer_from_string(p.get("optimizer"));
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }

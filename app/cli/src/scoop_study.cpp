@@ -172,7 +172,8 @@ EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& 
   c.policy.action_dim = scoop::kPoseDim;
   c.policy.heads = o.heads;
   c.policy.hidden = o.hidden;
-  c.optimizer = o.adam ? OptimizerConfig::adam(o.lr) : OptimizerConfig::adaterm(o.lr);
+  c.optimizer = o.optimizer == OptimizerKind::kAdam ? OptimizerConfig::adam(o.lr)
+                                                    : OptimizerConfig::adaterm(o.lr);
   c.optimizer.bias_correction = o.bias_correction;
   c.consensus.itp_budget = o.itp_budget;
   c.control_period_s = 1.0 / 30.0;
@@ -195,11 +196,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     throw std::invalid_argument("unknown teacher '" + teacher + "': use expert or human");
   ScoopEnv se = make_env(o);
   Environment& env = *se.env;
-  const std::unique_ptr<Expert> goal_expert = scoop::make_scoop_expert(o.expert, *se.robot);
-  std::unique_ptr<Expert> rate_expert;
-  if (o.expert_rate_limited)
-    rate_expert = std::make_unique<scoop::RateLimitedScoopExpert>(*goal_expert, *se.robot);
-  Expert& expert = rate_expert ? *rate_expert : *goal_expert;
+  const std::unique_ptr<Expert> expert_ptr =
+      scoop::make_scoop_expert(o.expert, *se.robot, o.expert_rate_limited);
+  Expert& expert = *expert_ptr;
   std::unique_ptr<devices::SimulatedHuman> human;
   if (teacher == "human") {
     devices::SimulatedHumanOptions h;
@@ -355,7 +354,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   j["hidden"] = o.hidden;
   j["heads"] = o.heads;
   j["lr"] = o.lr;
-  j["optimizer"] = o.adam ? "adam" : "adaterm";
+  j["optimizer"] = to_string(o.optimizer);
   j["epochs_per_episode"] = o.epochs_per_episode;
   j["itp_budget"] = o.itp_budget;
   j["normalization"] = to_string(o.normalization);

@@ -29,6 +29,36 @@ constexpr int kMaxAttempts = 2;
 
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
+// A physical target pose as the normalised action, within [-1, 1].
+void to_action(const ScoopRobot& robot, const Vec& target, Vec& action) {
+  action = robot.to_normalised(target);
+  for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+}
+
+// The ball the state-feedback experts go for: the first, in the paper's order, that `skip` does
+// not rule out and whose approach point (kApproach before it on the ray from the home position:
+// a direction that depends on the ball alone, within the torso's yaw range wherever the torso
+// stands) lies inside the workspace. ball -1: none left.
+struct Aim {
+  int ball = -1;
+  Eigen::Vector2d position, dir, station;
+};
+template <class Skip>
+Aim aim(const PrivilegedObservation& o, const ScoopRobot& robot, const Eigen::Vector2d& fwd,
+        Skip skip) {
+  const auto& lower = robot.pose_lower();
+  const auto& upper = robot.pose_upper();
+  for (int b = 0; b < kBalls; ++b) {
+    if (skip(b)) continue;
+    const Eigen::Vector2d d = o.ball_position[std::size_t(b)].head<2>();
+    const Eigen::Vector2d u = d.norm() > 1e-6 ? Eigen::Vector2d(d / d.norm()) : fwd;
+    const Eigen::Vector2d s = d - kApproach * u;
+    if (s.x() < lower[0] || s.x() > upper[0] || s.y() < lower[1] || s.y() > upper[1]) continue;
+    return {b, d, u, s};
+  }
+  return {};
+}
+
 }  // namespace
 
 void ScoopExpert::reset() {
@@ -144,8 +174,7 @@ void ScoopExpert::act(const VecF& /*observation*/, Vec& action) {
       break;
     }
   }
-  action = robot_.to_normalised(target);
-  for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+  to_action(robot_, target, action);
 }
 
 namespace {
@@ -160,7 +189,6 @@ constexpr double kSweepLead = 0.10;   // m, sweep target ahead of the torso (spe
 constexpr double kLowTol = 0.03;      // m above kLowZ counts as low
 constexpr double kTakenDepth = 0.17;  // m, a ball this deep in the net box is taken
 constexpr double kTakenLift = 0.03;   // m, or this far off the floor inside the net box
-constexpr double kBallRest = 0.035;   // m, a resting ball's centre height (its radius)
 
 // The field form: the same decisions as weights that change smoothly with the state.
 constexpr double kLaneIn = 0.05, kLaneOut = 0.12;    // m, lateral offset: fully in / out
@@ -183,7 +211,7 @@ double ramp(double x, double out, double in) {
 
 bool ReactiveScoopExpert::taken(const Eigen::Vector3d& in_net_frame, const Eigen::Vector3d& world) {
   return ScoopRobot::inside_net_box(in_net_frame) &&
-         (in_net_frame.x() < kTakenDepth || world.z() > kBallRest + kTakenLift);
+         (in_net_frame.x() < kTakenDepth || world.z() > kBallRadius + kTakenLift);
 }
 
 void ReactiveScoopExpert::act(const VecF& observation, Vec& action) {
@@ -193,8 +221,6 @@ void ReactiveScoopExpert::act(const VecF& observation, Vec& action) {
   }
   const PrivilegedObservation o = robot_.privileged();
   const Vec pose = o.torso_pose;
-  const auto& lower = robot_.pose_lower();
-  const auto& upper = robot_.pose_upper();
   Vec target = pose;  // x y z roll pitch yaw, physical
   target[3] = 0;
   const Eigen::Vector2d torso = pose.head<2>();
@@ -202,22 +228,13 @@ void ReactiveScoopExpert::act(const VecF& observation, Vec& action) {
   const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw));
   const Eigen::Vector2d left(-fwd.y(), fwd.x());
 
-  // The first ball not yet taken whose approach point lies inside the workspace.
-  ball_ = -1;
-  Eigen::Vector2d dir = fwd, station = torso;
-  for (int b = 0; b < kBalls && ball_ < 0; ++b) {
-    const auto& w = o.ball_position[std::size_t(b)];
-    if (taken(o.ball_in_net_frame[std::size_t(b)], w)) continue;
-    // Approached along the ray from the home position, as the phased expert does: a direction
-    // that depends on the ball alone, within the torso's yaw range wherever the torso stands.
-    const Eigen::Vector2d d = w.head<2>();
-    const Eigen::Vector2d u = d.norm() > 1e-6 ? Eigen::Vector2d(d / d.norm()) : fwd;
-    const Eigen::Vector2d s = w.head<2>() - kApproach * u;
-    if (s.x() < lower[0] || s.x() > upper[0] || s.y() < lower[1] || s.y() > upper[1]) continue;
-    ball_ = b;
-    dir = u;
-    station = s;
-  }
+  // The first ball not yet taken.
+  const Aim a = aim(o, robot_, fwd, [&](int b) {
+    return taken(o.ball_in_net_frame[std::size_t(b)], o.ball_position[std::size_t(b)]);
+  });
+  ball_ = a.ball;
+  const Eigen::Vector2d& dir = a.dir;
+  const Eigen::Vector2d& station = a.station;
   if (ball_ < 0) {
     decision_ = Decision::kDone;
     target[2] = kHighZ;
@@ -258,8 +275,7 @@ void ReactiveScoopExpert::act(const VecF& observation, Vec& action) {
       target[5] = bearing;
     }
   }
-  action = robot_.to_normalised(target);
-  for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+  to_action(robot_, target, action);
 }
 
 // The field form of the same rule: the lane weight c says how far the torso stands in the ball's
@@ -272,8 +288,6 @@ void ReactiveScoopExpert::act(const VecF& observation, Vec& action) {
 void ReactiveScoopExpert::act_field(const VecF& /*observation*/, Vec& action) {
   const PrivilegedObservation o = robot_.privileged();
   const Vec pose = o.torso_pose;
-  const auto& lower = robot_.pose_lower();
-  const auto& upper = robot_.pose_upper();
   Vec target = pose;
   target[3] = 0;
   const Eigen::Vector2d torso = pose.head<2>();
@@ -286,26 +300,19 @@ void ReactiveScoopExpert::act_field(const VecF& /*observation*/, Vec& action) {
   for (int b = 0; b < kBalls; ++b) {
     const auto& n = o.ball_in_net_frame[std::size_t(b)];
     if (!ScoopRobot::inside_net_box(n)) continue;
-    const double on_floor = ramp(o.ball_position[std::size_t(b)].z(), kBallRest + kTakenLift,
-                                 kBallRest + 0.5 * kTakenLift);
+    const double on_floor = ramp(o.ball_position[std::size_t(b)].z(), kBallRadius + kTakenLift,
+                                 kBallRadius + 0.5 * kTakenLift);
     mouth = std::max(mouth, on_floor * ramp(n.x(), kTakenDepth, kTakenDepth + 0.03));
   }
   mouth *= ramp(pose[2] - kLowZ, kLowOut, kLowIn);
 
-  ball_ = -1;
-  Eigen::Vector2d u = fwd, station = torso, ball = torso;
-  for (int b = 0; b < kBalls && ball_ < 0; ++b) {
-    const auto& w = o.ball_position[std::size_t(b)];
-    if (ScoopRobot::inside_net_box(o.ball_in_net_frame[std::size_t(b)])) continue;
-    const Eigen::Vector2d d = w.head<2>();
-    const Eigen::Vector2d ub = d.norm() > 1e-6 ? Eigen::Vector2d(d / d.norm()) : fwd;
-    const Eigen::Vector2d st = d - kApproach * ub;
-    if (st.x() < lower[0] || st.x() > upper[0] || st.y() < lower[1] || st.y() > upper[1]) continue;
-    ball_ = b;
-    u = ub;
-    station = st;
-    ball = d;
-  }
+  // The first ball outside the net.
+  const Aim a = aim(o, robot_, fwd, [&](int b) {
+    return ScoopRobot::inside_net_box(o.ball_in_net_frame[std::size_t(b)]);
+  });
+  ball_ = a.ball;
+  const Eigen::Vector2d& u = a.dir;
+  const Eigen::Vector2d& ball = a.position;
   if (ball_ < 0) {
     decision_ = Decision::kDone;
     target[2] = kHighZ;
@@ -352,8 +359,7 @@ void ReactiveScoopExpert::act_field(const VecF& /*observation*/, Vec& action) {
     target[5] += mouth * wrap(yaw - target[5]);
     if (mouth > 0.5) decision_ = Decision::kSweep;
   }
-  action = robot_.to_normalised(target);
-  for (int i = 0; i < kPoseDim; ++i) action[i] = std::clamp(action[i], -1.0, 1.0);
+  to_action(robot_, target, action);
 }
 
 RateLimitedScoopExpert::RateLimitedScoopExpert(std::unique_ptr<Expert> inner,

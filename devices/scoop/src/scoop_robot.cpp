@@ -19,7 +19,6 @@ constexpr std::array<const char*, kPoseDim> kPoseJoint{"torso_x",    "torso_y", 
                                                        "torso_roll", "torso_pitch", "torso_yaw"};
 constexpr std::array<const char*, kBalls> kBallBody{"ball_front", "ball_right", "ball_left"};
 constexpr std::array<double, 2 * kBalls> kBallSlot{0.85, 0.0, 0.3, -0.65, 0.3, 0.65};
-constexpr double kBallRadius = 0.035;  // m, as in the model
 constexpr std::array<double, kPoseDim> kHome{0.0, 0.0, 0.40, 0.0, 0.0, 0.0};
 
 [[noreturn]] void model_error(const std::string& path, const std::string& problem) {

@@ -39,12 +39,12 @@ int main(int argc, char** argv) {
       } catch (const std::invalid_argument& e) {
         throw options::UsageError(std::string("--expert: ") + e.what());
       }
-      std::unique_ptr<Expert> goal_expert = scoop::make_scoop_expert(k, robot);
-      auto* reactive = dynamic_cast<scoop::ReactiveScoopExpert*>(goal_expert.get());
-      std::unique_ptr<Expert> rate_expert;
-      if (p.flag_set("rate"))
-        rate_expert = std::make_unique<scoop::RateLimitedScoopExpert>(*goal_expert, robot);
-      Expert* expert_ptr = rate_expert ? rate_expert.get() : goal_expert.get();
+      const std::unique_ptr<Expert> expert_ptr =
+          scoop::make_scoop_expert(k, robot, p.flag_set("rate"));
+      Expert* goal_expert = expert_ptr.get();
+      if (auto* rate = dynamic_cast<scoop::RateLimitedScoopExpert*>(goal_expert))
+        goal_expert = &rate->inner();
+      auto* reactive = dynamic_cast<scoop::ReactiveScoopExpert*>(goal_expert);
       Expert& expert = *expert_ptr;
       const long long trace = p.has("trace") ? p.get_int("trace", 0, 1000000) : -1;
       VecF obs;

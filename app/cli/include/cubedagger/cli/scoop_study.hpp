@@ -61,8 +61,8 @@ struct ScoopStudyOptions {
   std::vector<int> hidden{512, 256};
   int heads = 10;
   double lr = 1e-4;
-  bool adam = false;  ///< Adam instead of AdaTerm (a departure: the paper trains with AdaTerm)
-  int epochs_per_episode = 1;  ///< the paper: 1
+  OptimizerKind optimizer = OptimizerKind::kAdaTerm;  ///< the paper's; Adam is a departure
+  int epochs_per_episode = 1;                         ///< the paper: 1
   int itp_budget = 8;
   InputNormalization normalization = InputNormalization::kNone;  ///< the paper's
   double normalization_floor = 1e-3;  ///< smallest std the normalisation divides by

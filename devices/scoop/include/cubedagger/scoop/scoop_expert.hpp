@@ -99,6 +99,8 @@ class RateLimitedScoopExpert final : public Expert {
   void act(const VecF& observation, Vec& action) override;
   /// Largest change of each normalised action dimension per label.
   const Vec& step() const { return step_; }
+  /// The expert whose goals the labels move toward.
+  Expert& inner() const { return inner_; }
 
  private:
   std::unique_ptr<Expert> owned_;

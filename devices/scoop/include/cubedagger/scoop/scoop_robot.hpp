@@ -30,9 +30,10 @@
 
 namespace cubedagger::scoop {
 
-constexpr int kPoseDim = 6;       ///< x, y, z, roll, pitch, yaw
-constexpr int kBalls = 3;         ///< front, right, left (the paper's scooping order)
-const char* ball_name(int ball);  ///< "front", "right", "left"
+constexpr int kPoseDim = 6;            ///< x, y, z, roll, pitch, yaw
+constexpr int kBalls = 3;              ///< front, right, left (the paper's scooping order)
+constexpr double kBallRadius = 0.035;  ///< m, as in the model: a resting ball's centre height
+const char* ball_name(int ball);       ///< "front", "right", "left"
 
 struct ScoopConfig {
   std::string model_path;                ///< empty: <resource_dir>/models/scoop.xml
