@@ -68,12 +68,14 @@ void FakeSpacenavd::kill(bool remove_socket) {
   ::close(wake_[0]);
   ::close(wake_[1]);
   wake_[0] = wake_[1] = -1;
-  std::lock_guard<std::mutex> lock(mutex_);
-  for (auto& cl : clients_) ::close(cl.fd);
-  clients_.clear();
+  // A dying daemon stops listening no later than it drops its clients: a client that sees its
+  // connection close and reconnects at once must find nothing listening.
   ::close(listen_fd_);
   listen_fd_ = -1;
   if (remove_socket) ::unlink(path_.c_str());
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (auto& cl : clients_) ::close(cl.fd);
+  clients_.clear();
 }
 
 int FakeSpacenavd::clients() const {

@@ -204,7 +204,7 @@ TEST_F(SpaceMouseTest, DaemonDeathIsDetectedAndReconnectsWithinTwoSeconds) {
   EXPECT_TRUE(all_zero(mouse.latest()));
   EXPECT_LT(ms_since(t0), 33.0);
   DeviceStatus st = mouse.status();
-  EXPECT_EQ(st.health, Health::kDisconnected);
+  EXPECT_EQ(st.health, Health::kDisconnected) << st.message;
   EXPECT_NE(st.message.find("spacenavd"), std::string::npos) << st.message;
   EXPECT_NE(st.message.find("systemctl"), std::string::npos) << st.message;
 
@@ -331,14 +331,27 @@ TEST_F(SpaceMouseTest, StrayBytesNeverBecomeACommand) {
         if (std::abs(a) > worst) worst = std::abs(a);
     }
   });
+  // The watcher is joined however the test ends (a failed ASSERT returns early).
+  struct JoinOnExit {
+    std::atomic<bool>& flag;
+    std::thread& thread;
+    ~JoinOnExit() {
+      flag = false;
+      if (thread.joinable()) thread.join();
+    }
+  } join_watcher{watching, watcher};
   for (int junk : {13, 4, 31}) {
     const std::int64_t resyncs = mouse.resyncs();
+    const std::int64_t connections = mouse.connections();
     std::vector<std::uint8_t> bytes(std::size_t(junk), 0);  // zeros look like a motion type
     daemon.send_raw(bytes.data(), bytes.size());
     // A full-scale event behind the junk: decoded from misaligned bytes it would drive the robot.
     daemon.send_motion({350, -350, 350, -350, 350, -350});
     ASSERT_TRUE(wait_until([&] { return mouse.resyncs() > resyncs; }, 1000)) << junk;
-    ASSERT_TRUE(wait_until([&] { return mouse.status().ok(); }, 3000)) << mouse.status().message;
+    // The next junk must reach the new connection, not the one just closed.
+    ASSERT_TRUE(
+        wait_until([&] { return mouse.connections() > connections && mouse.status().ok(); }, 3000))
+        << mouse.status().message;
   }
   // A whole record that is no event (an unknown type) also resynchronises.
   const std::int64_t resyncs = mouse.resyncs();

@@ -423,10 +423,10 @@ void SpaceMouse::read_socket(std::int64_t now) {
   }
   misaligned_since_ = 0;
   if (!decode_records()) {
-    ++resyncs_;
     disconnect(Health::kDisconnected,
                "spacenavd sent a record that is no event (malformed data): reconnecting to "
                "resynchronise; axes are zero until then");
+    ++resyncs_;  // counted once the status says so, so that a watcher never sees the old one
     return;
   }
   rx_.clear();
@@ -488,13 +488,13 @@ void SpaceMouse::run() {
     now = now_ns();
     if (misaligned_since_ != 0 &&
         now - misaligned_since_ > std::int64_t(options_.misaligned_ms) * 1000000) {
-      ++resyncs_;
       char buf[200];
       std::snprintf(buf, sizeof buf,
                     "spacenavd sent %zu stray bytes (not a whole 32-byte record): reconnecting "
                     "to resynchronise; axes are zero until then",
                     rx_.size() % kRecord);
       disconnect(Health::kDisconnected, buf);
+      ++resyncs_;
       continue;
     }
     heartbeat(now);
