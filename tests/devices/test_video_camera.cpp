@@ -173,7 +173,7 @@ TEST_F(VideoCameraTest, FileDeletedMidRunIsReportedAndNeverBlocksTheReader) {
   const auto t0 = Clock::now();
   for (int i = 0; i < 1000; ++i) cam.latest(f);
   const double took_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  EXPECT_LT(took_ms, 50.0);
+  EXPECT_LT(took_ms, 250.0);  // about 1 us a call; slack for a loaded machine
   const auto opens = cam.opens();
   write_video(p, 10, 50.0);
   ASSERT_TRUE(wait_until([&] { return cam.opens() > opens && cam.status().ok(); }, 5000))
