@@ -92,6 +92,13 @@ int cmd_run(const Args& args) {
           static_cast<std::uint64_t>(p.get_int("seed", 0, 1LL << 62)) != recorded.seed)
         throw UsageError(where + "with seed " + std::to_string(recorded.seed) + ", not " +
                          p.get("seed") + " (omit --seed to use the session's)");
+      // The resumed engine is the session's: its normalisation is recorded as it was.
+      if (p.given("normalization") && o.departures.normalization != recorded.normalization)
+        throw UsageError(where + "with --normalization " + to_string(recorded.normalization) +
+                         ", not " + to_string(o.departures.normalization) +
+                         " (omit --normalization to use the session's)");
+      o.departures.normalization = recorded.normalization;
+      o.departures.normalization_floor = recorded.normalization_floor;
     } else {
       if (!p.given("task")) throw UsageError("missing option --task TASK");
       if (!p.given("method")) throw UsageError("missing option --method METHOD");

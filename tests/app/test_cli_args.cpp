@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -185,6 +186,54 @@ TEST(CliStudy, PresetsAndJobs) {
   EXPECT_EQ(jobs.back().out, fs::path("/study/runs/hexaant/C3/seed-2"));
   EXPECT_EQ(shell_command("cubedagger", {"run", "--out", "my dir", "it's"}),
             "cubedagger run --out 'my dir' 'it'\\''s'");
+}
+
+TEST(CliStudy, PresetsUseNoInputNormalisationAndRecordTheChoice) {
+  SweepPlan plan = preset_plan("quick");
+  EXPECT_EQ(plan.departures.normalization, InputNormalization::kNone);
+  EXPECT_TRUE(plan.departures.is_default());
+  for (const auto& j : plan_jobs(plan, "/study"))
+    for (const auto& a : j.args) EXPECT_NE(a, "--normalization") << j.label;
+  EXPECT_NE(plan_to_json(plan).find("\"normalization\": \"none\""), std::string::npos);
+
+  plan.departures.normalization = InputNormalization::kEveryEpoch;
+  plan.departures.normalization_floor = 0.01;
+  EXPECT_FALSE(plan.departures.is_default());
+  const auto jobs = plan_jobs(plan, "/study");
+  const auto& args = jobs.back().args;  // a learning run
+  const auto it = std::find(args.begin(), args.end(), "--normalization");
+  ASSERT_NE(it, args.end());
+  EXPECT_EQ(*(it + 1), "every-epoch");
+  const auto fl = std::find(args.begin(), args.end(), "--normalization-floor");
+  ASSERT_NE(fl, args.end());
+  EXPECT_EQ(std::stod(*(fl + 1)), 0.01);
+  EXPECT_NE(plan_to_json(plan).find("\"normalization\": \"every-epoch\""), std::string::npos);
+}
+
+TEST(CliStudy, AStudyDirectoryKeepsItsNormalisation) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("cubedagger-plan-norm-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  SweepPlan plan = preset_plan("quick");
+  write_or_check_plan(plan, dir);
+  SweepPlan other = plan;
+  other.departures.normalization = InputNormalization::kEveryEpoch;
+  try {
+    write_or_check_plan(other, dir);
+    ADD_FAILURE() << "a study with another normalisation was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("normalization = none"), std::string::npos) << e.what();
+  }
+  // A study written before the choice existed was fitted at every epoch: resuming it with the
+  // new default is refused, resuming it with every-epoch is not.
+  std::string old = read_text(dir / "study.json");
+  const auto at = old.find("\"normalization\"");
+  ASSERT_NE(at, std::string::npos);
+  old.erase(at, old.find('\n', at) + 1 - at);
+  write_text_atomic(dir / "study.json", old);
+  EXPECT_THROW(write_or_check_plan(plan, dir), std::runtime_error);
+  EXPECT_NO_THROW(write_or_check_plan(other, dir));
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -112,6 +112,49 @@ TEST_F(CliRun, DisturbanceChangesTheEvaluation) {
   EXPECT_GT(replaced, 3);
 }
 
+TEST_F(CliRun, InputNormalisationIsChosenAndRecorded) {
+  // Default: none (the paper's), recorded in run.json; the trained policy's input map is the
+  // identity.
+  ASSERT_EQ(call(cmd_run, short_run("BC", dir_ / "none")), 0) << err_;
+  const std::string none_json = read_text(dir_ / "none" / "run.json");
+  EXPECT_NE(none_json.find("\"normalization\": \"none\""), std::string::npos) << none_json;
+  const PolicyFile plain = load_policy_file((dir_ / "none" / "policy.cdp").string());
+  EXPECT_TRUE(plain.policy.input_mean().isZero());
+  EXPECT_TRUE(plain.policy.input_inv_std().isOnes());
+
+  // every-epoch with a floor: recorded, and the policy carries a fitted (non-identity) map.
+  Args fitted = short_run("BC", dir_ / "fitted");
+  fitted.insert(fitted.end(), {"--normalization", "every-epoch", "--normalization-floor", "0.01"});
+  ASSERT_EQ(call(cmd_run, fitted), 0) << err_;
+  const std::string fitted_json = read_text(dir_ / "fitted" / "run.json");
+  EXPECT_NE(fitted_json.find("\"normalization\": \"every-epoch\""), std::string::npos)
+      << fitted_json;
+  EXPECT_NE(fitted_json.find("\"normalization_floor\": 0.01"), std::string::npos) << fitted_json;
+  const PolicyFile f = load_policy_file((dir_ / "fitted" / "policy.cdp").string());
+  EXPECT_FALSE(f.policy.input_mean().isZero());
+  EXPECT_LE(f.policy.input_inv_std().maxCoeff(), 100.0f + 1e-3f);  // 1 / floor
+  // The two runs act differently (same seed, same data collection: BC's expert acts).
+  EXPECT_NE(read_text(dir_ / "none" / "eval.csv"), read_text(dir_ / "fitted" / "eval.csv"));
+}
+
+TEST_F(CliRun, MalformedNormalisationIsAUsageErrorNamingTheChoices) {
+  Args bad = short_run("BC", dir_ / "x");
+  bad.insert(bad.end(), {"--normalization", "sometimes"});
+  EXPECT_EQ(call(cmd_run, bad), 2);
+  EXPECT_NE(err_.find("sometimes"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("every-epoch"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("first-epoch"), std::string::npos) << err_;
+  Args floor = short_run("BC", dir_ / "x");
+  floor.insert(floor.end(), {"--normalization", "every-epoch", "--normalization-floor", "0"});
+  EXPECT_EQ(call(cmd_run, floor), 2);
+  EXPECT_NE(err_.find("--normalization-floor must be between"), std::string::npos) << err_;
+  Args useless = short_run("BC", dir_ / "x");
+  useless.insert(useless.end(), {"--normalization-floor", "0.01"});
+  EXPECT_EQ(call(cmd_run, useless), 2);
+  EXPECT_NE(err_.find("no effect with --normalization none"), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
+
 TEST_F(CliRun, UnknownTaskOrMethodIsAUsageError) {
   EXPECT_EQ(
       call(cmd_run, {"--task", "moon-lander", "--method", "C3", "--out", (dir_ / "x").string()}),

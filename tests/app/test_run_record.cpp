@@ -176,6 +176,18 @@ TEST_F(RunRecord, ResumedRunActsAsTheUninterruptedOneOnTheNextEpisode) {
     EXPECT_EQ(rest.cell(0, col), whole.cell(3, col)) << col;
 }
 
+TEST_F(RunRecord, ResumedRunKeepsTheSessionsNormalisation) {
+  const fs::path session = dir_ / "fitted.cdsession";
+  ASSERT_EQ(exe(run_args("part", 2,
+                         {"--task", "pendulum", "--method", "BC", "--normalization", "every-epoch",
+                          "--record", session.string()})),
+            0)
+      << err_;
+  ASSERT_EQ(exe(run_args("rest", 3, {"--resume", session.string()})), 0) << err_;
+  const std::string run = read_text(dir_ / "rest" / "run.json");
+  EXPECT_NE(run.find("\"normalization\": \"every-epoch\""), std::string::npos) << run;
+}
+
 TEST_F(RunRecord, RefusesWhatCannotBeRecordedOrResumed) {
   const fs::path session = dir_ / "s.cdsession";
   record(session, "C3", 2, "first");
@@ -193,6 +205,9 @@ TEST_F(RunRecord, RefusesWhatCannotBeRecordedOrResumed) {
   EXPECT_NE(err_.find("on task 'pendulum', not 'pusher'"), std::string::npos) << err_;
   EXPECT_EQ(exe(run_args("x4", 3, {"--seed", "9", "--resume", session.string()})), 2);
   EXPECT_NE(err_.find("with seed 0, not 9"), std::string::npos) << err_;
+  EXPECT_EQ(
+      exe(run_args("x4n", 3, {"--normalization", "every-epoch", "--resume", session.string()})), 2);
+  EXPECT_NE(err_.find("with --normalization none, not every-epoch"), std::string::npos) << err_;
   // Nothing left to do.
   EXPECT_EQ(exe(run_args("x5", 2, {"--resume", session.string()})), 2);
   EXPECT_NE(err_.find("already holds 2 episodes; give --episodes more than that"),

@@ -111,5 +111,30 @@ TEST_F(GermanLocale, WritesAndReadsDecimalPoints) {
   EXPECT_EQ(json_number(json_parse("[2.5]")[0]), 2.5);
 }
 
+TEST(EngineConfigJson, KeepsTheInputNormalisation) {
+  EngineConfig c;
+  c.normalization = InputNormalization::kNone;
+  c.normalization_std_floor = 0.02;
+  const EngineConfig d = engine_config_from_json(json_parse(json_dump(engine_config_json(c))));
+  EXPECT_EQ(d.normalization, InputNormalization::kNone);
+  EXPECT_EQ(d.normalization_std_floor, 0.02);
+  // A session written before the choice was recorded was fitted at every epoch.
+  Json old = engine_config_json(c);
+  old.erase("normalization");
+  old.erase("normalization_std_floor");
+  EXPECT_EQ(engine_config_from_json(old).normalization, InputNormalization::kEveryEpoch);
+  Json bad = engine_config_json(c);
+  bad["normalization"] = "sometimes";
+  try {
+    engine_config_from_json(bad);
+    ADD_FAILURE() << "an unknown normalisation was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("normalization: unknown name 'sometimes'"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("every-epoch"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace cubedagger::record

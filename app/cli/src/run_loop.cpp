@@ -112,6 +112,10 @@ void Departures::apply(EngineConfig& config) const {
   if (!(multiplier_lr_scale > 0) || !std::isfinite(multiplier_lr_scale))
     throw std::invalid_argument("the multiplier's learning-rate scale must be a positive number");
   config.multiplier_lr_scale = multiplier_lr_scale;
+  if (!(normalization_floor > 0) || !std::isfinite(normalization_floor))
+    throw std::invalid_argument("the normalisation's std floor must be a positive number");
+  config.normalization = normalization;
+  config.normalization_std_floor = normalization_floor;
 }
 
 std::vector<std::string> Departures::args() const {
@@ -123,6 +127,10 @@ std::vector<std::string> Departures::args() const {
     out.insert(out.end(), {"--multiplier-lr-scale", fmt(multiplier_lr_scale)});
   if (disturbance != sim::DisturbanceMode::kReplace)
     out.insert(out.end(), {"--disturbance", to_string(disturbance)});
+  if (normalization != InputNormalization::kNone)
+    out.insert(out.end(), {"--normalization", to_string(normalization)});
+  if (normalization_floor != kDefaultNormalizationFloor)
+    out.insert(out.end(), {"--normalization-floor", fmt(normalization_floor)});
   return out;
 }
 
@@ -131,6 +139,8 @@ void Departures::add_json_members(nlohmann::json& j) const {
   j["gate_norm"] = gate_norm;
   j["multiplier_lr_scale"] = record::json_value(multiplier_lr_scale);
   j["disturbance"] = to_string(disturbance);
+  j["normalization"] = to_string(normalization);
+  j["normalization_floor"] = record::json_value(normalization_floor);
 }
 
 EngineConfig simulation_engine_config(const Environment& env, const std::string& method,
@@ -199,6 +209,8 @@ RecordedRun read_recorded_run(const std::string& session_path) {
   const EngineConfig config = record::session_engine_config(store);
   RecordedRun run;
   run.seed = config.seed;
+  run.normalization = config.normalization;
+  run.normalization_floor = config.normalization_std_floor;
   run.next_episode = store.next_episode();
   const auto episodes = store.episodes();
   for (auto it = episodes.rbegin(); it != episodes.rend(); ++it) {

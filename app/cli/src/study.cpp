@@ -76,6 +76,14 @@ void add_departure_options(ArgParser& p, bool training) {
              "learning rate of the lambda and delta heads relative to the policy's: a number,\n"
              "      paper (1, AdaTerm's default for every parameter) or slow (0.01)",
              multiplier_lr_scale_names()[0].name);
+    p.option(
+        "normalization", "KIND",
+        "the policy's input normalisation: none (the paper's), first-epoch (fitted to the\n"
+        "      first epoch's dataset, then kept) or every-epoch (re-fitted to the whole dataset\n"
+        "      before every epoch, per state dimension)",
+        to_string(InputNormalization::kNone));
+    p.option("normalization-floor", "X",
+             "smallest std the normalisation divides by (first-epoch, every-epoch)", "1e-3");
   }
   p.option("disturbance", "MODE",
            "the evaluation's disturbance replaces the action entry (replace) or is added to it "
@@ -97,6 +105,12 @@ Departures departures_from(const ArgParser& p, bool training) {
         d.multiplier_lr_scale = *named;
       else
         d.multiplier_lr_scale = p.get_double("multiplier-lr-scale", 1e-9, 1e9);
+      d.normalization = input_normalization_from_string(p.get("normalization"));
+      d.normalization_floor = p.get_double("normalization-floor", 1e-12, 1e9);
+      if (d.normalization == InputNormalization::kNone && p.given("normalization-floor"))
+        throw UsageError(
+            "--normalization-floor has no effect with --normalization none; give "
+            "--normalization first-epoch or every-epoch, or leave the floor out");
     }
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
@@ -251,8 +265,12 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
         throw std::runtime_error(msg.str());
       }
     }
-    for (const char* key : {"deployment", "gate_norm", "disturbance"}) {
-      const std::string was = string_member(old, key), now = string_member(wanted, key);
+    for (const char* key : {"deployment", "gate_norm", "disturbance", "normalization"}) {
+      std::string was = string_member(old, key);
+      const std::string now = string_member(wanted, key);
+      // Studies written before the choice existed used the engine's every-epoch fit.
+      if (was.empty() && std::string(key) == "normalization" && old.is_object() && !old.empty())
+        was = to_string(InputNormalization::kEveryEpoch);
       if (!was.empty() && was != now) {
         throw std::runtime_error(dir.string() + " holds a study with " + key + " = " + was +
                                  ", this sweep asks for " + now +
@@ -260,12 +278,12 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
                                  "the same settings");
       }
     }
-    {
-      const double was = number_member(old, "multiplier_lr_scale");
-      const double now = number_member(wanted, "multiplier_lr_scale");
+    for (const char* key : {"multiplier_lr_scale", "normalization_floor"}) {
+      const double was = number_member(old, key);
+      const double now = number_member(wanted, key);
       if (!std::isnan(was) && was != now) {
         std::ostringstream msg;
-        msg << dir.string() << " holds a study with multiplier_lr_scale = " << was
+        msg << dir.string() << " holds a study with " << key << " = " << was
             << ", this sweep asks for " << now
             << "; their runs would not be comparable. Use another --out, or the same settings";
         throw std::runtime_error(msg.str());

@@ -80,6 +80,8 @@ Json engine_config_json(const EngineConfig& c) {
           {"multiplier_lr_scale", json_value(c.multiplier_lr_scale)},
           {"nll_beta", json_value(c.nll_beta)},
           {"batch_size", c.batch_size},
+          {"normalization", to_string(c.normalization)},
+          {"normalization_std_floor", json_value(c.normalization_std_floor)},
           {"training", c.training == TrainingMode::kBackground ? "background" : "synchronous"},
           // Seeds are 64-bit: as a decimal string so that no reader loses a bit to a double.
           {"seed", std::to_string(c.seed)}};
@@ -153,6 +155,12 @@ EngineConfig engine_config_from_json(const Json& j) {
   read(j, "multiplier_lr_scale", c.multiplier_lr_scale, "configuration");
   read(j, "nll_beta", c.nll_beta, "configuration");
   read(j, "batch_size", c.batch_size, "configuration");
+  // Sessions written before the choice was recorded used the engine's every-epoch fit, which is
+  // what EngineConfig{} holds.
+  if (j.contains("normalization"))
+    c.normalization = name_from<InputNormalization>(
+        json_string(j["normalization"], "normalization"), "normalization");
+  read(j, "normalization_std_floor", c.normalization_std_floor, "configuration");
   if (j.contains("training")) {
     const std::string& t = json_string(j["training"], "training");
     if (t == "background")

@@ -24,6 +24,9 @@ inline constexpr double kDefaultHgThreshold = 0.3;
 /// The choices where the implementation could depart from the paper and EnsembleDAgger, each
 /// selectable so that its effect can be measured (docs/results.md). The defaults are the paper's
 /// (and EnsembleDAgger's where the paper is silent).
+/// The engine's default floor of the normalisation's std (EngineConfig::normalization_std_floor).
+inline constexpr double kDefaultNormalizationFloor = 1e-3;
+
 struct Departures {
   /// "" = the method's own deployment (the ensemble mean for EV1, EV2, C1 and the baselines, the
   /// consensus for C2, C3 and Agent); "mean" or "consensus" force one for every method.
@@ -34,6 +37,11 @@ struct Departures {
   double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
   /// How the evaluation's disturbance meets the action.
   sim::DisturbanceMode disturbance = sim::DisturbanceMode::kReplace;
+  /// The policy's input normalisation: none (the paper's), first-epoch or every-epoch (the
+  /// engine's own default, a departure here).
+  InputNormalization normalization = InputNormalization::kNone;
+  /// Smallest std the normalisation divides by (used by first-epoch and every-epoch only).
+  double normalization_floor = kDefaultNormalizationFloor;
 
   /// Apply to an engine configuration (method, loss). Throws std::invalid_argument for unknown
   /// names.
@@ -131,10 +139,14 @@ struct RecordedRun {
   std::string method;  ///< its method
   std::uint64_t seed = 0;
   std::int64_t next_episode = 0;  ///< episodes stored so far (the next episode's index)
+  /// The input normalisation the session's engine was configured with (a session written before
+  /// it was recorded: every-epoch, the engine's default then).
+  InputNormalization normalization = InputNormalization::kEveryEpoch;
+  double normalization_floor = kDefaultNormalizationFloor;
 };
 
-/// Read the task, method and seed of a recorded session. Throws record::SessionError when the
-/// file cannot be read or holds no teaching episode with parameters.
+/// Read the task, method, seed and input normalisation of a recorded session. Throws
+/// record::SessionError when the file cannot be read or holds no teaching episode with parameters.
 RecordedRun read_recorded_run(const std::string& session_path);
 
 /// Check a task and method name before doing any work (std::invalid_argument naming the known
