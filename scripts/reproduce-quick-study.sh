@@ -77,8 +77,14 @@ if [ "$only" = 1 ]; then
   echo "FINGERPRINT DIFFERS from the committed quick study (above)."
   exit 3
 fi
-echo "running: $exe sweep --preset quick --out $out --quiet"
-nice -n "${NICE:-0}" "$exe" sweep --preset quick --out "$out" --quiet > /dev/null
+# The committed study's input normalisation (a study.json without the entry predates the
+# choice and was fitted at every epoch); the preset's own is none.
+norm=$(field "$ref/study.json" normalization)
+[ -n "$norm" ] || norm=every-epoch
+extra=()
+[ "$norm" = none ] || extra=(--normalization "$norm")
+echo "running: $exe sweep --preset quick ${extra[*]} --out $out --quiet"
+nice -n "${NICE:-0}" "$exe" sweep --preset quick "${extra[@]}" --out "$out" --quiet > /dev/null
 "$exe" report "$out" > /dev/null 2>&1
 
 same=1
