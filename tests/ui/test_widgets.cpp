@@ -1,6 +1,8 @@
 // The painted widgets on their own: they show what they are given.
 
 #include <QtTest>
+#include <algorithm>
+#include <cmath>
 
 #include "cubedagger/ui/dimension_strip.hpp"
 #include "cubedagger/ui/history.hpp"
@@ -75,6 +77,109 @@ class WidgetsTest : public QObject {
     QCOMPARE(strip.drawn_samples(), 10);
     QCOMPARE(ui::format_p(2e6), QStringLiteral("inf"));
     QCOMPARE(ui::format_p(12345), QStringLiteral("1.2e+04"));
+  }
+
+  // The trace is drawn step by step into a cached image: after many steps (the history wrapping
+  // and the image shifting) it shows what a strip drawing the same history at once shows, a new
+  // step appears at the right edge, and a cleared history leaves nothing of the old trace.
+  void dimensionStripCachedTraceFollowsTheSteps() {
+    ui::StepHistory h(50);
+    ui::DimensionStrip cached(0, &h);
+    cached.resize(600, 100);
+    session::Snapshot s;
+    s.has_record = true;
+    s.record.resize(3, 1, 2);
+    s.command = Vec::Zero(1);
+    auto step = [&](int i, double command) {
+      s.episode_step = i;
+      s.command[0] = command;
+      s.record.has_expert = i % 37 > 5;  // gaps in the expert's trace
+      s.record.expert_action[0] = 0.8 * std::cos(0.05 * i);
+      s.record.p[0] = 1.0 + 0.02 * i;
+      for (int k = 0; k < 3; ++k) s.record.candidates(k, 0) = std::sin(0.1 * i + k);
+      QVERIFY(h.add(s));
+      cached.refresh();
+    };
+    for (int i = 1; i <= 180; ++i) {
+      step(i, 0.6 * std::sin(0.07 * i));
+      cached.grab();
+    }
+    QCOMPARE(cached.drawn_samples(), 50);
+    QCOMPARE(cached.trace_full_draws(), 1);  // every later step only added its segments
+    const QImage incremental = cached.grab().toImage().convertToFormat(QImage::Format_RGB32);
+    ui::DimensionStrip fresh(0, &h);
+    fresh.resize(600, 100);
+    fresh.refresh();
+    const QImage whole = fresh.grab().toImage().convertToFormat(QImage::Format_RGB32);
+    QCOMPARE(incremental.size(), whole.size());
+    int differ = 0, worst = 0;
+    for (int y = 0; y < whole.height(); ++y)
+      for (int x = 0; x < whole.width(); ++x) {
+        const QRgb a = incremental.pixel(x, y), b = whole.pixel(x, y);
+        const int d = std::max({std::abs(qRed(a) - qRed(b)), std::abs(qGreen(a) - qGreen(b)),
+                                std::abs(qBlue(a) - qBlue(b))});
+        worst = std::max(worst, d);
+        differ += d > 40;
+      }
+    QVERIFY2(differ <= 10,
+             qPrintable(QStringLiteral("%1 pixels differ (worst by %2)").arg(differ).arg(worst)));
+
+    // The newest sample is drawn at the right end of the trace: a^c at +1, then at -1.
+    const int x = 600 - 4 - 3;  // inside the frame at the right edge
+    const double top = 3, height = 100 - 6;
+    auto dark_at = [&](double v) {
+      const QImage img = cached.grab().toImage();
+      const int y = int(top + height / 2 - v * height * 0.46);
+      for (int dy = -1; dy <= 1; ++dy)
+        if (qGray(img.pixel(x, y + dy)) < 90) return true;
+      return false;
+    };
+    for (int i = 181; i <= 183; ++i) step(i, 1.0);
+    QVERIFY(dark_at(1.0));
+    QVERIFY(!dark_at(-1.0));
+    for (int i = 184; i <= 186; ++i) step(i, -1.0);
+    QVERIFY(dark_at(-1.0));
+    QVERIFY(!dark_at(1.0));
+    QCOMPARE(cached.trace_full_draws(), 1);
+
+    // A cleared history (a new session) starts a new trace.
+    h.clear();
+    s.episode = 1;
+    for (int i = 1; i <= 3; ++i) step(i, 0.0);
+    QVERIFY(!dark_at(-1.0));
+    QCOMPARE(cached.trace_full_draws(), 2);
+    QCOMPARE(cached.drawn_samples(), 3);
+  }
+
+  // The readout is redrawn when what it shows changed, not on every paint.
+  void dimensionStripReadoutRedrawsOnChange() {
+    ui::StepHistory h(50);
+    ui::DimensionStrip strip(0, &h);
+    strip.resize(600, 100);
+    session::Snapshot s;
+    s.has_record = true;
+    s.record.resize(3, 1, 2);
+    s.command = Vec::Zero(1);
+    s.record.p[0] = 1.0;
+    for (int i = 1; i <= 60; ++i) {  // a steady p over a full history
+      s.episode_step = i;
+      h.add(s);
+    }
+    strip.refresh();
+    strip.grab();
+    const int draws = strip.readout_draws();
+    s.episode_step = 61;
+    h.add(s);
+    strip.refresh();
+    strip.grab();
+    QCOMPARE(strip.readout_draws(), draws);  // the same texts and sparkline
+    s.episode_step = 62;
+    s.record.p[0] = 3.5;
+    h.add(s);
+    strip.refresh();
+    strip.grab();
+    QCOMPARE(strip.p_text(), QStringLiteral("3.50"));
+    QCOMPARE(strip.readout_draws(), draws + 1);
   }
 
   void keyboardDrivesAxes() {

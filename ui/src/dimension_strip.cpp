@@ -4,6 +4,8 @@
 #include <QPainterPath>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "cubedagger/ui/theme.hpp"
 
@@ -56,18 +58,91 @@ void DimensionStrip::refresh() {
   update();
 }
 
-void DimensionStrip::paintEvent(QPaintEvent*) {
-  // Frames, grid and the candidates are drawn without antialiasing (crisp 1 px lines, and far
-  // cheaper); only the two series on top and the sparkline are antialiased.
-  QPainter p(this);
-  p.fillRect(rect(), palette().window());
-  const QRectF area = QRectF(rect()).adjusted(4, 3, -4, -3);
-  const double readoutW = 150;
-  const QRectF readout(area.left(), area.top(), readoutW, area.height());
-  const QRectF trace(area.left() + readoutW + 8, area.top(), area.width() - readoutW - 8,
-                     area.height());
+namespace {
 
-  // Readout: label, p_i, rho_i, and the sparkline of log10 p_i (1 .. 1e3).
+constexpr double kTraceScale = 0.46;  // |v| = 1 reaches 46 % of the trace's height from its middle
+
+double trace_y(double v, double height) {
+  return height / 2 - std::clamp(v, -1.05, 1.05) * height * kTraceScale;
+}
+
+void draw_grid(QPainter& p, double left, double right, double height) {
+  for (double g : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+    p.setPen(QPen(theme::grid(), g == 0.0 ? 1.4 : 1.0));
+    p.drawLine(QPointF(left, trace_y(g, height)), QPointF(right, trace_y(g, height)));
+  }
+}
+
+// Resolution of text drawn into an image as on the widget.
+void match_dpi(QImage& image, const QWidget& w) {
+  image.setDotsPerMeterX(qRound(w.logicalDpiX() / 0.0254));
+  image.setDotsPerMeterY(qRound(w.logicalDpiY() / 0.0254));
+}
+
+}  // namespace
+
+void DimensionStrip::paint_readout(const QRectF& readout, qreal dpr) {
+  // What the readout shows: the texts and the sparkline of log10 p_i (1 .. 1e6) on a log scale
+  // fitted to what it shows (at least a factor of 2, so that a steady p stays readable), with
+  // its range written beside it. It is redrawn only when one of them changed.
+  const QFont small = theme::mono(int(font().pointSizeF() * 0.9));
+  const QRectF spark_box(readout.left() + 6, readout.top() + readout.height() * 0.62,
+                         readout.width() - 12, readout.height() * 0.36);
+  const int n = history_->size();
+  QString top, bottom;
+  QRectF spark;
+  QPolygonF line;
+  double lo = 1e300, hi = -1e300;
+  if (n >= 2) {
+    for (int i = 0; i < n; ++i) {
+      const auto& s = history_->at(i);
+      if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
+      const double v = std::log10(std::clamp(s.p[dim_], 1.0, 1e6));
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  if (lo <= hi) {
+    const double min_span = std::log10(2.0);
+    if (hi - lo < min_span) {
+      const double mid = 0.5 * (hi + lo);
+      lo = std::max(0.0, mid - min_span / 2);
+      hi = lo + min_span;
+    }
+    const QFontMetricsF sm(small);
+    top = format_p(std::pow(10.0, hi));
+    bottom = format_p(std::pow(10.0, lo));
+    const double labelW = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
+    spark = spark_box.adjusted(labelW, 1, 0, -1);
+    QPolygonF points;
+    points.reserve(n);
+    for (int i = 0; i < n; ++i) {
+      const auto& s = history_->at(i);
+      if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
+      const double v = (std::log10(std::clamp(s.p[dim_], 1.0, 1e6)) - lo) / (hi - lo);
+      points.append(
+          QPointF(spark.left() + spark.width() * i / (n - 1), spark.bottom() - v * spark.height()));
+    }
+    line = simplified(points);
+  }
+  const QSize px(int(std::ceil((readout.width() + 1) * dpr)),
+                 int(std::ceil((readout.height() + 1) * dpr)));
+  QString key = label_ + QChar('\n') + p_text_ + QChar('\n') + rho_text_ + QChar('\n') + top +
+                QChar('\n') + bottom;
+  if (!readout_.isNull() && readout_.size() == px && readout_.devicePixelRatio() == dpr &&
+      key == readout_key_ && line == spark_line_)
+    return;
+  readout_key_ = std::move(key);
+  spark_line_ = line;
+  ++readout_draws_;
+  if (readout_.size() != px || readout_.devicePixelRatio() != dpr) {
+    readout_ = QImage(px, QImage::Format_RGB32);
+    readout_.setDevicePixelRatio(dpr);
+    match_dpi(readout_, *this);
+  }
+  readout_.fill(palette().window().color());
+  QPainter p(&readout_);
+  p.translate(-readout.topLeft());
   p.fillRect(readout, theme::panel());
   p.setPen(theme::grid());
   p.drawRect(readout);
@@ -81,133 +156,179 @@ void DimensionStrip::paintEvent(QPaintEvent*) {
   p.setFont(big);
   p.drawText(readout.adjusted(34, 0, -6, 0).adjusted(0, 0, 0, -readout.height() * 0.55),
              Qt::AlignRight | Qt::AlignVCenter, QStringLiteral("p ") + p_text_);
-  QFont small = theme::mono(int(font().pointSizeF() * 0.9));
   p.setFont(small);
   p.setPen(theme::text_dim());
   p.drawText(readout.adjusted(6, readout.height() * 0.40, -6, 0), Qt::AlignRight | Qt::AlignTop,
              QStringLiteral("rho ") + rho_text_);
-  // The p_i history on a log scale fitted to what it shows (at least a factor of 2, so that a
-  // steady p stays readable), with its range written beside it.
-  const QRectF spark_box(readout.left() + 6, readout.top() + readout.height() * 0.62,
-                         readout.width() - 12, readout.height() * 0.36);
-  const int n = history_->size();
-  if (n >= 2) {
-    double lo = 1e300, hi = -1e300;
-    for (int i = 0; i < n; ++i) {
-      const auto& s = history_->at(i);
-      if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
-      const double v = std::log10(std::clamp(s.p[dim_], 1.0, 1e6));
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-    }
-    if (lo <= hi) {
-      const double min_span = std::log10(2.0);
-      if (hi - lo < min_span) {
-        const double mid = 0.5 * (hi + lo);
-        lo = std::max(0.0, mid - min_span / 2);
-        hi = lo + min_span;
-      }
-      p.setFont(small);
-      const QFontMetricsF sm(small);
-      const QString top = format_p(std::pow(10.0, hi)), bottom = format_p(std::pow(10.0, lo));
-      const double labelW = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
-      const QRectF spark = spark_box.adjusted(labelW, 1, 0, -1);
-      p.setPen(theme::text_dim());
-      p.drawText(QRectF(spark_box.left(), spark_box.top() - 2, labelW - 3, sm.height()),
-                 Qt::AlignRight | Qt::AlignTop, top);
-      p.drawText(
-          QRectF(spark_box.left(), spark_box.bottom() - sm.height() + 2, labelW - 3, sm.height()),
-          Qt::AlignRight | Qt::AlignBottom, bottom);
-      p.setPen(theme::grid());
-      p.drawRect(spark);
-      const double l2 = std::log10(2.0);  // p = 2: the arithmetic mean
-      if (l2 > lo && l2 < hi) {
-        const double y2 = spark.bottom() - spark.height() * (l2 - lo) / (hi - lo);
-        p.drawLine(QPointF(spark.left(), y2), QPointF(spark.right(), y2));
-      }
-      QPolygonF line;
-      line.reserve(n);
-      for (int i = 0; i < n; ++i) {
-        const auto& s = history_->at(i);
-        if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
-        const double v = (std::log10(std::clamp(s.p[dim_], 1.0, 1e6)) - lo) / (hi - lo);
-        line.append(QPointF(spark.left() + spark.width() * i / (n - 1),
-                            spark.bottom() - v * spark.height()));
-      }
-      p.setPen(QPen(theme::agent_mean(), 1.4));
-      p.setRenderHint(QPainter::Antialiasing, true);
-      p.drawPolyline(simplified(line));
-      p.setRenderHint(QPainter::Antialiasing, false);
-    }
-  }
-
-  // Trace: candidates (thin blue), the expert (orange), a^c (thick dark) in [-1, 1].
-  p.fillRect(trace, theme::panel());
+  if (top.isEmpty()) return;
+  const QFontMetricsF sm(small);
+  const double labelW = spark.left() - spark_box.left();
+  p.drawText(QRectF(spark_box.left(), spark_box.top() - 2, labelW - 3, sm.height()),
+             Qt::AlignRight | Qt::AlignTop, top);
+  p.drawText(
+      QRectF(spark_box.left(), spark_box.bottom() - sm.height() + 2, labelW - 3, sm.height()),
+      Qt::AlignRight | Qt::AlignBottom, bottom);
   p.setPen(theme::grid());
-  p.drawRect(trace);
-  auto ymap = [&](double v) {
-    return trace.center().y() - std::clamp(v, -1.05, 1.05) * trace.height() * 0.46;
-  };
-  for (double g : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
-    p.setPen(QPen(theme::grid(), g == 0.0 ? 1.4 : 1.0));
-    p.drawLine(QPointF(trace.left(), ymap(g)), QPointF(trace.right(), ymap(g)));
+  p.drawRect(spark);
+  const double l2 = std::log10(2.0);  // p = 2: the arithmetic mean
+  if (l2 > lo && l2 < hi) {
+    const double y2 = spark.bottom() - spark.height() * (l2 - lo) / (hi - lo);
+    p.drawLine(QPointF(spark.left(), y2), QPointF(spark.right(), y2));
   }
-  drawn_ = 0;
-  if (n >= 2) {
-    const int cap = history_->capacity();
-    auto xmap = [&](int i) {
-      return trace.right() - trace.width() * double(n - 1 - i) / double(cap - 1);
-    };
-    const int heads = int(history_->newest().candidates.rows());
-    // Candidates: plain polylines without antialiasing (K x 300 segments per frame is the
-    // widget's main cost); the expert and a^c below are antialiased.
-    p.setRenderHint(QPainter::Antialiasing, false);
-    QPolygonF poly;
-    poly.reserve(n);
-    for (int k = 0; k < heads; ++k) {
-      poly.clear();
-      for (int i = 0; i < n; ++i) {
+  p.setPen(QPen(theme::agent_mean(), 1.4));
+  p.setRenderHint(QPainter::Antialiasing, true);
+  p.drawPolyline(line);
+}
+
+void DimensionStrip::draw_trace(QPainter& p, int first, double dx, double height) const {
+  // Candidates (thin, without antialiasing, in their colour at 43 % over the panel, opaque: no
+  // blending per pixel), then a^c (thick dark) under the expert's a (orange), antialiased. A
+  // series is one polyline per run of valid samples.
+  const int n = history_->size();
+  const qreal dpr = trace_.devicePixelRatio();
+  auto x_of = [&](const StepHistory::Sample& s) { return (double(s.serial) * dx - x0_) / dpr; };
+  QPolygonF run;
+  run.reserve(n - first);
+  auto series = [&](auto value, const QPen& pen) {
+    p.setPen(pen);
+    run.clear();
+    for (int i = first; i <= n; ++i) {
+      if (i < n) {
         const auto& s = history_->at(i);
-        if (s.candidates.rows() <= k || s.candidates.cols() <= dim_) continue;
-        poly.append(QPointF(xmap(i), ymap(s.candidates(k, dim_))));
-      }
-      // The candidate's colour at 43 % over the panel, opaque: no blending per pixel.
-      const QColor c = theme::agent(k, heads), bg = theme::panel();
-      const auto mix = [](int a, int b) { return (a * 110 + b * 145) / 255; };
-      p.setPen(
-          QPen(QColor(mix(c.red(), bg.red()), mix(c.green(), bg.green()), mix(c.blue(), bg.blue())),
-               1.0));
-      p.drawPolyline(simplified(poly));
-    }
-    p.setRenderHint(QPainter::Antialiasing, true);
-    // A series is drawn as polylines (one per run of valid samples) without the points inside
-    // level stretches, which change nothing on screen.
-    auto series = [&](auto value, auto valid, const QPen& pen) {
-      p.setPen(pen);
-      QPolygonF run;
-      run.reserve(n);
-      for (int i = 0; i <= n; ++i) {
-        if (i < n && valid(history_->at(i))) {
-          run.append(QPointF(xmap(i), ymap(value(history_->at(i)))));
+        const double v = value(s);
+        if (std::isfinite(v)) {
+          run.append(QPointF(x_of(s), trace_y(v, height)));
           continue;
         }
-        if (run.size() >= 2) p.drawPolyline(simplified(run));
-        run.clear();
       }
-    };
-    const int d = dim_;
-    // a^c under a, so that both stay visible when the expert steers alone.
-    series([d](const StepHistory::Sample& s) { return s.command[d]; },
-           [d](const StepHistory::Sample& s) { return s.command.size() > d; },
-           QPen(theme::executed(), 3.4));
-    series([d](const StepHistory::Sample& s) { return s.expert[d]; },
-           [d](const StepHistory::Sample& s) { return s.has_expert && s.expert.size() > d; },
-           QPen(theme::expert(), 1.6));
+      if (run.size() >= 2) p.drawPolyline(run);
+      run.clear();
+    }
+  };
+  const int d = dim_;
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  p.setRenderHint(QPainter::Antialiasing, false);
+  const QColor bg = theme::panel();
+  const auto mix = [](int a, int b) { return (a * 110 + b * 145) / 255; };
+  for (int k = 0; k < trace_heads_; ++k) {
+    const QColor c = theme::agent(k, trace_heads_);
+    series(
+        [k, d, none](const StepHistory::Sample& s) {
+          return s.candidates.rows() > k && s.candidates.cols() > d ? s.candidates(k, d) : none;
+        },
+        QPen(QColor(mix(c.red(), bg.red()), mix(c.green(), bg.green()), mix(c.blue(), bg.blue())),
+             1.0));
+  }
+  p.setRenderHint(QPainter::Antialiasing, true);
+  series([d, none](
+             const StepHistory::Sample& s) { return s.command.size() > d ? s.command[d] : none; },
+         QPen(theme::executed(), 3.4));
+  series(
+      [d, none](const StepHistory::Sample& s) {
+        return s.has_expert && s.expert.size() > d ? s.expert[d] : none;
+      },
+      QPen(theme::expert(), 1.6));
+}
+
+void DimensionStrip::update_trace(const QSizeF& size, qreal dpr) {
+  const int n = history_->size();
+  const auto& newest = history_->newest();
+  const double width = size.width() * dpr;  // device pixels
+  const double dx = width / double(history_->capacity() - 1);
+  const int height = int(std::ceil(size.height() * dpr));
+  // Room on both sides of a new segment for the thick line's half width and its antialiasing.
+  const int pad = int(std::ceil(2 * dpr)) + 2;
+  const int image_width = int(std::ceil(2 * width)) + 2 * pad + 16;
+  const int heads = int(newest.candidates.rows());
+  const bool full = trace_.isNull() || trace_.width() != image_width || trace_.height() != height ||
+                    trace_.devicePixelRatio() != dpr ||
+                    trace_generation_ != history_->generation() || heads != trace_heads_ ||
+                    trace_serial_ < history_->at(0).serial || trace_serial_ > newest.serial;
+  const double h = size.height();
+  if (full) {
+    ++full_draws_;
+    if (trace_.width() != image_width || trace_.height() != height ||
+        trace_.devicePixelRatio() != dpr) {
+      trace_ = QImage(image_width, height, QImage::Format_RGB32);
+      trace_.setDevicePixelRatio(dpr);
+    }
+    trace_generation_ = history_->generation();
+    trace_heads_ = heads;
+    // The newest sample 8 px right of the middle: half the image is room for new steps.
+    x0_ = std::floor(double(newest.serial) * dx) - std::ceil(width) - 8;
+    trace_.fill(theme::panel());
+    QPainter p(&trace_);
+    draw_grid(p, 0, image_width / dpr, h);
+    draw_trace(p, 0, dx, h);
+    trace_serial_ = newest.serial;
+    return;
+  }
+  if (trace_serial_ == newest.serial) return;
+  QPainter p(&trace_);
+  if (double(newest.serial) * dx - x0_ + pad + 2 > image_width) {
+    // Shift the image left (the window shown keeps its place among the samples) and clear the
+    // freed columns.
+    const int shift = int(std::floor(double(newest.serial) * dx - x0_)) - int(std::ceil(width)) - 8;
+    p.end();
+    for (int y = 0; y < trace_.height(); ++y) {
+      auto* row = reinterpret_cast<QRgb*>(trace_.scanLine(y));
+      std::memmove(row, row + shift, std::size_t(image_width - shift) * sizeof(QRgb));
+    }
+    x0_ += shift;
+    p.begin(&trace_);
+    const QRectF freed((image_width - shift) / dpr, 0, shift / dpr, height / dpr);
+    p.fillRect(freed, theme::panel());
+    p.setClipRect(freed);
+    draw_grid(p, freed.left(), freed.right(), h);
+    p.setClipping(false);
+  }
+  // Redraw the columns from the last drawn sample to the newest, with every segment that
+  // reaches into them, in the order of a full drawing.
+  const int last = n - 1 - int(newest.serial - trace_serial_);
+  const double left = std::floor(double(trace_serial_) * dx - x0_) - pad;
+  const double right = std::ceil(double(newest.serial) * dx - x0_) + pad;
+  const QRectF clip(left / dpr, 0, (right - left) / dpr, height / dpr);
+  p.setClipRect(clip);
+  p.fillRect(clip, theme::panel());
+  draw_grid(p, clip.left(), clip.right(), h);
+  draw_trace(p, std::max(0, last - int(std::ceil(2 * pad / dx)) - 1), dx, h);
+  trace_serial_ = newest.serial;
+}
+
+void DimensionStrip::paintEvent(QPaintEvent*) {
+  QPainter p(this);
+  p.fillRect(rect(), palette().window());
+  const qreal dpr = devicePixelRatioF();
+  const QRectF area = QRectF(rect()).adjusted(4, 3, -4, -3);
+  const double readoutW = 150;
+  const QRectF readout(area.left(), area.top(), readoutW, area.height());
+  const QRectF trace(area.left() + readoutW + 8, area.top(), area.width() - readoutW - 8,
+                     area.height());
+  paint_readout(readout, dpr);
+  p.drawImage(readout.topLeft(), readout_);
+
+  // Trace: candidates (thin blue), the expert (orange), a^c (thick dark) in [-1, 1]; drawn into
+  // the cached image step by step and shown through a window that ends at the newest sample.
+  const int n = history_->size();
+  drawn_ = 0;
+  if (n >= 2 && trace.width() > 1 && trace.height() > 1) {
+    update_trace(trace.size(), dpr);
+    const double width = trace.width() * dpr;
+    const double dx = width / double(history_->capacity() - 1);
+    const double src = std::round(double(history_->newest().serial) * dx - width - x0_);
+    p.drawImage(trace, trace_, QRectF(src, 0, width, trace.height() * dpr));
     drawn_ = n;
   } else {
+    p.fillRect(trace, theme::panel());
+    p.save();
+    p.translate(0, trace.top());
+    draw_grid(p, trace.left(), trace.right(), trace.height());
+    p.restore();
     p.setPen(theme::text_dim());
     p.drawText(trace, Qt::AlignCenter, tr("trace of a, the candidates and a^c"));
   }
+  p.setPen(theme::grid());
+  p.drawRect(trace);
 }
 
 }  // namespace cubedagger::ui

@@ -14,6 +14,7 @@ bool StepHistory::add(const session::Snapshot& s) {
   Sample& x = ring_[std::size_t(next_)];
   const StepRecord& r = s.record;
   x.tick = s.tick;
+  x.serial = ++serial_;
   x.episode = s.episode;
   x.step = s.episode_step;
   x.has_expert = r.has_expert;
@@ -36,6 +37,7 @@ void StepHistory::clear() {
   next_ = 0;
   count_ = 0;
   last_episode_ = last_step_ = -1;
+  ++generation_;
 }
 
 const StepHistory::Sample& StepHistory::at(int i) const {

@@ -2,6 +2,8 @@
 // One action dimension i: the live p_i and rho_i readout with a short p_i history, and a trace of
 // the expert's action, the agent candidates and the executed action a^c over the last seconds.
 
+#include <QImage>
+#include <QPolygonF>
 #include <QWidget>
 
 #include "cubedagger/ui/history.hpp"
@@ -21,17 +23,39 @@ class DimensionStrip : public QWidget {
   int dimension() const { return dim_; }
   QString p_text() const { return p_text_; }
   QString rho_text() const { return rho_text_; }
-  /// Samples drawn in the last paint (for tests).
+  /// Samples the trace showed in the last paint (for tests).
   int drawn_samples() const { return drawn_; }
+  /// Times the whole trace was drawn from the history, and the readout redrawn (for tests: a
+  /// new step adds its segment to the cached trace, it does not redraw it).
+  int trace_full_draws() const { return full_draws_; }
+  int readout_draws() const { return readout_draws_; }
 
  protected:
   void paintEvent(QPaintEvent*) override;
 
  private:
+  void paint_readout(const QRectF& readout, qreal dpr);
+  void update_trace(const QSizeF& size, qreal dpr);
+  void draw_trace(QPainter& p, int first, double dx, double height) const;
+
   int dim_;
   const StepHistory* history_;
   QString label_, p_text_, rho_text_;
-  int drawn_ = 0;
+  int drawn_ = 0, full_draws_ = 0, readout_draws_ = 0;
+
+  // The readout (label, p, rho, sparkline) as last drawn, and what it showed.
+  QImage readout_;
+  QPolygonF spark_line_;
+  QString readout_key_;
+
+  // The trace drawn in a wide image in steps: sample s sits at x = s * dx - x0_ (device pixels),
+  // so a new step only adds its segments at the right and the view scrolls by picking the
+  // window to show; the image shifts left when the newest sample nears its right edge.
+  QImage trace_;
+  double x0_ = 0;                   // device pixels, integral
+  std::int64_t trace_serial_ = -1;  // the newest sample drawn into trace_
+  std::int64_t trace_generation_ = -1;
+  int trace_heads_ = -1, trace_width_ = 0;
 };
 
 /// Formats p_i for display: "1.00" .. "999", then "1.2e4"; "inf" above 1e6.
