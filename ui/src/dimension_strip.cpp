@@ -109,10 +109,17 @@ void DimensionStrip::paint_readout(const QRectF& readout, qreal dpr) {
       lo = std::max(0.0, mid - min_span / 2);
       hi = lo + min_span;
     }
-    const QFontMetricsF sm(small);
     top = format_p(std::pow(10.0, hi));
     bottom = format_p(std::pow(10.0, lo));
-    const double labelW = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
+    if (top != label_top_ || bottom != label_bottom_ || small != label_font_) {
+      // Measured when the range's labels change (text shaping is the costly part of a frame).
+      const QFontMetricsF sm(small);
+      label_top_ = top;
+      label_bottom_ = bottom;
+      label_font_ = small;
+      label_width_ = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
+    }
+    const double labelW = label_width_;
     spark = spark_box.adjusted(labelW, 1, 0, -1);
     QPolygonF points;
     points.reserve(n);
@@ -297,13 +304,22 @@ void DimensionStrip::update_trace(const QSizeF& size, qreal dpr) {
 
 void DimensionStrip::paintEvent(QPaintEvent*) {
   QPainter p(this);
-  p.fillRect(rect(), palette().window());
   const qreal dpr = devicePixelRatioF();
   const QRectF area = QRectF(rect()).adjusted(4, 3, -4, -3);
   const double readoutW = 150;
   const QRectF readout(area.left(), area.top(), readoutW, area.height());
   const QRectF trace(area.left() + readoutW + 8, area.top(), area.width() - readoutW - 8,
                      area.height());
+  // The background where the readout and the trace do not cover it.
+  const QColor window = palette().window().color();
+  p.fillRect(QRectF(0, 0, width(), area.top()), window);
+  p.fillRect(QRectF(0, area.bottom() + 1, width(), height() - area.bottom() - 1), window);
+  p.fillRect(QRectF(0, area.top(), area.left(), area.height() + 1), window);
+  p.fillRect(QRectF(readout.right() + 1, area.top(), trace.left() - readout.right() - 1,
+                    area.height() + 1),
+             window);
+  p.fillRect(QRectF(trace.right() + 1, area.top(), width() - trace.right() - 1, area.height() + 1),
+             window);
   paint_readout(readout, dpr);
   p.drawImage(readout.topLeft(), readout_);
 
@@ -327,8 +343,12 @@ void DimensionStrip::paintEvent(QPaintEvent*) {
     p.setPen(theme::text_dim());
     p.drawText(trace, Qt::AlignCenter, tr("trace of a, the candidates and a^c"));
   }
-  p.setPen(theme::grid());
-  p.drawRect(trace);
+  // The frame (as drawRect with a 1 px pen would draw it, in four fills).
+  const QColor grid = theme::grid();
+  p.fillRect(QRectF(trace.left(), trace.top(), trace.width() + 1, 1), grid);
+  p.fillRect(QRectF(trace.left(), trace.bottom(), trace.width() + 1, 1), grid);
+  p.fillRect(QRectF(trace.left(), trace.top(), 1, trace.height() + 1), grid);
+  p.fillRect(QRectF(trace.right(), trace.top(), 1, trace.height() + 1), grid);
 }
 
 }  // namespace cubedagger::ui

@@ -3,6 +3,7 @@
 #include <QMouseEvent>
 #include <QPainter>
 #include <QWheelEvent>
+#include <cmath>
 
 #include "cubedagger/ui/theme.hpp"
 
@@ -18,6 +19,11 @@ void ImageView::set_image(const QImage& image, const QString& caption) {
   image_ = fit.isValid() && fit != image.size() && !fit.isEmpty()
                ? image.scaled(fit, Qt::KeepAspectRatio, Qt::SmoothTransformation)
                : image;
+  // Painted in the window's 32-bit format: each paint is then a copy of rows, not a conversion.
+  if (image_.format() != QImage::Format_RGB32 &&
+      image_.format() != QImage::Format_ARGB32_Premultiplied)
+    image_.convertTo(image_.hasAlphaChannel() ? QImage::Format_ARGB32_Premultiplied
+                                              : QImage::Format_RGB32);
   caption_ = caption;
   placeholder_.clear();
   update();
@@ -70,20 +76,37 @@ void ImageView::set_placeholder(const QString& text) {
   update();
 }
 
+void ImageView::changeEvent(QEvent* e) {
+  if (e->type() == QEvent::FontChange) {
+    title_size_ = QSizeF();
+    measured_caption_.clear();
+  }
+  QWidget::changeEvent(e);
+}
+
 void ImageView::paintEvent(QPaintEvent*) {
   QPainter p(this);
-  p.fillRect(rect(), QColor(0x1C, 0x1E, 0x22));
+  const QColor background(0x1C, 0x1E, 0x22);
   const QRectF r = rect();
   if (!image_.isNull()) {
     const QSizeF s = QSizeF(image_.size()).scaled(r.size(), Qt::KeepAspectRatio);
-    const QRectF target(r.center().x() - s.width() / 2, r.center().y() - s.height() / 2, s.width(),
-                        s.height());
+    // Whole pixels, so that the fills below meet the image's edges.
+    const QRectF target(std::round(r.center().x() - s.width() / 2),
+                        std::round(r.center().y() - s.height() / 2), std::round(s.width()),
+                        std::round(s.height()));
+    // The background only around the image.
+    p.fillRect(QRectF(0, 0, r.width(), target.top()), background);
+    p.fillRect(QRectF(0, target.bottom(), r.width(), r.height() - target.bottom()), background);
+    p.fillRect(QRectF(0, target.top(), target.left(), target.height()), background);
+    p.fillRect(QRectF(target.right(), target.top(), r.width() - target.right(), target.height()),
+               background);
     if (target.size().toSize() == image_.size()) {
       p.drawImage(target.topLeft(), image_);
     } else {
       p.drawImage(target, image_);
     }
   } else {
+    p.fillRect(r, background);
     p.setPen(QColor(0xB0, 0xB4, 0xBA));
     p.drawText(r.adjusted(12, 12, -12, -12), Qt::AlignCenter | Qt::TextWordWrap, placeholder_);
   }
@@ -91,16 +114,23 @@ void ImageView::paintEvent(QPaintEvent*) {
   QFont f = font();
   f.setBold(true);
   p.setFont(f);
-  const QFontMetricsF fm(f);
-  const QRectF strip(0, 0, fm.horizontalAdvance(title_) + 16, fm.height() + 6);
+  if (title_size_.isEmpty()) {
+    const QFontMetricsF fm(f);
+    title_size_ = QSizeF(fm.horizontalAdvance(title_) + 16, fm.height() + 6);
+  }
+  const QRectF strip(QPointF(0, 0), title_size_);
   p.fillRect(strip, QColor(0, 0, 0, 140));
   p.setPen(Qt::white);
   p.drawText(strip, Qt::AlignCenter, title_);
   if (!caption_.isEmpty()) {
     p.setFont(font());
     const QFontMetricsF cm(font());
-    const QRectF cap(r.width() - cm.horizontalAdvance(caption_) - 16, r.height() - cm.height() - 6,
-                     cm.horizontalAdvance(caption_) + 16, cm.height() + 6);
+    if (caption_ != measured_caption_) {
+      measured_caption_ = caption_;
+      caption_width_ = cm.horizontalAdvance(caption_) + 16;
+    }
+    const double w = caption_width_;
+    const QRectF cap(r.width() - w, r.height() - cm.height() - 6, w, cm.height() + 6);
     p.fillRect(cap, QColor(0, 0, 0, 140));
     p.drawText(cap, Qt::AlignCenter, caption_);
   }

@@ -36,8 +36,9 @@
 namespace cubedagger::ui {
 namespace {
 
-// A camera frame as an image that fits `box` (shrunk by OpenCV's bilinear filter, which costs a
-// fraction of QImage's smooth scaling on the GUI thread).
+// A camera frame as an image that fits `box`, in the 32-bit format the window paints in (shrunk
+// by OpenCV's bilinear filter, which costs a fraction of QImage's smooth scaling, and converted
+// from BGR once here instead of on every paint).
 QImage to_qimage(const cv::Mat& bgr, QSize box, cv::Mat& scratch) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return {};
   const QSize fit = QSize(bgr.cols, bgr.rows).scaled(box, Qt::KeepAspectRatio);
@@ -46,7 +47,10 @@ QImage to_qimage(const cv::Mat& bgr, QSize box, cv::Mat& scratch) {
     cv::resize(bgr, scratch, cv::Size(fit.width(), fit.height()), 0, 0, cv::INTER_LINEAR);
     src = &scratch;
   }
-  return QImage(src->data, src->cols, src->rows, int(src->step), QImage::Format_BGR888).copy();
+  QImage out(src->cols, src->rows, QImage::Format_RGB32);  // bytes B, G, R, 255 per pixel
+  cv::Mat dst(src->rows, src->cols, CV_8UC4, out.bits(), std::size_t(out.bytesPerLine()));
+  cv::cvtColor(*src, dst, cv::COLOR_BGR2BGRA);
+  return out;
 }
 
 // A small legend: coloured swatches for the trace series, aligned with the traces when there is

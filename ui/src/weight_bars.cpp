@@ -3,6 +3,7 @@
 #include <QPainter>
 #include <QPainterPath>
 #include <algorithm>
+#include <cmath>
 
 #include "cubedagger/ui/theme.hpp"
 
@@ -22,11 +23,19 @@ void WeightBars::clear() {
 }
 
 void WeightBars::set_step(const Vec& weights, bool has_expert, ActionSource source, bool stopped) {
-  // Unchanged (the expert steering alone, a paused episode): nothing to redraw.
-  if (valid_ && weights.size() == weights_.size() && weights == weights_ &&
-      has_expert == has_expert_ && source == source_ && stopped == stopped_)
-    return;
+  // Unchanged on screen (the expert steering alone, a paused episode, weights that moved by
+  // less than a hundredth of a percent, a fraction of a pixel): nothing to redraw.
+  bool same = valid_ && weights.size() == weights_.size() && has_expert == has_expert_ &&
+              source == source_ && stopped == stopped_;
+  shown_.resize(std::size_t(weights.size()));
+  for (Eigen::Index k = 0; k < weights.size(); ++k) {
+    const double v = weights[k];
+    const int w = std::isfinite(v) ? int(std::lround(1e4 * std::clamp(v, 0.0, 1.0))) : -1;
+    same = same && shown_[std::size_t(k)] == w;
+    shown_[std::size_t(k)] = w;
+  }
   weights_ = weights;
+  if (same) return;
   has_expert_ = has_expert;
   source_ = source;
   stopped_ = stopped;

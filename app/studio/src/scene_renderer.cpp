@@ -248,10 +248,12 @@ void SceneRenderer::run() {
     mjr_render(viewport, &scene, &context);
     rgb.resize(std::size_t(size.width()) * std::size_t(size.height()) * 3);
     mjr_readPixels(rgb.data(), nullptr, viewport, &context);
-    // OpenGL's first row is the bottom one.
+    // OpenGL's first row is the bottom one. Converted here to the 32-bit format the window
+    // paints in, so that showing the image on the GUI thread is a copy of its rows.
     QImage image =
         QImage(rgb.data(), size.width(), size.height(), size.width() * 3, QImage::Format_RGB888)
-            .mirrored(false, true);
+            .convertToFormat(QImage::Format_RGB32);
+    image.mirror(false, true);
     const auto t1 = std::chrono::steady_clock::now();
     {
       std::lock_guard<std::mutex> lock(mutex_);

@@ -47,6 +47,9 @@ class DimensionStrip : public QWidget {
   QImage readout_;
   QPolygonF spark_line_;
   QString readout_key_;
+  QString label_top_, label_bottom_;  // the sparkline's range labels and their measured width
+  QFont label_font_;
+  double label_width_ = 0;
 
   // The trace drawn in a wide image in steps: sample s sits at x = s * dx - x0_ (device pixels),
   // so a new step only adds its segments at the right and the view scrolls by picking the

@@ -30,6 +30,7 @@ class ImageView : public QWidget {
 
  protected:
   void paintEvent(QPaintEvent*) override;
+  void changeEvent(QEvent* e) override;
   void mousePressEvent(QMouseEvent* e) override;
   void mouseMoveEvent(QMouseEvent* e) override;
   void mouseDoubleClickEvent(QMouseEvent* e) override;
@@ -39,6 +40,9 @@ class ImageView : public QWidget {
   bool interactive_ = false;
   QPointF last_mouse_;
   QString title_, caption_, placeholder_;
+  QSizeF title_size_;         // of the title's strip, measured once
+  QString measured_caption_;  // the caption whose width caption_width_ is
+  double caption_width_ = 0;
   QImage image_;
 };
 

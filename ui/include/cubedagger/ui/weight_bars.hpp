@@ -4,6 +4,7 @@
 // whose action runs).
 
 #include <QWidget>
+#include <vector>
 
 #include "cubedagger/types.hpp"
 
@@ -30,6 +31,7 @@ class WeightBars : public QWidget {
 
  private:
   Vec weights_;
+  std::vector<int> shown_;  // the weights as drawn, in hundredths of a percent
   bool has_expert_ = false, stopped_ = false, valid_ = false;
   ActionSource source_ = ActionSource::kExpert;
   QString steering_;
