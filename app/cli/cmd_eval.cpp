@@ -113,6 +113,7 @@ int cmd_eval(const Args& args) {
         throw std::runtime_error(policy_path + ": no such file (give the policy.cdp of a run)");
       }
       engine = engine_for_policy(load_policy_file(policy_path), *env, policy_path, departures);
+      expert = sim::make_expert(task);  // labels the states the policy visits (expert_diff)
     } else if (actor == Actor::kExpert) {
       expert = sim::make_expert(task);
     }

@@ -178,8 +178,10 @@ int cmd_run(const Args& args) {
       steps += r.steps;
       collect += r.collect_s;
     }
+    double clean_label = 0, dist_label = 0;
     for (const auto& r : result.evaluation) {
       (r.disturbed ? dist : clean) += r.score;
+      (r.disturbed ? dist_label : clean_label) += r.expert_diff;
       ++(r.disturbed ? nd : nc);
     }
     const double n = static_cast<double>(result.episodes.size());
@@ -189,6 +191,11 @@ int cmd_run(const Args& args) {
     if (nc)
       std::printf("  evaluation: clean %.2f, disturbed %.2f (%d episodes each)\n", clean / nc,
                   nd ? dist / nd : 0.0, nc);
+    if (nc && !result.episodes.empty())
+      std::printf(
+          "  mean |a - a^expert|: alone on its own states clean %.4f, disturbed %.4f; proposed "
+          "on the last training episode's states %.4f\n",
+          clean_label / nc, nd ? dist_label / nd : 0.0, result.episodes.back().agent_diff);
     std::printf("  %.0f env steps/s while collecting (with the learner), %.1f s in all\n",
                 collect > 0 ? steps / collect : 0.0, result.total_wall_s);
     std::printf("  wrote %s\n", out.string().c_str());

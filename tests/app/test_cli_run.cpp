@@ -12,6 +12,7 @@
 #include "cubedagger/cli/run_loop.hpp"
 #include "cubedagger/cli/table.hpp"
 #include "cubedagger/serialization.hpp"
+#include "cubedagger/sim/tasks.hpp"
 
 namespace cubedagger::cli {
 namespace {
@@ -83,6 +84,75 @@ TEST_F(CliRun, EveryMethodRunsEndToEndOnPendulum) {
   const Table bc = Table::read(dir_ / "BC" / "metrics.csv");
   EXPECT_NEAR(bc.number(0, "diff"), 0.0, 1e-12);
   EXPECT_NEAR(bc.number(0, "expert_share"), 1.0, 1e-12);
+}
+
+namespace {
+// An "expert" that answers with what a copy of the trained policy deploys on the same state.
+class PolicyMirror final : public Expert {
+ public:
+  explicit PolicyMirror(std::unique_ptr<Engine> engine) : engine_(std::move(engine)) {}
+  std::string name() const override { return "mirror"; }
+  void reset() override { engine_->begin_episode(); }
+  void act(const VecF& obs, Vec& action) override {
+    action = engine_->deploy_step(obs.data()).executed;
+  }
+
+ private:
+  std::unique_ptr<Engine> engine_;
+};
+class ZeroLabel final : public Expert {
+ public:
+  std::string name() const override { return "zero"; }
+  void act(const VecF&, Vec& action) override { action.setZero(); }
+};
+}  // namespace
+
+TEST_F(CliRun, ExpertLabelsMeasureTheFitOnTheStatesTheAgentSees) {
+  ASSERT_EQ(call(cmd_run, short_run("BC", dir_ / "bc")), 0) << err_;
+  const Table m = Table::read(dir_ / "bc" / "metrics.csv", {"agent_diff"});
+  // The untrained policy's proposals differ from the expert's actions it is trained on.
+  EXPECT_GT(m.number(0, "agent_diff"), 0.0);
+  EXPECT_TRUE(std::isfinite(m.number(1, "agent_diff")));
+  const Table e = Table::read(dir_ / "bc" / "eval.csv", {"expert_diff"});
+  for (std::size_t r = 0; r < e.rows(); ++r) EXPECT_GT(e.number(r, "expert_diff"), 0.0);
+  EXPECT_NE(out_.find("mean |a - a^expert|: alone on its own states"), std::string::npos) << out_;
+
+  // The labels are the labeller's: a copy of the policy itself disagrees by exactly 0, the zero
+  // action by the mean |a| of the actions; neither changes what the policy does.
+  const PolicyFile file = load_policy_file((dir_ / "bc" / "policy.cdp").string());
+  auto env = sim::make_task("pendulum");
+  auto run = [&](Expert* labeller) {
+    auto engine = engine_for_policy(file, *env, "test", Departures{});
+    return evaluate(*env, Actor::kPolicy, engine.get(), labeller, 3, 2, 50, true, false);
+  };
+  const auto unlabelled = run(nullptr);
+  PolicyMirror mirror(engine_for_policy(file, *env, "test", Departures{}));
+  const auto mirrored = run(&mirror);
+  ZeroLabel zero;
+  const auto zeroed = run(&zero);
+  ASSERT_EQ(unlabelled.size(), 2u);
+  for (std::size_t i = 0; i < unlabelled.size(); ++i) {
+    EXPECT_TRUE(std::isnan(unlabelled[i].expert_diff));
+    EXPECT_EQ(mirrored[i].expert_diff, 0.0);
+    EXPECT_GT(zeroed[i].expert_diff, 0.0);
+    EXPECT_EQ(mirrored[i].score, unlabelled[i].score);
+    EXPECT_EQ(zeroed[i].score, unlabelled[i].score);
+  }
+  // The baselines have no labels.
+  ASSERT_EQ(call(cmd_eval, {"--task", "pendulum", "--actor", "zero", "--episodes", "1",
+                            "--max-steps", "20", "--out", (dir_ / "z").string(), "--quiet"}),
+            0)
+      << err_;
+  const Table z = Table::read(dir_ / "z" / "eval.csv", {"expert_diff", "action_change"});
+  EXPECT_EQ(z.cell(0, "expert_diff"), "nan");
+  EXPECT_EQ(z.number(0, "action_change"), 0.0);  // the zero action never changes
+  // The swing-up expert changes its torque from step to step.
+  ASSERT_EQ(call(cmd_eval, {"--task", "pendulum", "--actor", "expert", "--episodes", "1",
+                            "--max-steps", "40", "--out", (dir_ / "x").string(), "--quiet"}),
+            0)
+      << err_;
+  EXPECT_GT(Table::read(dir_ / "x" / "eval.csv", {"action_change"}).number(0, "action_change"),
+            0.0);
 }
 
 TEST_F(CliRun, SameSeedGivesTheSameRun) {

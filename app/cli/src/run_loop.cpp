@@ -48,12 +48,13 @@ constexpr std::uint64_t kDisturbStream = 0x6469'7374'0000ULL;  // "dist"
 }  // namespace
 
 std::vector<std::string> metrics_header() {
-  return {"episode",   "steps",   "score",  "diff",        "expert_share",
-          "collect_s", "train_s", "wall_s", "steps_per_s", "dataset_rows"};
+  return {"episode", "steps",  "score",       "diff",         "expert_share", "collect_s",
+          "train_s", "wall_s", "steps_per_s", "dataset_rows", "agent_diff"};
 }
 
 std::vector<std::string> eval_header() {
-  return {"episode", "disturbed", "env_seed", "steps", "score", "disturbed_entries"};
+  return {"episode", "disturbed",         "env_seed",    "steps",
+          "score",   "disturbed_entries", "expert_diff", "action_change"};
 }
 
 std::vector<std::string> to_cells(const EpisodeRow& r) {
@@ -66,7 +67,8 @@ std::vector<std::string> to_cells(const EpisodeRow& r) {
           fmt(r.train_s),
           fmt(r.wall_s),
           fmt(r.steps_per_s),
-          std::to_string(r.dataset_rows)};
+          std::to_string(r.dataset_rows),
+          fmt(r.agent_diff)};
 }
 
 std::vector<std::string> to_cells(const EvalRow& r) {
@@ -75,7 +77,9 @@ std::vector<std::string> to_cells(const EvalRow& r) {
           std::to_string(r.env_seed),
           std::to_string(r.steps),
           fmt(r.score),
-          std::to_string(r.disturbed_entries)};
+          std::to_string(r.disturbed_entries),
+          fmt(r.expert_diff),
+          fmt(r.action_change)};
 }
 
 std::uint64_t training_env_seed(std::uint64_t seed, int episode) {
@@ -164,6 +168,8 @@ std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Exp
   std::vector<EvalRow> rows;
   VecF obs(env.observation_dim());
   Vec action = Vec::Zero(env.action_dim());
+  Vec label = Vec::Zero(env.action_dim());
+  const bool labelled = actor == Actor::kPolicy && expert != nullptr;
   const int steps_cap =
       max_steps > 0 ? std::min(max_steps, env.episode_steps()) : env.episode_steps();
   for (int variant = 0; variant < 2; ++variant) {
@@ -178,10 +184,16 @@ std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Exp
       env.reset(row.env_seed, obs);
       if (expert) expert->reset();
       if (engine) engine->begin_episode();
+      double label_diff = 0, change = 0;
+      Vec previous = Vec::Zero(env.action_dim());
       for (int t = 0; t < steps_cap; ++t) {
         switch (actor) {
           case Actor::kPolicy:
             action = engine->deploy_step(obs.data()).executed;
+            if (labelled) {
+              expert->act(obs, label);
+              label_diff += (action - label).cwiseAbs().mean();
+            }
             break;
           case Actor::kExpert:
             expert->act(obs, action);
@@ -190,6 +202,8 @@ std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Exp
             action.setZero();
             break;
         }
+        if (t > 0) change += (action - previous).cwiseAbs().mean();
+        previous = action;
         if (dist)
           row.disturbed_entries += sim::apply_disturbance(env, action, disturb_rng, disturbance);
         const auto result = env.step(action, obs);
@@ -197,6 +211,8 @@ std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Exp
         ++row.steps;
         if (result.terminated) break;
       }
+      if (labelled && row.steps > 0) row.expert_diff = label_diff / row.steps;
+      if (row.steps > 1) row.action_change = change / (row.steps - 1);
       rows.push_back(row);
       if (on_eval) on_eval(row);
     }
@@ -404,11 +420,13 @@ RunResult run_learning(const RunOptions& options,
       rec->begin_episode(record::episode_info(engine.episode(), options.task, engine.config()));
     bool gate = false;
     bool terminated = false;
+    double agent_diff = 0;
     const auto t0 = Clock::now();
     for (int t = 0; t < steps_cap; ++t) {
       stop_if_asked(e, row.score);
       expert->act(obs, expert_action);
       const StepRecord& step_rec = engine.step(obs.data(), expert_action.data(), gate);
+      agent_diff += (step_rec.agent_action - step_rec.expert_action).cwiseAbs().mean();
       if (hg) {
         gate = (step_rec.agent_action - step_rec.expert_action).cwiseAbs().maxCoeff() >
                options.hg_threshold;
@@ -445,6 +463,7 @@ RunResult run_learning(const RunOptions& options,
     row.collect_s = seconds_since(t0);
     row.diff = engine.episode_metrics().diff();
     row.expert_share = engine.episode_metrics().expert_share();
+    row.agent_diff = row.steps > 0 ? agent_diff / row.steps : 0.0;
     const auto t1 = Clock::now();
     engine.end_episode();
     row.train_s = seconds_since(t1);
@@ -472,7 +491,7 @@ RunResult run_learning(const RunOptions& options,
   }
 
   result.evaluation = evaluate(
-      *env, Actor::kPolicy, &engine, nullptr, options.seed, options.eval_episodes,
+      *env, Actor::kPolicy, &engine, expert.get(), options.seed, options.eval_episodes,
       options.max_steps, true, true,
       [&](const EvalRow& r) {
         if (on_eval) on_eval(r);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
@@ -92,6 +93,11 @@ struct EpisodeRow {
   double wall_s = 0;        ///< collect_s + train_s
   double steps_per_s = 0;   ///< environment steps per second while collecting
   std::int64_t dataset_rows = 0;
+  /// Mean over steps of mean_i |a^pi_i - a_i|: the agent's own proposal (the mean of its
+  /// candidates) against the expert's label, whoever acted. For BC (the expert acts throughout)
+  /// it is the fit error of the policy trained so far on the expert's states of an episode it
+  /// has not been trained on.
+  double agent_diff = 0;
 };
 
 /// One evaluation episode (one row of eval.csv).
@@ -102,6 +108,13 @@ struct EvalRow {
   int steps = 0;
   double score = 0;
   int disturbed_entries = 0;  ///< action entries the disturbance replaced
+  /// The policy acting alone with the expert labelling the states it visits: mean over steps of
+  /// mean_i |a_i - a^expert_i| (the policy's action before the disturbance). NaN when no expert
+  /// labels (the expert and zero baselines).
+  double expert_diff = std::numeric_limits<double>::quiet_NaN();
+  /// How smoothly the actor acts: mean over steps t >= 1 of mean_i |a_i(t) - a_i(t-1)| of its
+  /// own actions (before the disturbance).
+  double action_change = 0;
 };
 
 /// Who acts during an evaluation.
@@ -166,7 +179,8 @@ RunResult run_learning(const RunOptions& options,
 
 /// Evaluate an actor on `env`: `episodes` clean episodes then `episodes` disturbed ones (each
 /// variant only if requested). `engine` is needed for Actor::kPolicy (deploy_step) and `expert`
-/// for Actor::kExpert.
+/// for Actor::kExpert; with Actor::kPolicy an `expert` labels the visited states (expert_diff)
+/// and does not act.
 std::vector<EvalRow> evaluate(Environment& env, Actor actor, Engine* engine, Expert* expert,
                               std::uint64_t seed, int episodes, int max_steps, bool clean,
                               bool disturbed,
