@@ -212,7 +212,7 @@ TEST(HalfCheetahHeadstand, RewardFavoursHeadDownAndForwardMotion) {
   EXPECT_NEAR(task.evaluate(zero).reward, 5.0, 1e-9);
   EXPECT_NEAR(task.evaluate(Vec::Ones(6)).reward, 5.0 - 0.6, 1e-9);
   EXPECT_NEAR(obs[1], std::numbers::pi / 2, 1e-6);  // rooty is observed
-  EXPECT_NEAR(obs[8], 2.0, 1e-6);                   // rootx velocity is observed
+  EXPECT_NEAR(obs[8], 0.2, 1e-6);  // rootx velocity is observed, in units of 10 m/s
 }
 
 TEST(HalfCheetahHeadstand, AFallOffTheHeadEndsTheEpisode) {

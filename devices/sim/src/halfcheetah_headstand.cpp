@@ -40,7 +40,7 @@ class HalfCheetahHeadstand final : public MujocoTask {
   void observe(VecF& obs) const override {
     for (int i = 1; i < model_->nq; ++i) obs[i - 1] = static_cast<float>(data_->qpos[i]);
     for (int i = 0; i < model_->nv; ++i)
-      obs[model_->nq - 1 + i] = static_cast<float>(data_->qvel[i]);
+      obs[model_->nq - 1 + i] = static_cast<float>(kVelocityUnit * data_->qvel[i]);
   }
   double reward(const Vec& a) const override {
     return kPostureWeight * head_down() + data_->qvel[0] - kControlWeight * a.squaredNorm();
@@ -53,6 +53,10 @@ class HalfCheetahHeadstand final : public MujocoTask {
   }
 
  private:
+  /// The velocities are observed in units of 10 m/s and 10 rad/s (see the task's row in
+  /// docs/tasks.md): in m/s and rad/s the joint rates spread 15 to 70 times as widely as the
+  /// angles on the expert's trajectories, and the paper's learner does not normalise its inputs.
+  static constexpr double kVelocityUnit = 0.1;
   static constexpr double kSettleS = 2.0;
   static constexpr double kFallenHeadDown = 0.5;
   static constexpr double kPostureWeight = 3.0;
