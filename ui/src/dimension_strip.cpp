@@ -1,5 +1,6 @@
 #include "cubedagger/ui/dimension_strip.hpp"
 
+#include <QEvent>
 #include <QPainter>
 #include <QPainterPath>
 #include <algorithm>
@@ -300,6 +301,18 @@ void DimensionStrip::update_trace(const QSizeF& size, qreal dpr) {
   draw_grid(p, clip.left(), clip.right(), h);
   draw_trace(p, std::max(0, last - int(std::ceil(2 * pad / dx)) - 1), dx, h);
   trace_serial_ = newest.serial;
+}
+
+void DimensionStrip::changeEvent(QEvent* e) {
+  // Another font or palette: the cached readout and trace are drawn anew.
+  if (e->type() == QEvent::FontChange || e->type() == QEvent::PaletteChange) {
+    readout_ = QImage();
+    trace_ = QImage();
+    label_font_ = QFont();
+    label_top_.clear();
+    update();
+  }
+  QWidget::changeEvent(e);
 }
 
 void DimensionStrip::paintEvent(QPaintEvent*) {

@@ -321,9 +321,10 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
               static_cast<long long>(snap->training.epoch), snap->training.last_loss,
               snap->training.last_epoch_s, static_cast<long long>(snap->dataset_rows));
   std::printf(
-      "gui: %.1f frames/s over %.1f s (display timer %.0f Hz), GUI thread CPU %.1f %%, process CPU "
-      "%.1f %%\n",
-      double(frames) / wall, wall, o.display_hz, 100.0 * gui_cpu / wall, 100.0 * proc_cpu / wall);
+      "gui: %.1f frames/s over %.1f s (display timer %.0f Hz), GUI thread CPU %.1f %% (%.2f ms per "
+      "frame), process CPU %.1f %%\n",
+      double(frames) / wall, wall, o.display_hz, 100.0 * gui_cpu / wall,
+      frames > 0 ? 1e3 * gui_cpu / double(frames) : 0.0, 100.0 * proc_cpu / wall);
   if (scene1.three_d && scene1.error.isEmpty()) {
     std::printf(
         "scene view: 3-D (MuJoCo on %s), %.1f frames/s, render thread CPU %.1f %%, last frame "

@@ -32,6 +32,7 @@ class DimensionStrip : public QWidget {
 
  protected:
   void paintEvent(QPaintEvent*) override;
+  void changeEvent(QEvent* e) override;
 
  private:
   void paint_readout(const QRectF& readout, qreal dpr);
