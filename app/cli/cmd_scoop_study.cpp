@@ -41,6 +41,11 @@ int cmd_scoop_study(const Args& args) {
                 "pose in the state: measured (the torso's) or target (the commanded pose, the "
                 "previous action; with --state privileged: the measured pose and the target)",
                 "target")
+        .option("action", "KIND",
+                "what the agent's action is: target (the torso's target pose, the paper's) or "
+                "rate (the target's rate: -1..1 moves it by up to the speed limits per step, as "
+                "a SpaceMouse does; a departure)",
+                "target")
         .option("ball-frame", "KIND",
                 "with --state privileged: the balls' positions in the world or the net frame",
                 "world")
@@ -98,14 +103,11 @@ int cmd_scoop_study(const Args& args) {
     o.test_every = int(p.get_int("test-every", 0, 100000));
     o.final_tests = int(p.get_int("final-tests", 0, 1000));
     o.state = scoop_state_from_string(p.get("state"));
-    const std::string pose = p.get("pose");
-    if (pose != "measured" && pose != "target")
-      throw UsageError("--pose must be measured or target, not '" + pose + "'");
-    o.measured_pose = pose == "measured";
-    const std::string frame = p.get("ball-frame");
-    if (frame != "world" && frame != "net")
-      throw UsageError("--ball-frame must be world or net, not '" + frame + "'");
-    o.balls_in_net_frame = frame == "net";
+    o.measured_pose = p.get_choice("pose", {"measured", "target"}) == "measured";
+    o.balls_in_net_frame = p.get_choice("ball-frame", {"world", "net"}) == "net";
+    o.action = p.get_choice("action", {"target", "rate"}) == "rate"
+                   ? scoop::ScoopActionMode::kRate
+                   : scoop::ScoopActionMode::kTarget;
     const std::string cam = p.get("camera");
     const auto x = cam.find('x');
     long long w = 0, h = 0;
@@ -146,10 +148,9 @@ int cmd_scoop_study(const Args& args) {
     o.end_test_when_done = !p.flag_set("full-tests");
     o.progress = !p.flag_set("quiet");
     o.trace_tests = p.flag_set("trace-tests");
-    const std::string labels = p.get("expert-labels");
-    if (labels != "rate" && labels != "goal")
-      throw UsageError("--expert-labels must be rate or goal, not '" + labels + "'");
-    o.expert_rate_limited = labels == "rate";
+    o.expert_rate_limited = p.get_choice("expert-labels", {"rate", "goal"}) == "rate";
+    if (o.action == scoop::ScoopActionMode::kRate && !o.expert_rate_limited)
+      throw UsageError("--action rate needs --expert-labels rate (the goals are target poses)");
     return run_scoop_study(o);
   });
 }

@@ -97,6 +97,17 @@ TEST(CliArgs, RejectsBadCommandLines) {
     ASSERT_TRUE(p.parse({"--task", "x", "--list", "a,,b"}));
     EXPECT_THROW(p.get_list("list"), UsageError);
   }
+  {
+    auto p = make_parser();
+    ASSERT_TRUE(p.parse({"--task", "pendulum"}));
+    EXPECT_EQ(p.get_choice("task", {"scoop", "pendulum"}), "pendulum");
+    try {
+      p.get_choice("task", {"scoop", "pusher", "hexaant"});
+      FAIL() << "a value outside the choices was accepted";
+    } catch (const UsageError& e) {
+      EXPECT_EQ(std::string(e.what()), "--task must be scoop, pusher or hexaant, not 'pendulum'");
+    }
+  }
 }
 
 TEST(CliArgs, GuardedMapsErrorsToExitCodes) {

@@ -181,3 +181,45 @@ TEST(RateLimitedScoopExpert, EachLabelIsTheTargetOneBoundedStepTowardTheGoal) {
   EXPECT_GT(moved, 50);
   EXPECT_EQ(r.score(), kBalls) << "the rate-limited expert should still scoop all three";
 }
+
+TEST(RateLimitedScoopExpert, WithRateActionsItsLabelIsTheSameMoveAsAFractionOfTheLargest) {
+  ScoopConfig rc = config();
+  rc.action = ScoopActionMode::kRate;
+  ScoopRobot target_robot(config()), rate_robot(rc);
+  const auto on_target = make_scoop_expert(ScoopExpertKind::kField, target_robot, true);
+  const auto on_rate = make_scoop_expert(ScoopExpertKind::kField, rate_robot, true);
+  VecF obs, obs_rate;
+  Vec a, rate;
+  target_robot.reset(3, obs);
+  rate_robot.reset(3, obs_rate);
+  on_target->reset();
+  on_rate->reset();
+  int saturated = 0;
+  for (int t = 0; t < 400; ++t) {
+    on_target->act(obs, a);
+    on_rate->act(obs_rate, rate);
+    ASSERT_LE(rate.cwiseAbs().maxCoeff(), 1.0) << "step " << t;
+    // Both robots move the same way: the rate robot's target moves by rate x rate_step.
+    const Vec moved = target_robot.to_normalised(target_robot.target()) +
+                      rate.cwiseProduct(rate_robot.rate_step());
+    ASSERT_LT((moved - a).cwiseAbs().maxCoeff(), 1e-9) << "step " << t;
+    if (rate.cwiseAbs().maxCoeff() > 0.999) ++saturated;
+    target_robot.step(a, obs);
+    rate_robot.step(rate, obs_rate);
+  }
+  EXPECT_GT(saturated, 50) << "travel is at the speed limit, a rate of 1";
+  EXPECT_EQ(rate_robot.score(), kBalls);
+  EXPECT_EQ(target_robot.score(), kBalls);
+}
+
+TEST(RateLimitedScoopExpert, GoalLabelsOnARobotWithRateActionsAreRefused) {
+  ScoopConfig rc = config();
+  rc.action = ScoopActionMode::kRate;
+  ScoopRobot r(rc);
+  try {
+    make_scoop_expert(ScoopExpertKind::kField, r, false);
+    FAIL() << "goal labels were accepted for rate actions";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rate labels"), std::string::npos) << e.what();
+  }
+}

@@ -85,6 +85,51 @@ TEST(ScoopRobot, ActionsMapToThePoseBoundsAndAreClipped) {
   EXPECT_TRUE(obs.isApprox(VecF::Ones(6)));  // the observation is the (clipped) target
 }
 
+TEST(ScoopRobot, RateActionsMoveTheTargetByUpToTheSpeedLimitsAndHoldStopsWhereItIs) {
+  ScoopConfig c;
+  c.model_path = model_path();
+  c.action = ScoopActionMode::kRate;
+  ScoopRobot r(c);
+  EXPECT_FALSE(r.action_is_target());
+  // x moves at most 0.6 m/s over half a range of 1 m per 1/30 s; z 0.6 m/s over 0.1575 m.
+  EXPECT_NEAR(r.rate_step()[0], 0.6 / 30.0 / 1.0, 1e-12);
+  EXPECT_NEAR(r.rate_step()[2], 0.6 / 30.0 / (0.5 * (0.55 - 0.235)), 1e-9);
+  VecF obs;
+  r.reset(0, obs);
+  const Vec home = r.to_normalised(r.target());
+  Vec a = Vec::Zero(6);
+  r.step(a, obs);
+  EXPECT_LT((r.to_normalised(r.target()) - home).cwiseAbs().maxCoeff(), 1e-12) << "0 holds";
+  a << 1, -0.5, 0, 0, 0, 2;  // beyond 1 is clipped to the speed limit
+  r.step(a, obs);
+  const Vec t = r.to_normalised(r.target());
+  EXPECT_NEAR(t[0] - home[0], r.rate_step()[0], 1e-12);
+  EXPECT_NEAR(t[1] - home[1], -0.5 * r.rate_step()[1], 1e-12);
+  EXPECT_NEAR(t[5] - home[5], r.rate_step()[5], 1e-12);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(obs[i], float(t[i]), 1e-6) << "the state is the target";
+  // At a bound the target stays inside it.
+  a << 1, 0, 0, 0, 0, 0;
+  for (int s = 0; s < 200; ++s) r.step(a, obs);
+  EXPECT_NEAR(r.to_normalised(r.target())[0], 1.0, 1e-12);
+  // Holding: the rate that moves the target onto the measured pose, so the robot stops there.
+  a << -1, 0, 0, 0, 0, 0;
+  for (int s = 0; s < 10; ++s) r.step(a, obs);  // moving back at full speed
+  Vec hold;
+  for (int s = 0; s < 60; ++s) {
+    r.hold_action(hold);
+    ASSERT_LE(hold.cwiseAbs().maxCoeff(), 1.0);
+    r.step(hold, obs);
+  }
+  const Vec here = r.to_normalised(r.torso_pose());
+  EXPECT_LT(std::abs(here[0] - r.to_normalised(r.target())[0]), 0.01);
+  const double x_stopped = here[0];
+  for (int s = 0; s < 30; ++s) {
+    r.hold_action(hold);
+    r.step(hold, obs);
+  }
+  EXPECT_NEAR(r.to_normalised(r.torso_pose())[0], x_stopped, 0.005) << "held still";
+}
+
 TEST(ScoopRobot, TheLowestPosePutsTheNetOnTheFloor) {
   ScoopRobot r = make_robot();
   VecF obs;

@@ -155,9 +155,40 @@ TEST(ScoopStudy, TestTracesHoldTheExpertsLabelInTheAgentsState) {
   EXPECT_EQ(r.traces[0].first, 0);
   EXPECT_EQ(r.traces[1].first, 1);
   const std::string& csv = r.traces[1].second;
-  EXPECT_EQ(csv.rfind("step,x,y,z,pitch,yaw,a_x", 0), 0u) << csv.substr(0, 80);
+  EXPECT_EQ(csv.rfind("step,x,y,z,pitch,yaw,t_x,t_y,t_z,t_pitch,t_yaw,a_x", 0), 0u)
+      << csv.substr(0, 80);
   // 60 steps, every 5th: 12 rows and the header.
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);
+}
+
+// With rate actions (a departure, docs/learning.md) the agent's action and the expert's label are
+// rates: the teacher still scoops, and the choice is recorded with the study and must match on
+// resume.
+TEST(ScoopStudy, RateActionsTeachAndAreRecordedWithTheStudy) {
+  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_rate_test";
+  fs::remove_all(dir);
+  ScoopStudyOptions o = short_protocol();
+  o.out = dir;
+  o.conditions = {"BC"};
+  o.trials = 1;
+  o.episodes = 1;
+  o.steps = 300;
+  o.test_every = 0;
+  o.final_tests = 1;
+  o.test_untrained = false;
+  o.action = scoop::ScoopActionMode::kRate;
+  ASSERT_EQ(run_scoop_study(o), 0);
+  const Table episodes =
+      Table::read(dir / "BC_expert" / "trial_0" / "episodes.csv", {"episode", "score"});
+  ASSERT_EQ(episodes.rows(), 1u);
+  EXPECT_EQ(episodes.cell(0, "score"), "3") << "the rate-labelled expert teaches on a rate robot";
+  std::ifstream in(dir / "options.json");
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"action\": \"rate\""), std::string::npos) << json;
+  ScoopStudyOptions other = o;
+  other.action = scoop::ScoopActionMode::kTarget;
+  EXPECT_THROW(run_scoop_study(other), std::runtime_error);
+  fs::remove_all(dir);
 }
 
 // The ladder's control rung: with the camera features zeroed, the state's 384 feature entries

@@ -49,6 +49,7 @@ struct ScoopEnv {
 ScoopEnv make_env(const ScoopStudyOptions& o) {
   scoop::ScoopConfig robot;
   robot.episode_steps = o.steps;
+  robot.action = o.action;
   ScoopEnv e;
   if (o.state == ScoopState::kPrivileged) {
     auto p = std::make_unique<scoop::PrivilegedScoopEnvironment>(robot, !o.measured_pose,
@@ -232,8 +233,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     std::unique_ptr<Table> trace;
     if (o.trace_tests)
       trace = std::make_unique<Table>(std::vector<std::string>{
-          "step", "x", "y", "z", "pitch", "yaw", "a_x", "a_y", "a_z", "a_pitch", "a_yaw", "e_x",
-          "e_y", "e_z", "e_pitch", "e_yaw", "score"});
+          "step", "x",       "y",     "z",       "pitch", "yaw",  "t_x",     "t_y",
+          "t_z",  "t_pitch", "t_yaw", "a_x",     "a_y",   "a_z",  "a_pitch", "a_yaw",
+          "e_x",  "e_y",     "e_z",   "e_pitch", "e_yaw", "score"});
     for (int s = 0; s < o.steps; ++s) {
       const StepRecord& rec = engine.deploy_step(obs.data());
       // EnsembleDAgger deploys the mean of its ensemble; CubeDAgger its agent-only consensus.
@@ -243,7 +245,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
         expert.act(obs, expert_action);
         const Vec q = se.robot->to_normalised(se.robot->torso_pose());
         std::vector<std::string> row{std::to_string(s)};
+        const Vec target = se.robot->to_normalised(se.robot->target());
         for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(q[i]));
+        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(target[i]));
         for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(action[i]));
         for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(expert_action[i]));
         row.push_back(std::to_string(se.robot->score()));
@@ -350,6 +354,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   j["state"] = to_string(o.state);
   j["pose"] = o.measured_pose ? "measured" : "target";
   j["ball_frame"] = o.balls_in_net_frame ? "net" : "world";
+  j["action"] = scoop::to_string(o.action);
   j["camera"] = {o.camera_width, o.camera_height};
   j["hidden"] = o.hidden;
   j["heads"] = o.heads;

@@ -199,6 +199,17 @@ std::vector<std::string> ArgParser::get_list(const std::string& name) const {
   return out;
 }
 
+std::string ArgParser::get_choice(const std::string& name,
+                                  const std::vector<std::string>& choices) const {
+  const std::string value = get(name);
+  for (const auto& c : choices)
+    if (value == c) return value;
+  std::string list;
+  for (std::size_t i = 0; i < choices.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ") + choices[i];
+  throw UsageError("--" + name + " must be " + list + ", not '" + value + "'");
+}
+
 int guarded(const std::string& program, const std::function<int()>& body) {
   try {
     return body();

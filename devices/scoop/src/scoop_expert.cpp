@@ -369,23 +369,19 @@ RateLimitedScoopExpert::RateLimitedScoopExpert(std::unique_ptr<Expert> inner,
 }
 
 RateLimitedScoopExpert::RateLimitedScoopExpert(Expert& inner, const ScoopRobot& robot)
-    : inner_(inner), robot_(robot), step_(kPoseDim), goal_(kPoseDim) {
-  const double dt = robot.control_period_s();
-  for (int i = 0; i < kPoseDim; ++i) {
-    const double half =
-        0.5 * (robot.pose_upper()[std::size_t(i)] - robot.pose_lower()[std::size_t(i)]);
-    const double v =
-        i < 3 ? robot.config().max_linear_speed_m_s : robot.config().max_angular_speed_rad_s;
-    step_[i] = v * dt / half;
-  }
-}
+    : inner_(inner), robot_(robot), step_(robot.rate_step()), goal_(kPoseDim) {}
 
 void RateLimitedScoopExpert::act(const VecF& observation, Vec& action) {
   inner_.act(observation, goal_);
   const Vec t = robot_.to_normalised(robot_.target());
   action.resize(kPoseDim);
-  for (int i = 0; i < kPoseDim; ++i)
-    action[i] = std::clamp(t[i] + std::clamp(goal_[i] - t[i], -step_[i], step_[i]), -1.0, 1.0);
+  const bool rate = robot_.config().action == ScoopActionMode::kRate;
+  for (int i = 0; i < kPoseDim; ++i) {
+    const double next =
+        std::clamp(t[i] + std::clamp(goal_[i] - t[i], -step_[i], step_[i]), -1.0, 1.0);
+    // With rate actions the label is that move as a fraction of the largest one.
+    action[i] = rate ? std::clamp((next - t[i]) / step_[i], -1.0, 1.0) : next;
+  }
 }
 
 namespace {
@@ -419,7 +415,13 @@ std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot
     e = std::make_unique<ScoopExpert>(robot);
   else
     e = std::make_unique<ReactiveScoopExpert>(robot, kind == ScoopExpertKind::kField);
-  if (!rate_labels) return e;
+  if (!rate_labels) {
+    if (robot.config().action == ScoopActionMode::kRate)
+      throw std::invalid_argument(
+          "the scripted experts' goals are target poses, not rates: with rate actions use rate "
+          "labels (--expert-labels rate)");
+    return e;
+  }
   return std::make_unique<RateLimitedScoopExpert>(std::move(e), robot);
 }
 

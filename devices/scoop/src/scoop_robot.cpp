@@ -89,6 +89,12 @@ ScoopRobot::ScoopRobot(ScoopConfig config) : config_(std::move(config)) {
   const int z_act = actuator_[2];
   m->actuator_biasprm[z_act * mjNBIAS] = m->body_subtreemass[torso_body_] * -m->opt.gravity[2];
 
+  rate_step_ = Vec(kPoseDim);
+  for (int i = 0; i < kPoseDim; ++i) {
+    const double half = 0.5 * (upper_[std::size_t(i)] - lower_[std::size_t(i)]);
+    const double v = i < 3 ? config_.max_linear_speed_m_s : config_.max_angular_speed_rad_s;
+    rate_step_[i] = v * control_period_s() / half;
+  }
   data_ = mj_makeData(m);
   target_ = Vec::Zero(kPoseDim);
   setpoint_ = Vec::Zero(kPoseDim);
@@ -131,7 +137,12 @@ double ScoopRobot::net_lift() const {
 }
 
 void ScoopRobot::hold_action(Vec& action) const {
-  action = to_normalised(torso_pose()).cwiseMax(-1.0).cwiseMin(1.0);
+  const Vec here = to_normalised(torso_pose()).cwiseMax(-1.0).cwiseMin(1.0);
+  if (config_.action == ScoopActionMode::kTarget) {
+    action = here;
+    return;
+  }
+  action = (here - to_normalised(target_)).cwiseQuotient(rate_step_).cwiseMax(-1.0).cwiseMin(1.0);
 }
 
 Vec ScoopRobot::setpoint() const { return setpoint_; }
@@ -193,7 +204,13 @@ Environment::StepResult ScoopRobot::step(const Vec& action, VecF& observation) {
     throw std::invalid_argument("scoop: action contains NaN or Inf at step " +
                                 std::to_string(step_));
   }
-  target_ = to_physical(action);
+  if (config_.action == ScoopActionMode::kTarget) {
+    target_ = to_physical(action);
+  } else {
+    const Vec rate = action.cwiseMax(-1.0).cwiseMin(1.0);
+    target_ = to_physical(
+        (to_normalised(target_) + rate.cwiseProduct(rate_step_)).cwiseMax(-1.0).cwiseMin(1.0));
+  }
   const mjModel* m = model_.get();
   for (int t = 0; t < kTicksPerStep; ++t) {
     controller_tick();
@@ -224,6 +241,21 @@ Environment::StepResult ScoopRobot::step(const Vec& action, VecF& observation) {
   publish_snapshot();
   observe(observation);
   return result;
+}
+
+namespace {
+constexpr EnumName<ScoopActionMode> kActionNames[] = {
+    {ScoopActionMode::kTarget, "target"},
+    {ScoopActionMode::kRate, "rate"},
+};
+}  // namespace
+
+std::span<const EnumName<ScoopActionMode>> enum_names(ScoopActionMode) { return kActionNames; }
+
+const char* to_string(ScoopActionMode m) {
+  for (const auto& n : kActionNames)
+    if (n.value == m) return n.name;
+  return "unknown";
 }
 
 bool ScoopRobot::inside_net_box(const Eigen::Vector3d& p) {

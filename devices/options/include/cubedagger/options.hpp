@@ -50,6 +50,8 @@ class ArgParser {
   /// Typed getters; throw UsageError naming the option when the value is not a number in range.
   long long get_int(const std::string& name, long long min_value, long long max_value) const;
   double get_double(const std::string& name, double min_value, double max_value) const;
+  /// One of `choices` (matched exactly); UsageError naming the option and the choices otherwise.
+  std::string get_choice(const std::string& name, const std::vector<std::string>& choices) const;
   /// Comma-separated list ("a,b,c"); empty entries are refused.
   std::vector<std::string> get_list(const std::string& name) const;
 

@@ -57,6 +57,8 @@ struct ScoopStudyOptions {
       false;  ///< the measured torso pose in the state (false: the commanded target)
   /// With kPrivileged: the balls in the net (torso) frame instead of the world frame.
   bool balls_in_net_frame = false;
+  /// What the action is: the target pose (the paper's) or its rate (docs/learning.md).
+  scoop::ScoopActionMode action = scoop::ScoopActionMode::kTarget;
   int camera_width = 160, camera_height = 120;
   std::vector<int> hidden{512, 256};
   int heads = 10;
@@ -77,8 +79,8 @@ struct ScoopStudyOptions {
   std::uint64_t seed = 0;
   int jobs = 1;  ///< trials run side by side
   bool progress = true;
-  /// Write test_N_trace.csv per test: the agent's pose and action and the expert's label in the
-  /// agent's state, every 5th step.
+  /// Write test_N_trace.csv per test: the agent's pose, its target (the state's), its action and
+  /// the expert's label in the agent's state, every 5th step.
   bool trace_tests = false;
 };
 

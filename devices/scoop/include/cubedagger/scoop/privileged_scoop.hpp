@@ -33,6 +33,8 @@ class PrivilegedScoopEnvironment final : public Environment {
 
   void reset(std::uint64_t seed, VecF& observation) override;
   StepResult step(const Vec& action, VecF& observation) override;
+  bool action_is_target() const override { return robot_.action_is_target(); }
+  void hold_action(Vec& action) const override { robot_.hold_action(action); }
 
   ScoopRobot& robot() { return robot_; }
   const ScoopRobot& robot() const { return robot_; }

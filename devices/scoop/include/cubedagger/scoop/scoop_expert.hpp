@@ -97,7 +97,8 @@ class RateLimitedScoopExpert final : public Expert {
   std::string name() const override { return inner_.name() + "-rate"; }
   void reset() override { inner_.reset(); }
   void act(const VecF& observation, Vec& action) override;
-  /// Largest change of each normalised action dimension per label.
+  /// Largest change of each normalised target dimension per label. With a robot whose actions
+  /// are rates (ScoopActionMode::kRate) the label is the move divided by it, in [-1, 1].
   const Vec& step() const { return step_; }
   /// The expert whose goals the labels move toward.
   Expert& inner() const { return inner_; }
@@ -118,6 +119,7 @@ const char* to_string(ScoopExpertKind k);  ///< "phased", "reactive", "field"
 /// Throws std::invalid_argument naming the choices.
 ScoopExpertKind scoop_expert_from_string(const std::string& name);
 /// A new expert of this kind reading `robot`; with rate_labels, inside a RateLimitedScoopExpert.
+/// A robot with rate actions needs rate labels (std::invalid_argument otherwise).
 std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot,
                                           bool rate_labels = false);
 

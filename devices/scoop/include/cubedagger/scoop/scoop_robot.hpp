@@ -2,10 +2,12 @@
 // A simulated scooping robot in MuJoCo 2.2, standing in for the quadruped of the paper's
 // real-robot experiment: a torso moved to a 6-D target pose, a net under it and three balls.
 //
-// Action (6, normalised [-1, 1]): the torso target pose x, y, z (m), roll, pitch, yaw (rad),
-// mapped linearly between the lower and upper pose bounds (the torso joints' ranges in the model:
-// x [-0.6, 1.4], y [-1.2, 1.2], z [0.235, 0.55] where the net touches the floor at 0.265 and
-// rides up its sprung slide below that (the model's net_lift joint), roll
+// Action (6, normalised [-1, 1]), by ScoopConfig::action: the torso target pose x, y, z (m),
+// roll, pitch, yaw (rad) (kTarget, the paper's), or the target's rate (kRate: -1..1 moves the
+// target by up to the speed limits in one control period, as a SpaceMouse moves it; 0 leaves it
+// where it is). Target poses are mapped linearly between the lower and upper pose bounds (the torso
+// joints' ranges in the model: x [-0.6, 1.4], y [-1.2, 1.2], z [0.235, 0.55] where the net touches
+// the floor at 0.265 and rides up its sprung slide below that (the model's net_lift joint), roll
 // [-0.3, 0.3], pitch [-0.35, 0.35], yaw [-2, 2]). Actions arrive at 30 Hz; the internal
 // controller runs at 90 Hz: a first-order filter with a rate limit moves its setpoint toward the
 // target, and joint-space PD actuators track the setpoint over 5 physics steps per tick.
@@ -21,12 +23,14 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "cubedagger/environment.hpp"
+#include "cubedagger/names.hpp"
 
 namespace cubedagger::scoop {
 
@@ -34,6 +38,12 @@ constexpr int kPoseDim = 6;            ///< x, y, z, roll, pitch, yaw
 constexpr int kBalls = 3;              ///< front, right, left (the paper's scooping order)
 constexpr double kBallRadius = 0.035;  ///< m, as in the model: a resting ball's centre height
 const char* ball_name(int ball);       ///< "front", "right", "left"
+
+/// What the action means: the target pose (the paper's) or its rate.
+enum class ScoopActionMode : std::uint8_t { kTarget, kRate };
+/// Its names in the form of the engine's one table (cubedagger/names.hpp): "target", "rate".
+std::span<const EnumName<ScoopActionMode>> enum_names(ScoopActionMode);
+const char* to_string(ScoopActionMode m);
 
 struct ScoopConfig {
   std::string model_path;                ///< empty: <resource_dir>/models/scoop.xml
@@ -44,6 +54,7 @@ struct ScoopConfig {
   double lift_height_m = 0.06;           ///< ball centre above its resting height to count
   int hold_steps = 10;                   ///< control steps in the net and lifted to count
   double ball_jitter_m = 0.1;            ///< half-width of the uniform ball placement noise
+  ScoopActionMode action = ScoopActionMode::kTarget;  ///< what the action means
 };
 
 /// What the scripted expert sees and the learner does not.
@@ -81,9 +92,14 @@ class ScoopRobot final : public Environment {
   /// Torso at the home pose (x 0, y 0, z 0.40, level), balls at their slots plus seeded jitter:
   /// front (0.85, 0), right (0.3, -0.65), left (0.3, 0.65).
   void reset(std::uint64_t seed, VecF& observation) override;
-  /// The action is the absolute torso target; holding sends the measured pose as the target.
-  bool action_is_target() const override { return true; }
+  /// With kTarget the action is the absolute torso target and holding sends the measured pose as
+  /// the target; with kRate holding is the rate that brings the target back to the measured pose
+  /// (at most the speed limits per period), so the robot stops where it is either way.
+  bool action_is_target() const override { return config_.action == ScoopActionMode::kTarget; }
   void hold_action(Vec& action) const override;
+  /// Largest change of each normalised target dimension in one control period at the speed
+  /// limits: what a rate action of 1 moves the target by.
+  const Vec& rate_step() const { return rate_step_; }
   /// Actions outside [-1, 1] are clipped; a wrong size gives std::invalid_argument, a NaN
   /// std::invalid_argument; a physics failure std::runtime_error naming the step.
   StepResult step(const Vec& action, VecF& observation) override;
@@ -149,6 +165,7 @@ class ScoopRobot final : public Environment {
   int net_lift_adr_ = -1;
   std::array<double, kPoseDim> lower_{}, upper_{};
   Vec target_, setpoint_;
+  Vec rate_step_;  ///< normalised target change per period at the speed limits
   std::array<int, kBalls> hold_{};
   std::array<bool, kBalls> scooped_{};
   std::int64_t step_ = 0, ticks_ = 0, physics_steps_ = 0;
