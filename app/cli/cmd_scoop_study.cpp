@@ -46,6 +46,11 @@ int cmd_scoop_study(const Args& args) {
                 "rate (the target's rate: -1..1 moves it by up to the speed limits per step, as "
                 "a SpaceMouse does; a departure)",
                 "target")
+        .option("deploy", "KIND",
+                "what the agent alone executes: rule (EnsembleDAgger's conditions the heads' "
+                "mean, CubeDAgger's the consensus of the agent's candidates, the paper's) or mean "
+                "(the heads' mean in every condition)",
+                "rule")
         .option("ball-frame", "KIND",
                 "with --state privileged: the balls' positions in the world or the net frame",
                 "world")
@@ -105,6 +110,7 @@ int cmd_scoop_study(const Args& args) {
     o.state = scoop_state_from_string(p.get("state"));
     o.measured_pose = p.get_choice("pose", {"measured", "target"}) == "measured";
     o.balls_in_net_frame = p.get_choice("ball-frame", {"world", "net"}) == "net";
+    o.deploy_mean = p.get_choice("deploy", {"rule", "mean"}) == "mean";
     o.action = p.get_choice("action", {"target", "rate"}) == "rate"
                    ? scoop::ScoopActionMode::kRate
                    : scoop::ScoopActionMode::kTarget;

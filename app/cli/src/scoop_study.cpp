@@ -85,11 +85,11 @@ std::string trial_dir_name(const std::string& condition, const std::string& teac
 
 Table episodes_table(const ScoopTrialResult& r) {
   Table t({"episode", "steps", "score", "diff", "expert_share", "dataset_rows", "train_loss",
-           "fit_error", "collect_s", "train_s"});
+           "fit_error", "fit_error_moving", "collect_s", "train_s"});
   for (const auto& e : r.episodes)
     t.add_row({std::to_string(e.episode), std::to_string(e.steps), std::to_string(e.score),
                fmt(e.diff), fmt(e.expert_share), std::to_string(e.rows), fmt(e.train_loss),
-               fmt(e.fit_error), fmt(e.collect_s), fmt(e.train_s)});
+               fmt(e.fit_error), fmt(e.fit_error_moving), fmt(e.collect_s), fmt(e.train_s)});
   return t;
 }
 
@@ -101,9 +101,11 @@ Table tests_table(const ScoopTrialResult& r) {
   return t;
 }
 
-double fit_error(const Engine& engine) {
+// Mean |mean_k mu_k - a| over up to 2000 evenly spaced rows of `rows` (all rows when empty and
+// `all`).
+double fit_error(const Engine& engine, const std::vector<std::int64_t>& rows, bool all) {
   const Dataset& d = engine.dataset();
-  const std::int64_t n = d.size();
+  const std::int64_t n = all ? d.size() : std::int64_t(rows.size());
   if (n == 0) return 0;
   const EnsemblePolicy policy = engine.policy();
   PolicyOutput out;
@@ -111,7 +113,7 @@ double fit_error(const Engine& engine) {
   const std::int64_t samples = std::min<std::int64_t>(n, 2000);
   double sum = 0;
   for (std::int64_t k = 0; k < samples; ++k) {
-    const std::int64_t i = k * n / samples;
+    const std::int64_t i = all ? k * n / samples : rows[std::size_t(k * n / samples)];
     policy.act(d.state_row(i), out);
     const float* a = d.action_row(i);
     for (int j = 0; j < engine.action_dim(); ++j) {
@@ -215,13 +217,16 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
   const std::uint64_t engine_seed =
       Rng::derive(Rng::derive(o.seed, kEngineStream), std::uint64_t(trial));
   Engine engine(scoop_engine_config(o, condition, env.observation_dim(), engine_seed));
-  const bool mean_deploy = engine.config().method.rule == RuleKind::kSwitch;
+  const bool mean_deploy = o.deploy_mean || engine.config().method.rule == RuleKind::kSwitch;
 
   ScoopTrialResult result;
   VecF obs(env.observation_dim());
   Vec action = Vec::Zero(scoop::kPoseDim);
   Vec expert_action = Vec::Zero(scoop::kPoseDim);
   int test_index = 0;
+  const bool rate_actions = se.robot->config().action == scoop::ScoopActionMode::kRate;
+  std::vector<std::int64_t> moving_rows;  // dataset rows where the teacher moved the target
+  bool teacher_moves = false;
 
   auto run_test = [&](int after_episode, bool final_test) {
     ScoopTest t;
@@ -233,9 +238,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     std::unique_ptr<Table> trace;
     if (o.trace_tests)
       trace = std::make_unique<Table>(std::vector<std::string>{
-          "step", "x",       "y",     "z",       "pitch", "yaw",  "t_x",     "t_y",
-          "t_z",  "t_pitch", "t_yaw", "a_x",     "a_y",   "a_z",  "a_pitch", "a_yaw",
-          "e_x",  "e_y",     "e_z",   "e_pitch", "e_yaw", "score"});
+          "step",    "x",       "y",     "z",   "pitch", "yaw",     "t_x",     "t_y",   "t_z",
+          "t_pitch", "t_yaw",   "a_x",   "a_y", "a_z",   "a_pitch", "a_yaw",   "e_x",   "e_y",
+          "e_z",     "e_pitch", "e_yaw", "m_x", "m_y",   "m_z",     "m_pitch", "m_yaw", "score"});
     for (int s = 0; s < o.steps; ++s) {
       const StepRecord& rec = engine.deploy_step(obs.data());
       // EnsembleDAgger deploys the mean of its ensemble; CubeDAgger its agent-only consensus.
@@ -250,6 +255,7 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
         for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(target[i]));
         for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(action[i]));
         for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(expert_action[i]));
+        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(rec.agent_action[i]));
         row.push_back(std::to_string(se.robot->score()));
         trace->add_row(row);
       }
@@ -289,7 +295,20 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
         expert.act(obs, expert_action);
         teach = expert_action.data();
       }
+      const std::int64_t row = engine.dataset().size();
+      if (teach != nullptr) {
+        // Does the teacher move the target (by more than half the speed limit somewhere)?
+        const Vec t = se.robot->to_normalised(se.robot->target());
+        const Vec& limit = se.robot->rate_step();
+        double move = 0;
+        for (int i = 0; i < scoop::kPoseDim; ++i)
+          move = std::max(move,
+                          rate_actions ? std::abs(teach[i]) : std::abs(teach[i] - t[i]) / limit[i]);
+        teacher_moves = move > 0.5;
+      }
       const StepRecord& rec = engine.step(obs.data(), teach);
+      if (teach != nullptr && teacher_moves && engine.dataset().size() > row)
+        moving_rows.push_back(row);
       action = rec.executed;
       if (o.teach_noise > 0) {
         // Perturbed demonstrations: the executed action drifts off the teacher's by a smooth
@@ -322,7 +341,8 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     ep.train_s = seconds_since(t1);
     ep.rows = engine.dataset().size();
     ep.train_loss = engine.training_progress().last_loss;
-    ep.fit_error = fit_error(engine);
+    ep.fit_error = fit_error(engine, {}, true);
+    ep.fit_error_moving = fit_error(engine, moving_rows, false);
     const std::string err = engine.training_progress().error;
     if (!err.empty()) throw std::runtime_error(err);
     result.episodes.push_back(ep);
@@ -355,6 +375,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   j["pose"] = o.measured_pose ? "measured" : "target";
   j["ball_frame"] = o.balls_in_net_frame ? "net" : "world";
   j["action"] = scoop::to_string(o.action);
+  j["deploy"] = o.deploy_mean ? "mean" : "rule";
   j["camera"] = {o.camera_width, o.camera_height};
   j["hidden"] = o.hidden;
   j["heads"] = o.heads;

@@ -59,6 +59,9 @@ struct ScoopStudyOptions {
   bool balls_in_net_frame = false;
   /// What the action is: the target pose (the paper's) or its rate (docs/learning.md).
   scoop::ScoopActionMode action = scoop::ScoopActionMode::kTarget;
+  /// The agent alone executes its heads' mean in every condition (false: EnsembleDAgger's
+  /// conditions the mean, CubeDAgger's the consensus of the agent's candidates, the paper's).
+  bool deploy_mean = false;
   int camera_width = 160, camera_height = 120;
   std::vector<int> hidden{512, 256};
   int heads = 10;
@@ -79,8 +82,9 @@ struct ScoopStudyOptions {
   std::uint64_t seed = 0;
   int jobs = 1;  ///< trials run side by side
   bool progress = true;
-  /// Write test_N_trace.csv per test: the agent's pose, its target (the state's), its action and
-  /// the expert's label in the agent's state, every 5th step.
+  /// Write test_N_trace.csv per test, every 5th step: the agent's pose (x_), its target (the
+  /// state's, t_), its executed action (a_), the expert's label in the agent's state (e_) and the
+  /// mean of the agent's heads (m_; the executed action of the switching rules).
   bool trace_tests = false;
 };
 
@@ -104,6 +108,10 @@ struct ScoopEpisode {
   /// Mean over up to 2000 evenly spaced dataset rows and the dimensions of |mean_k mu_k - a|:
   /// how well the trained ensemble's mean fits the recorded actions.
   double fit_error = 0;
+  /// The same over the rows where the teacher moved the target (by more than half the speed
+  /// limit in some dimension): most rows hold still once the balls are in, and fit_error alone
+  /// hides a mean that has not learnt the motion (docs/learning.md).
+  double fit_error_moving = 0;
   double collect_s = 0, train_s = 0;
 };
 
