@@ -99,6 +99,24 @@ int cmd_run(const Args& args) {
                          " (omit --normalization to use the session's)");
       o.departures.normalization = recorded.normalization;
       o.departures.normalization_floor = recorded.normalization_floor;
+      // So are its gate norms, multiplier rate and deployment; run.json records them as they are.
+      if (p.given("gate-norm") && o.departures.gate_norm != recorded.gate_norm)
+        throw UsageError(where + "with --gate-norm " + recorded.gate_norm + ", not " +
+                         o.departures.gate_norm + " (omit --gate-norm to use the session's)");
+      if (p.given("multiplier-lr-scale") &&
+          o.departures.multiplier_lr_scale != recorded.multiplier_lr_scale)
+        throw UsageError(where + "with --multiplier-lr-scale " +
+                         std::to_string(recorded.multiplier_lr_scale) + ", not " +
+                         p.get("multiplier-lr-scale") +
+                         " (omit --multiplier-lr-scale to use the session's)");
+      if (p.given("deploy") && o.departures.deployment != recorded.deployment)
+        throw UsageError(
+            where + "with --deploy " +
+            (recorded.deployment.empty() ? std::string("the method's own") : recorded.deployment) +
+            ", not " + o.departures.deployment + " (omit --deploy to use the session's)");
+      o.departures.gate_norm = recorded.gate_norm;
+      o.departures.multiplier_lr_scale = recorded.multiplier_lr_scale;
+      o.departures.deployment = recorded.deployment;
     } else {
       if (!p.given("task")) throw UsageError("missing option --task TASK");
       if (!p.given("method")) throw UsageError("missing option --method METHOD");

@@ -188,6 +188,31 @@ TEST_F(RunRecord, ResumedRunKeepsTheSessionsNormalisation) {
   EXPECT_NE(run.find("\"normalization\": \"every-epoch\""), std::string::npos) << run;
 }
 
+TEST_F(RunRecord, ResumedRunKeepsTheSessionsGateNormsMultiplierRateAndDeployment) {
+  const fs::path session = dir_ / "departures.cdsession";
+  ASSERT_EQ(exe(run_args("part", 2,
+                         {"--task", "pendulum", "--method", "EV1", "--gate-norm", "max",
+                          "--multiplier-lr-scale", "slow", "--deploy", "consensus", "--record",
+                          session.string()})),
+            0)
+      << err_;
+  ASSERT_EQ(exe(run_args("rest", 3, {"--resume", session.string()})), 0) << err_;
+  const std::string run = read_text(dir_ / "rest" / "run.json");
+  EXPECT_NE(run.find("\"gate_norm\": \"max\""), std::string::npos) << run;
+  EXPECT_NE(run.find("\"multiplier_lr_scale\": 0.01"), std::string::npos) << run;
+  EXPECT_NE(run.find("\"deployment\": \"consensus\""), std::string::npos) << run;
+  // Another choice than the session's is refused, naming the session's.
+  EXPECT_EQ(exe(run_args("x1", 3, {"--gate-norm", "ensembledagger", "--resume", session.string()})),
+            2);
+  EXPECT_NE(err_.find("with --gate-norm max, not ensembledagger"), std::string::npos) << err_;
+  EXPECT_EQ(exe(run_args("x2", 3, {"--deploy", "mean", "--resume", session.string()})), 2);
+  EXPECT_NE(err_.find("with --deploy consensus, not mean"), std::string::npos) << err_;
+  EXPECT_EQ(exe(run_args("x3", 3, {"--multiplier-lr-scale", "1", "--resume", session.string()})),
+            2);
+  EXPECT_NE(err_.find("omit --multiplier-lr-scale to use the session's"), std::string::npos)
+      << err_;
+}
+
 TEST_F(RunRecord, RefusesWhatCannotBeRecordedOrResumed) {
   const fs::path session = dir_ / "s.cdsession";
   record(session, "C3", 2, "first");

@@ -227,6 +227,8 @@ RecordedRun read_recorded_run(const std::string& session_path) {
   run.seed = config.seed;
   run.normalization = config.normalization;
   run.normalization_floor = config.normalization_std_floor;
+  run.gate_norm = to_string(config.method.gate_norm);
+  run.multiplier_lr_scale = config.multiplier_lr_scale;
   run.next_episode = store.next_episode();
   const auto episodes = store.episodes();
   for (auto it = episodes.rbegin(); it != episodes.rend(); ++it) {
@@ -235,6 +237,13 @@ RecordedRun read_recorded_run(const std::string& session_path) {
       run.method = it->method;
       break;
     }
+  }
+  try {
+    if (!run.method.empty() &&
+        MethodConfig::by_name(run.method).deployment != config.method.deployment)
+      run.deployment = to_string(config.method.deployment);
+  } catch (const std::invalid_argument&) {
+    run.deployment = to_string(config.method.deployment);  // a method this build does not know
   }
   return run;
 }

@@ -156,6 +156,11 @@ struct RecordedRun {
   /// it was recorded: every-epoch, the engine's default then).
   InputNormalization normalization = InputNormalization::kEveryEpoch;
   double normalization_floor = kDefaultNormalizationFloor;
+  /// The switching rule's norms, the multiplier's learning-rate scale and the deployment the
+  /// session's engine was configured with (deployment "" when it is the method's own).
+  std::string gate_norm = to_string(GateNorm::kEnsembleDAgger);
+  double multiplier_lr_scale = LossConfig::kPaperMultiplierLrScale;
+  std::string deployment;
 };
 
 /// Read the task, method, seed and input normalisation of a recorded session. Throws
