@@ -44,13 +44,6 @@ constexpr EnumName<ActionSource> kActionSources[] = {{ActionSource::kExpert, "ex
 constexpr NamedValue kMultiplierLrScales[] = {{"paper", LossConfig::kPaperMultiplierLrScale},
                                               {"slow", LossConfig::kSlowMultiplierLrScale}};
 
-template <class E>
-const char* name_of(E value) {
-  for (const auto& n : enum_names(E{}))
-    if (n.value == value) return n.name;
-  return "unknown";
-}
-
 // `meaning` (optional) says what the names stand for.
 template <class E>
 E parse_or_throw(const std::string& name, const char* what, const char* meaning = nullptr) {
@@ -84,16 +77,16 @@ std::optional<double> multiplier_lr_scale_from_name(std::string_view name) {
   return std::nullopt;
 }
 
-const char* to_string(RuleKind k) { return name_of(k); }
-const char* to_string(NoiseKind k) { return name_of(k); }
-const char* to_string(Activation a) { return name_of(a); }
-const char* to_string(OptimizerKind k) { return name_of(k); }
-const char* to_string(InputNormalization n) { return name_of(n); }
-const char* to_string(BiasCorrection b) { return name_of(b); }
-const char* to_string(GateNorm g) { return name_of(g); }
-const char* to_string(Deployment d) { return name_of(d); }
-const char* to_string(DisturbanceMode m) { return name_of(m); }
-const char* to_string(ActionSource s) { return name_of(s); }
+const char* to_string(RuleKind k) { return enum_name(k); }
+const char* to_string(NoiseKind k) { return enum_name(k); }
+const char* to_string(Activation a) { return enum_name(a); }
+const char* to_string(OptimizerKind k) { return enum_name(k); }
+const char* to_string(InputNormalization n) { return enum_name(n); }
+const char* to_string(BiasCorrection b) { return enum_name(b); }
+const char* to_string(GateNorm g) { return enum_name(g); }
+const char* to_string(Deployment d) { return enum_name(d); }
+const char* to_string(DisturbanceMode m) { return enum_name(m); }
+const char* to_string(ActionSource s) { return enum_name(s); }
 
 RuleKind rule_from_string(const std::string& name) {
   return parse_or_throw<RuleKind>(name, "rule");

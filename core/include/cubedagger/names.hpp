@@ -64,6 +64,14 @@ std::optional<E> enum_from_name(std::string_view name) {
   return std::nullopt;
 }
 
+/// The name of `value` in its enumeration's table ("unknown" for a value the table lacks).
+template <class E>
+const char* enum_name(E value) {
+  for (const auto& n : enum_names(E{}))
+    if (n.value == value) return n.name;
+  return "unknown";
+}
+
 /// "a, b or c": the names of an enumeration, for messages.
 template <class E>
 std::string enum_name_list() {

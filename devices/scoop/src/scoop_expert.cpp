@@ -394,11 +394,7 @@ constexpr EnumName<ScoopExpertKind> kExpertNames[] = {
 
 std::span<const EnumName<ScoopExpertKind>> enum_names(ScoopExpertKind) { return kExpertNames; }
 
-const char* to_string(ScoopExpertKind k) {
-  for (const auto& n : kExpertNames)
-    if (n.value == k) return n.name;
-  return "unknown";
-}
+const char* to_string(ScoopExpertKind k) { return enum_name(k); }
 
 ScoopExpertKind scoop_expert_from_string(const std::string& name) {
   if (const auto k = enum_from_name<ScoopExpertKind>(name)) return *k;

@@ -252,11 +252,7 @@ constexpr EnumName<ScoopActionMode> kActionNames[] = {
 
 std::span<const EnumName<ScoopActionMode>> enum_names(ScoopActionMode) { return kActionNames; }
 
-const char* to_string(ScoopActionMode m) {
-  for (const auto& n : kActionNames)
-    if (n.value == m) return n.name;
-  return "unknown";
-}
+const char* to_string(ScoopActionMode m) { return enum_name(m); }
 
 bool ScoopRobot::inside_net_box(const Eigen::Vector3d& p) {
   return p.x() >= 0.0 && p.x() <= 0.30 && std::abs(p.y()) <= 0.13 && p.z() >= -0.26 &&
