@@ -101,11 +101,22 @@ Table tests_table(const ScoopTrialResult& r) {
   return t;
 }
 
-// Mean |mean_k mu_k - a| over up to 2000 evenly spaced rows of `rows` (all rows when empty and
-// `all`).
-double fit_error(const Engine& engine, const std::vector<std::int64_t>& rows, bool all) {
+// Whether the teacher's label moves the robot's target by more than half the speed limit in
+// some dimension (a rate label of more than 0.5 with rate actions).
+bool moves_target(const scoop::ScoopRobot& robot, const double* label) {
+  const bool rate = robot.config().action == scoop::ScoopActionMode::kRate;
+  const Vec t = robot.to_normalised(robot.target());
+  for (int i = 0; i < scoop::kPoseDim; ++i)
+    if ((rate ? std::abs(label[i]) : std::abs(label[i] - t[i]) / robot.rate_step()[i]) > 0.5)
+      return true;
+  return false;
+}
+
+// Mean |mean_k mu_k - a| over up to 2000 evenly spaced dataset rows: of `rows`, or of all rows
+// when it is null.
+double fit_error(const Engine& engine, const std::vector<std::int64_t>* rows = nullptr) {
   const Dataset& d = engine.dataset();
-  const std::int64_t n = all ? d.size() : std::int64_t(rows.size());
+  const std::int64_t n = rows == nullptr ? d.size() : std::int64_t(rows->size());
   if (n == 0) return 0;
   const EnsemblePolicy policy = engine.policy();
   PolicyOutput out;
@@ -113,7 +124,8 @@ double fit_error(const Engine& engine, const std::vector<std::int64_t>& rows, bo
   const std::int64_t samples = std::min<std::int64_t>(n, 2000);
   double sum = 0;
   for (std::int64_t k = 0; k < samples; ++k) {
-    const std::int64_t i = all ? k * n / samples : rows[std::size_t(k * n / samples)];
+    const std::int64_t i =
+        rows == nullptr ? k * n / samples : (*rows)[std::size_t(k * n / samples)];
     policy.act(d.state_row(i), out);
     const float* a = d.action_row(i);
     for (int j = 0; j < engine.action_dim(); ++j) {
@@ -224,9 +236,7 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
   Vec action = Vec::Zero(scoop::kPoseDim);
   Vec expert_action = Vec::Zero(scoop::kPoseDim);
   int test_index = 0;
-  const bool rate_actions = se.robot->config().action == scoop::ScoopActionMode::kRate;
   std::vector<std::int64_t> moving_rows;  // dataset rows where the teacher moved the target
-  bool teacher_moves = false;
 
   auto run_test = [&](int after_episode, bool final_test) {
     ScoopTest t;
@@ -296,19 +306,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
         teach = expert_action.data();
       }
       const std::int64_t row = engine.dataset().size();
-      if (teach != nullptr) {
-        // Does the teacher move the target (by more than half the speed limit somewhere)?
-        const Vec t = se.robot->to_normalised(se.robot->target());
-        const Vec& limit = se.robot->rate_step();
-        double move = 0;
-        for (int i = 0; i < scoop::kPoseDim; ++i)
-          move = std::max(move,
-                          rate_actions ? std::abs(teach[i]) : std::abs(teach[i] - t[i]) / limit[i]);
-        teacher_moves = move > 0.5;
-      }
+      const bool moves = teach != nullptr && moves_target(*se.robot, teach);
       const StepRecord& rec = engine.step(obs.data(), teach);
-      if (teach != nullptr && teacher_moves && engine.dataset().size() > row)
-        moving_rows.push_back(row);
+      if (moves && engine.dataset().size() > row) moving_rows.push_back(row);
       action = rec.executed;
       if (o.teach_noise > 0) {
         // Perturbed demonstrations: the executed action drifts off the teacher's by a smooth
@@ -341,8 +341,8 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     ep.train_s = seconds_since(t1);
     ep.rows = engine.dataset().size();
     ep.train_loss = engine.training_progress().last_loss;
-    ep.fit_error = fit_error(engine, {}, true);
-    ep.fit_error_moving = fit_error(engine, moving_rows, false);
+    ep.fit_error = fit_error(engine);
+    ep.fit_error_moving = fit_error(engine, &moving_rows);
     const std::string err = engine.training_progress().error;
     if (!err.empty()) throw std::runtime_error(err);
     result.episodes.push_back(ep);
