@@ -81,18 +81,24 @@ TEST(ScoopStudy, TrainingFitsTheTeachersActions) {
   EXPECT_EQ(r.episodes.back().rows, 4 * 240);
 }
 
-TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
-  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_test";
+// A study of one trial of `condition`: one teaching episode of `steps` steps, then one test.
+ScoopStudyOptions one_episode_study(const fs::path& dir, const std::string& condition, int steps) {
   fs::remove_all(dir);
   ScoopStudyOptions o = short_protocol();
   o.out = dir;
-  o.conditions = {"EV1"};
+  o.conditions = {condition};
   o.trials = 1;
   o.episodes = 1;
-  o.steps = 60;
+  o.steps = steps;
   o.test_every = 0;
   o.final_tests = 1;
   o.test_untrained = false;
+  return o;
+}
+
+TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
+  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_test";
+  ScoopStudyOptions o = one_episode_study(dir, "EV1", 60);
   ASSERT_EQ(run_scoop_study(o), 0);
   const fs::path trial = dir / "EV1_expert" / "trial_0";
   ASSERT_TRUE(fs::exists(trial / "done"));
@@ -166,16 +172,7 @@ TEST(ScoopStudy, TestTracesHoldTheExpertsLabelInTheAgentsState) {
 // resume.
 TEST(ScoopStudy, RateActionsTeachAndAreRecordedWithTheStudy) {
   const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_rate_test";
-  fs::remove_all(dir);
-  ScoopStudyOptions o = short_protocol();
-  o.out = dir;
-  o.conditions = {"BC"};
-  o.trials = 1;
-  o.episodes = 1;
-  o.steps = 300;
-  o.test_every = 0;
-  o.final_tests = 1;
-  o.test_untrained = false;
+  ScoopStudyOptions o = one_episode_study(dir, "BC", 300);
   o.action = scoop::ScoopActionMode::kRate;
   ASSERT_EQ(run_scoop_study(o), 0);
   const Table episodes =

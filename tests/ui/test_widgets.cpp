@@ -12,6 +12,19 @@
 
 using namespace cubedagger;
 
+namespace {
+
+// A snapshot of one action dimension, K = 3 heads and a 2-D state, with the engine's record.
+session::Snapshot one_dimension_snapshot(double command) {
+  session::Snapshot s;
+  s.has_record = true;
+  s.record.resize(3, 1, 2);
+  s.command = Vec::Constant(1, command);
+  return s;
+}
+
+}  // namespace
+
 class WidgetsTest : public QObject {
   Q_OBJECT
  private slots:
@@ -60,10 +73,7 @@ class WidgetsTest : public QObject {
     ui::StepHistory h(50);
     ui::DimensionStrip strip(0, &h);
     strip.resize(600, 100);
-    session::Snapshot s;
-    s.has_record = true;
-    s.record.resize(3, 1, 2);
-    s.command = Vec::Constant(1, 0.25);
+    session::Snapshot s = one_dimension_snapshot(0.25);
     for (int step = 1; step <= 10; ++step) {
       s.episode_step = step;
       s.record.p[0] = 2.0 + step;
@@ -86,10 +96,7 @@ class WidgetsTest : public QObject {
     ui::StepHistory h(50);
     ui::DimensionStrip cached(0, &h);
     cached.resize(600, 100);
-    session::Snapshot s;
-    s.has_record = true;
-    s.record.resize(3, 1, 2);
-    s.command = Vec::Zero(1);
+    session::Snapshot s = one_dimension_snapshot(0.0);
     auto step = [&](int i, double command) {
       s.episode_step = i;
       s.command[0] = command;
@@ -156,10 +163,7 @@ class WidgetsTest : public QObject {
     ui::StepHistory h(50);
     ui::DimensionStrip strip(0, &h);
     strip.resize(600, 100);
-    session::Snapshot s;
-    s.has_record = true;
-    s.record.resize(3, 1, 2);
-    s.command = Vec::Zero(1);
+    session::Snapshot s = one_dimension_snapshot(0.0);
     s.record.p[0] = 1.0;
     for (int i = 1; i <= 60; ++i) {  // a steady p over a full history
       s.episode_step = i;
