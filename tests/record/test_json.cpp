@@ -136,5 +136,20 @@ TEST(EngineConfigJson, KeepsTheInputNormalisation) {
   }
 }
 
+TEST(EngineConfigJson, KeepsTheLossAndThePassesPerEpisode) {
+  EngineConfig c;
+  c.nll_beta = 1;
+  c.epochs_per_episode = 10;
+  const EngineConfig d = engine_config_from_json(json_parse(json_dump(engine_config_json(c))));
+  EXPECT_EQ(d.nll_beta, 1.0);
+  EXPECT_EQ(d.epochs_per_episode, 10);
+  // A session written before they were recorded: the paper's Gaussian NLL and one pass.
+  Json old = engine_config_json(c);
+  old.erase("nll_beta");
+  old.erase("epochs_per_episode");
+  EXPECT_EQ(engine_config_from_json(old).nll_beta, 0.0);
+  EXPECT_EQ(engine_config_from_json(old).epochs_per_episode, 1);
+}
+
 }  // namespace
 }  // namespace cubedagger::record

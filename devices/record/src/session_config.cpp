@@ -79,6 +79,7 @@ Json engine_config_json(const EngineConfig& c) {
           {"eps", json_value(c.eps)},
           {"multiplier_lr_scale", json_value(c.multiplier_lr_scale)},
           {"nll_beta", json_value(c.nll_beta)},
+          {"epochs_per_episode", c.epochs_per_episode},
           {"batch_size", c.batch_size},
           {"normalization", to_string(c.normalization)},
           {"normalization_std_floor", json_value(c.normalization_std_floor)},
@@ -154,6 +155,9 @@ EngineConfig engine_config_from_json(const Json& j) {
   read(j, "eps", c.eps, "configuration");
   read(j, "multiplier_lr_scale", c.multiplier_lr_scale, "configuration");
   read(j, "nll_beta", c.nll_beta, "configuration");
+  // Files written before the passes per episode were stored trained once per episode, as
+  // EngineConfig{} (the paper) does.
+  read(j, "epochs_per_episode", c.epochs_per_episode, "configuration");
   read(j, "batch_size", c.batch_size, "configuration");
   // Sessions written before the choice was recorded used the engine's every-epoch fit, which is
   // what EngineConfig{} holds.
