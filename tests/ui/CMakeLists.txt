@@ -24,6 +24,10 @@ cubedagger_add_qt_test(test_ui_main_window
   SOURCES test_main_window.cpp
   ENV QT_QPA_PLATFORM=offscreen
   TIMEOUT 120)
+cubedagger_add_qt_test(test_ui_scoop_session
+  SOURCES test_scoop_session.cpp
+  ENV QT_QPA_PLATFORM=offscreen
+  TIMEOUT 300)
 set(CLI_EXE_ENV "")
 if(TARGET cubedagger)
   set(CLI_EXE_ENV "CUBEDAGGER_CLI_EXE=$<TARGET_FILE:cubedagger>")

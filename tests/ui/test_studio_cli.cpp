@@ -38,7 +38,9 @@ class StudioCliTest : public QObject {
     QVERIFY(p.waitForFinished(90000));
     const QString out = QString::fromUtf8(p.readAllStandardOutput());
     QVERIFY2(p.exitCode() == 0, qPrintable(out + p.readAllStandardError()));
-    QVERIFY2(out.contains("task pendulum, method C3, teacher expert"), qPrintable(out));
+    QVERIFY2(
+        out.contains("task pendulum, method C3, teacher expert, the paper's learning settings"),
+        qPrintable(out));
     QCOMPARE(out.count(QRegularExpression("\\n[0-9]+ +teach +50 ")), 2);
     QCOMPARE(out.count(QRegularExpression("\\n[0-9]+ +eval +50 ")), 1);
     QVERIFY(out.contains("loop jitter: p50"));
@@ -131,6 +133,52 @@ class StudioCliTest : public QObject {
     QVERIFY2(out.contains("resumed") && out.contains("80 dataset rows"), qPrintable(out));
   }
 
+  void theScoopingRobotsLearningSettingsAreOptions() {
+    // Its defaults are the marked departures; each can be set back to the paper's.
+    for (const bool papers : {false, true}) {
+      QTemporaryDir dir;
+      QStringList args = {"--offscreen",
+                          "--settings",
+                          dir.filePath("s.ini"),
+                          "--task",
+                          "scoop",
+                          "--episodes",
+                          "1",
+                          "--evaluate-every",
+                          "0",
+                          "--rate",
+                          "0",
+                          "--steps",
+                          "30",
+                          "--heads",
+                          "2",
+                          "--hidden",
+                          "8",
+                          "--scene-fps",
+                          "0"};
+      if (papers)
+        args << "--action"
+             << "target"
+             << "--nll-beta"
+             << "0"
+             << "--epochs"
+             << "1";
+      QProcess p;
+      p.start(exe(), args);
+      QVERIFY(p.waitForFinished(120000));
+      const QString out = QString::fromUtf8(p.readAllStandardOutput());
+      const QString err = QString::fromUtf8(p.readAllStandardError());
+      if (p.exitCode() != 0 && err.contains("no scooping robot"))
+        QSKIP("this build has no scooping robot");
+      QVERIFY2(p.exitCode() == 0, qPrintable(out + err));
+      QVERIFY2(out.contains(papers ? "teacher expert, the paper's learning settings"
+                                   : "teacher expert, rate actions, beta-NLL 1, 10 passes per "
+                                     "episode (departures from the paper)"),
+               qPrintable(out));
+      QCOMPARE(out.count(QRegularExpression("\\n[0-9]+ +teach +30 ")), 1);
+    }
+  }
+
   void badOptionsNameTheProblem() {
     QProcess p;
     p.start(exe(), {"--offscreen", "--episodes", "many"});
@@ -146,6 +194,15 @@ class StudioCliTest : public QObject {
     QVERIFY(p.waitForFinished(20000));
     QCOMPARE(p.exitCode(), 1);
     QVERIFY(QString(p.readAllStandardError()).contains("nowhere"));
+    p.start(exe(), {"--offscreen", "--nll-beta", "2"});
+    QVERIFY(p.waitForFinished(20000));
+    QCOMPARE(p.exitCode(), 2);
+    QVERIFY(QString(p.readAllStandardError()).contains("--nll-beta 2"));
+    p.start(exe(), {"--offscreen", "--settings", dir.filePath("s.ini"), "--task", "pendulum",
+                    "--action", "sideways"});
+    QVERIFY(p.waitForFinished(20000));
+    QCOMPARE(p.exitCode(), 1);
+    QVERIFY(QString(p.readAllStandardError()).contains("action space 'sideways'"));
   }
 };
 

@@ -373,8 +373,9 @@ bool MainWindow::start_session(const SessionSettings& settings) {
     show_error(tr("The session could not start: %1").arg(why));
     return false;
   }
-  session_label_->setText(tr("<b>%1</b> &middot; %2 &middot; teacher: %3")
-                              .arg(settings.task, settings.method, settings.teacher));
+  session_label_->setText(
+      tr("<b>%1</b> &middot; %2 &middot; teacher: %3 &middot; %4")
+          .arg(settings.task, settings.method, settings.teacher, settings.learning_summary()));
   record_act_->setChecked(!factory_.recording_path().isEmpty());
   if (!prepared.isEmpty()) show_info(prepared);
   update_actions(nullptr);

@@ -12,6 +12,7 @@
 #include <QPushButton>
 #include <QSpinBox>
 #include <QVBoxLayout>
+#include <algorithm>
 
 namespace cubedagger::ui {
 namespace {
@@ -115,6 +116,57 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   pf->addRow(tr("Batch size B"), batch_);
   layout->addWidget(params);
 
+  // Where the studio's scooping robot departs from the paper: each row says which its value is,
+  // its tooltip what was measured (docs/learning.md, "Rung (a), third pass").
+  auto* learning = new QGroupBox(tr("Learning (each marked: the paper's or a departure)"), this);
+  learning->setObjectName("learningSettings");
+  auto* lf = new QFormLayout(learning);
+  action_ = new QComboBox(learning);
+  action_->setObjectName("action");
+  action_->addItem(tr("target pose (the paper's)"), QStringLiteral("target"));
+  action_->addItem(tr("rate of the target, as a SpaceMouse drives it"), QStringLiteral("rate"));
+  action_->setToolTip(
+      tr("What the scooping robot's action is. Target pose: the paper's. Rate: -1..1 per "
+         "dimension moves the target by up to the speed limits in one period, 0 holds it (a "
+         "departure, the studio's default on the scooping robot). Measured headless "
+         "(docs/learning.md, third pass): with the target pose the agent copies the target in "
+         "its state and stands still; with rate actions, beta-NLL 1 and 10 passes, "
+         "EnsembleDAgger's agent (EV1) alone scooped all three balls in 14 of 15 final tests on "
+         "the privileged state, and 25 balls in 15 tests (2 with all three) on the camera's "
+         "visual state; CubeDAgger (C3) scored 0 on the privileged state."));
+  nll_beta_ = dspin(learning, 0, 1, 2, 0.25, "nllBeta");
+  nll_beta_->setToolTip(
+      tr("0: the paper's Gaussian NLL. Above 0: beta-NLL, each row's loss weighed by its "
+         "predicted variance to the power beta, so that the heads cannot leave the rows they do "
+         "not fit by raising their scale (a departure; 1 is the studio's default on the "
+         "scooping robot). Measured with rate actions (behaviour cloning, 10 episodes): the "
+         "fit error on the rows where the teacher moves 0.13 instead of 0.22."));
+  epochs_ = ispin(learning, 1, 1000, "epochsPerEpisode");
+  epochs_->setToolTip(
+      tr("Passes over the dataset after each episode. 1: the paper's. 10 (a departure, the "
+         "studio's default on the scooping robot): with rate actions the fit error on the rows "
+         "where the teacher moves 0.12 instead of 0.22 after 10 episodes, 0.07 together with "
+         "beta-NLL 1. Each pass costs training time between episodes."));
+  auto note = [learning](const char* name) {
+    auto* l = new QLabel(learning);
+    l->setObjectName(name);
+    l->setMinimumWidth(150);
+    return l;
+  };
+  action_note_ = note("actionNote");
+  nll_beta_note_ = note("nllBetaNote");
+  epochs_note_ = note("epochsNote");
+  auto row = [&](const QString& label, QWidget* field, QLabel* n) {
+    auto* h = new QHBoxLayout;
+    h->addWidget(field, 1);
+    h->addWidget(n);
+    lf->addRow(label, h);
+  };
+  row(tr("Action space (scooping robot)"), action_, action_note_);
+  row(tr("\u03b2 of the \u03b2-NLL"), nll_beta_, nll_beta_note_);
+  row(tr("Passes per episode"), epochs_, epochs_note_);
+  layout->addWidget(learning);
+
   error_ = new QLabel(this);
   error_->setObjectName("error");
   error_->setStyleSheet("color: #D0212A");
@@ -138,7 +190,29 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
     hidden_->setText(s.hidden);
     lr_->setValue(s.learning_rate);
     itp_->setValue(s.itp_budget);
+    action_->setCurrentIndex(action_->findData(s.action));
+    nll_beta_->setValue(s.nll_beta);
+    epochs_->setValue(s.epochs_per_episode);
+    update_learning_notes();
   });
+  connect(action_, &QComboBox::currentIndexChanged, this, &SessionDialog::update_learning_notes);
+  connect(nll_beta_, &QDoubleSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
+  connect(epochs_, &QSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
+  update_learning_notes();
+}
+
+void SessionDialog::update_learning_notes() {
+  const SessionSettings s = settings();
+  const auto mark = [](QLabel* l, bool papers) {
+    l->setText(papers ? tr("the paper's") : tr("departure (docs/learning.md)"));
+    l->setStyleSheet(papers ? QString() : QStringLiteral("color: #B25E00"));
+  };
+  const bool scoop = s.task == QStringLiteral("scoop");
+  action_->setEnabled(scoop);
+  mark(action_note_, s.action_is_papers());
+  if (!scoop) action_note_->setText(tr("(scooping robot only)"));
+  mark(nll_beta_note_, s.nll_beta_is_papers());
+  mark(epochs_note_, s.epochs_are_papers());
 }
 
 void SessionDialog::set_settings(const SessionSettings& s) {
@@ -162,6 +236,10 @@ void SessionDialog::set_settings(const SessionSettings& s) {
   eps_->setValue(s.eps);
   itp_->setValue(s.itp_budget);
   batch_->setValue(s.batch_size);
+  action_->setCurrentIndex(std::max(0, action_->findData(s.action)));
+  nll_beta_->setValue(s.nll_beta);
+  epochs_->setValue(s.epochs_per_episode);
+  update_learning_notes();
 }
 
 SessionSettings SessionDialog::settings() const {
@@ -185,6 +263,9 @@ SessionSettings SessionDialog::settings() const {
   s.eps = eps_->value();
   s.itp_budget = itp_->value();
   s.batch_size = batch_->value();
+  s.action = action_->currentData().toString();
+  s.nll_beta = nll_beta_->value();
+  s.epochs_per_episode = epochs_->value();
   return s;
 }
 

@@ -39,6 +39,25 @@ void SessionSettings::apply_task_defaults() {
   hidden = robot ? QStringLiteral("512,256") : QStringLiteral("100,100");
   learning_rate = robot ? 1e-4 : 1e-3;
   itp_budget = robot ? 8 : 16;
+  apply_learning_defaults();
+}
+
+void SessionSettings::apply_learning_defaults() {
+  const bool robot = task == QStringLiteral("scoop");
+  action = robot ? QStringLiteral("rate") : QStringLiteral("target");
+  nll_beta = robot ? 1.0 : 0.0;
+  epochs_per_episode = robot ? 10 : 1;
+}
+
+QString SessionSettings::learning_summary() const {
+  QStringList departures;
+  if (task == QStringLiteral("scoop") && !action_is_papers())
+    departures << QStringLiteral("rate actions");
+  if (!nll_beta_is_papers()) departures << QStringLiteral("beta-NLL %1").arg(nll_beta);
+  if (!epochs_are_papers())
+    departures << QStringLiteral("%1 passes per episode").arg(epochs_per_episode);
+  if (departures.isEmpty()) return QStringLiteral("the paper's learning settings");
+  return departures.join(QStringLiteral(", ")) + QStringLiteral(" (departures from the paper)");
 }
 
 void SessionSettings::validate() const {
@@ -59,6 +78,12 @@ void SessionSettings::validate() const {
   range("eps", eps, 1e-9, 0.1);
   range("ITP budget", itp_budget, 1, 64);
   range("batch size", batch_size, 1, 100000);
+  if (action != QStringLiteral("target") && action != QStringLiteral("rate"))
+    throw std::invalid_argument("action space '" + action.toStdString() +
+                                "': use target (the target pose, the paper's) or rate (the "
+                                "target's rate, as a SpaceMouse drives it)");
+  range("beta of the beta-NLL", nll_beta, 0, 1);
+  range("passes over the dataset per episode", epochs_per_episode, 1, 1000);
   range("control rate (Hz)", rate_hz, 0, 2000);
   range("episode steps", episode_steps, 0, 10000000);
   if (!robot.isEmpty()) robot_address();
@@ -90,6 +115,8 @@ EngineConfig SessionSettings::engine_config() const {
   c.consensus.itp_budget = itp_budget;
   c.eps = eps;
   c.batch_size = batch_size;
+  c.nll_beta = nll_beta;
+  c.epochs_per_episode = epochs_per_episode;
   c.seed = std::uint64_t(seed);
   c.training = TrainingMode::kBackground;
   return c;
@@ -119,6 +146,9 @@ void SessionSettings::save(QSettings& s) const {
   s.setValue("eps", eps);
   s.setValue("itp_budget", itp_budget);
   s.setValue("batch_size", batch_size);
+  s.setValue("action", action);
+  s.setValue("nll_beta", nll_beta);
+  s.setValue("epochs_per_episode", epochs_per_episode);
   s.setValue("seed", seed);
   s.setValue("rate_hz", rate_hz);
   s.setValue("episode_steps", episode_steps);
@@ -143,6 +173,13 @@ SessionSettings SessionSettings::load(QSettings& s) {
   d.eps = s.value("eps", d.eps).toDouble();
   d.itp_budget = s.value("itp_budget", d.itp_budget).toInt();
   d.batch_size = s.value("batch_size", d.batch_size).toInt();
+  // Settings saved before these three existed take the task's defaults for them.
+  SessionSettings learning;
+  learning.task = d.task;
+  learning.apply_learning_defaults();
+  d.action = s.value("action", learning.action).toString();
+  d.nll_beta = s.value("nll_beta", learning.nll_beta).toDouble();
+  d.epochs_per_episode = s.value("epochs_per_episode", learning.epochs_per_episode).toInt();
   d.seed = s.value("seed", d.seed).toInt();
   d.rate_hz = s.value("rate_hz", d.rate_hz).toDouble();
   d.episode_steps = s.value("episode_steps", d.episode_steps).toInt();

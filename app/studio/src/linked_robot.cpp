@@ -27,7 +27,10 @@ std::int64_t steady_ns() {
 LinkedRobot::LinkedRobot(LinkedRobotConfig config)
     : config_(std::move(config)),
       sender_(config_.host, checked_port(config_.port)),
-      target_(config_.home) {}
+      target_(config_.home) {
+  if (!config_.rate_step.empty() && config_.rate_step.size() != 6)
+    throw std::invalid_argument("the robot's rate step needs 6 entries, one per pose dimension");
+}
 
 LinkedRobot::~LinkedRobot() { send(devices::link::kFlagEndOfStream); }
 
@@ -43,7 +46,7 @@ void LinkedRobot::observe(VecF& observation) const {
 
 void LinkedRobot::hold_action(Vec& action) const {
   action.resize(6);
-  for (int i = 0; i < 6; ++i) action[i] = normalised(i);
+  for (int i = 0; i < 6; ++i) action[i] = action_is_target() ? normalised(i) : 0.0;
 }
 
 Environment::StepResult LinkedRobot::hold(HoldKind kind, const Vec& action, VecF& observation) {
@@ -101,7 +104,9 @@ Environment::StepResult LinkedRobot::step(const Vec& action, VecF& observation) 
   for (int i = 0; i < 6; ++i) {
     if (!std::isfinite(action[i]))
       throw std::runtime_error("a non-finite action was not sent to the robot");
-    const double a = std::clamp(action[i], -1.0, 1.0);
+    double a = std::clamp(action[i], -1.0, 1.0);
+    if (!action_is_target())  // a rate: the target moves on from where it is
+      a = std::clamp(normalised(i) + a * config_.rate_step[std::size_t(i)], -1.0, 1.0);
     const double lo = config_.lower[std::size_t(i)], hi = config_.upper[std::size_t(i)];
     target_[std::size_t(i)] = lo + 0.5 * (a + 1.0) * (hi - lo);
   }

@@ -1,6 +1,7 @@
 #pragma once
 // A robot over the UDP robot link (docs/devices.md, "Robot link"): each control step's normalised
-// action is sent as the 6-D target pose in physical units, one datagram per step, without ever
+// action (the target pose, or with rate actions the target's rate, which moves the target on) is
+// sent as the 6-D target pose in physical units, one datagram per step, without ever
 // waiting for the network. The robot side holds the last target after 100 ms without a datagram
 // and stops safely after 500 ms, so a pause, an idle loop between episodes or a lost studio never
 // leaves the robot moving. A hold or the protective stop goes out as the link's hold or
@@ -11,6 +12,7 @@
 #include <atomic>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cubedagger/devices/robot_link.hpp"
 #include "cubedagger/devices/status.hpp"
@@ -28,6 +30,10 @@ struct LinkedRobotConfig {
   std::array<double, 6> lower{}, upper{};
   /// The pose the robot starts an episode from (physical units).
   std::array<double, 6> home{};
+  /// Empty: the action is the target pose. Six entries: the action is the target's rate, -1..1
+  /// moving each normalised target dimension by up to this much per period (what
+  /// scoop::ScoopRobot::rate_step() gives at its speed limits); 0 leaves the target where it is.
+  std::vector<double> rate_step;
 };
 
 class LinkedRobot final : public Environment {
@@ -42,10 +48,11 @@ class LinkedRobot final : public Environment {
   int action_dim() const override { return 6; }
   double control_period_s() const override { return config_.control_period_s; }
   int episode_steps() const override { return config_.episode_steps; }
-  /// The action is the robot's absolute pose target: a spring-return teacher drives it by rate
-  /// control.
-  bool action_is_target() const override { return true; }
-  /// The target sent last, normalised: what the robot holds on a hold datagram.
+  /// Without a rate step the action is the robot's absolute pose target (a spring-return teacher
+  /// drives it by rate control), with one the target's rate (a device's deflection is the label).
+  bool action_is_target() const override { return config_.rate_step.empty(); }
+  /// What keeps the robot where it is: the target sent last, normalised, or the rate 0. (A hold
+  /// itself goes out as the link's hold flag.)
   void hold_action(Vec& action) const override;
   void reset(std::uint64_t seed, VecF& observation) override;
   StepResult step(const Vec& action, VecF& observation) override;

@@ -67,6 +67,19 @@ void add_options(QCommandLineParser& parser) {
   value("steps", "steps per episode (default: the task's)", "N");
   value("heads", "ensemble size (default 10)", "K");
   value("hidden", "hidden layers (default 100,100; 512,256 on the scooping robot)", "A,B");
+  value("action",
+        "the scooping robot's action space: target (the target pose, the paper's) or rate (the "
+        "target's rate, as a SpaceMouse drives it; a departure, the default on the scooping "
+        "robot)",
+        "SPACE");
+  value("nll-beta",
+        "beta of the beta-NLL: 0 is the paper's Gaussian NLL (default 1 on the scooping robot, a "
+        "departure; 0 elsewhere)",
+        "B");
+  value("epochs",
+        "passes over the dataset per episode: 1 is the paper's (default 10 on the scooping robot, "
+        "a departure; 1 elsewhere)",
+        "N");
   value("seed", "seed of the session", "N");
   value("measure", "run this long, then print GUI frame rate, loop jitter, GUI and process CPU",
         "SECONDS");
@@ -160,6 +173,9 @@ StudioOptions parse_options(const QStringList& args) {
   num("steps", o.session.episode_steps, 1, 1e7, "episode_steps");
   num("heads", o.session.heads, 1, 64, "heads");
   text("hidden", o.session.hidden, "hidden");
+  text("action", o.session.action, "action");
+  num("nll-beta", o.session.nll_beta, 0, 1, "nll_beta");
+  num("epochs", o.session.epochs_per_episode, 1, 1000, "epochs_per_episode");
   num("seed", o.session.seed, 0, 1e9, "seed");
   num("measure", o.measure_s, 1, 86400, nullptr);
   text("screenshot", o.screenshot_dir, nullptr);
@@ -194,6 +210,9 @@ ui::SessionSettings with_command_line(ui::SessionSettings s, const StudioOptions
     if (f == "episode_steps") s.episode_steps = o.session.episode_steps;
     if (f == "heads") s.heads = o.session.heads;
     if (f == "hidden") s.hidden = o.session.hidden;
+    if (f == "action") s.action = o.session.action;
+    if (f == "nll_beta") s.nll_beta = o.session.nll_beta;
+    if (f == "epochs_per_episode") s.epochs_per_episode = o.session.epochs_per_episode;
     if (f == "seed") s.seed = o.session.seed;
     if (f == "record_path") s.record_path = o.session.record_path;
     if (f == "robot") s.robot = o.session.robot;
@@ -221,8 +240,9 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
                  qPrintable(o.screenshot_dir));
     return 1;
   }
-  std::printf("CubeDAgger Studio unattended session: task %s, method %s, teacher %s, %s\n",
+  std::printf("CubeDAgger Studio unattended session: task %s, method %s, teacher %s, %s, %s\n",
               qPrintable(s.task), qPrintable(s.method), qPrintable(s.teacher),
+              qPrintable(s.learning_summary()),
               o.measure_s > 0 ? qPrintable(QStringLiteral("measuring for %1 s").arg(o.measure_s))
                               : qPrintable(QStringLiteral("%1 episodes").arg(o.episodes)));
   std::fflush(stdout);

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "cubedagger/record/json.hpp"
 #include "cubedagger/record/session_config.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/record/session_tools.hpp"
@@ -31,8 +32,23 @@ RecordedSession read_recorded_session(const std::string& path) {
     if (e.mode == "teach") {
       r.task = e.task;
       r.method = e.method;
+      if (e.params_json.empty() || e.params_json == "{}") continue;
+      // session_engine_config() above has read these same parameters.
+      const record::Json j = record::json_parse(e.params_json, "parameters");
+      r.action.clear();
+      r.not_stored.clear();
+      if (j.contains("environment") && j["environment"].is_object() &&
+          j["environment"].contains("action"))
+        r.action = record::json_string(j["environment"]["action"], "environment.action");
+      else
+        r.not_stored.push_back("action space");
+      if (!j.contains("nll_beta")) r.not_stored.push_back("beta of the beta-NLL");
+      if (!j.contains("epochs_per_episode")) r.not_stored.push_back("passes per episode");
     }
   }
+  if (!r.action.empty() && r.action != "target" && r.action != "rate")
+    throw std::runtime_error("'" + path + "' stores the unknown action space '" + r.action +
+                             "' (known: target, rate): it was written by a newer studio");
   if (r.task.empty()) r.task = episodes.back().task;
   return r;
 }
@@ -49,8 +65,8 @@ void refuse_used_file(const std::string& path) {
                                 "a new file");
 }
 
-SessionRecording::SessionRecording(std::string task, EngineConfig config)
-    : task_(std::move(task)), config_(std::move(config)) {}
+SessionRecording::SessionRecording(std::string task, EngineConfig config, std::string action)
+    : task_(std::move(task)), config_(std::move(config)), action_(std::move(action)) {}
 
 SessionRecording::~SessionRecording() = default;
 
@@ -140,6 +156,12 @@ void SessionRecording::on_episode_start(const session::TeachingLoop& loop, std::
   save_policy_if_new(loop.engine());
   record::EpisodeInfo info = record::episode_info(first_ + e - base_episode_, task_, config_,
                                                   evaluation ? "deploy" : "teach");
+  if (!action_.empty()) {
+    // Beside the engine's configuration: what the robot's action means.
+    record::Json j = record::engine_config_json(config_);
+    j["environment"] = {{"action", action_}};
+    info.params_json = record::json_dump(j);
+  }
   info.start_unix_s = unix_now_s();
   active_->begin_episode(info);
   open_episode_ = step_episode_ = info.episode;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "cubedagger/engine.hpp"
 #include "cubedagger/record/recorder.hpp"
@@ -23,6 +24,12 @@ struct RecordedSession {
   std::int64_t episodes = 0;      ///< stored episodes
   std::int64_t next_episode = 0;  ///< the index the next episode gets
   EngineConfig config;            ///< of the last episode that stored one
+  /// The scooping robot's action space ("target" or "rate") as that episode stored it; empty
+  /// when it stored none (files recorded before it was stored: they were taught with targets).
+  std::string action;
+  /// The learning settings that episode did not store (older files), which resume with the
+  /// paper's values: "action space", "beta of the beta-NLL", "passes per episode".
+  std::vector<std::string> not_stored;
 };
 /// Read a session file's task, method and configuration. Throws std::runtime_error naming the
 /// file and the problem (not a session file, no configuration stored, ...).
@@ -33,8 +40,9 @@ void refuse_used_file(const std::string& path);
 
 class SessionRecording {
  public:
-  /// `config` is the session engine's configuration (with its sizes).
-  SessionRecording(std::string task, EngineConfig config);
+  /// `config` is the session engine's configuration (with its sizes); `action` the scooping
+  /// robot's action space, stored with each episode's parameters (empty: none, other tasks).
+  SessionRecording(std::string task, EngineConfig config, std::string action = {});
   ~SessionRecording();
 
   /// Install the loop's hand-offs (before the loop starts).
@@ -70,6 +78,7 @@ class SessionRecording {
 
   std::string task_;
   EngineConfig config_;
+  std::string action_;
 
   mutable std::mutex mutex_;
   Target requested_;  // guarded by mutex_: what the GUI asked for

@@ -68,6 +68,29 @@ class SimulatedHumanTeacher final : public session::Teacher {
  private:
   std::shared_ptr<devices::SimulatedHuman> human_;
 };
+
+// The simulated operator on a robot whose action is the target's rate: its deflection is the
+// rate, the label, as a SpaceMouse's is; it aims at its expert's goal from the target the robot
+// observes (the scooping robot's observation is its normalised target).
+class OperatorRateTeacher final : public session::Teacher {
+ public:
+  OperatorRateTeacher(std::shared_ptr<devices::SimulatedOperator> op, int action_dim)
+      : op_(op), device_(std::move(op), session::AxisMap::identity(action_dim)) {}
+  std::string name() const override { return device_.name(); }
+  void start() override { device_.start(); }
+  void stop() override { device_.stop(); }
+  void reset() override { op_->reset(); }
+  bool act(const VecF& observation, Vec& action, bool& gate) override {
+    op_->observe(observation, observation.cast<double>());
+    return device_.act(observation, action, gate);
+  }
+  devices::DeviceStatus status() const override { return device_.status(); }
+  std::optional<devices::InputState> input() const override { return device_.input(); }
+
+ private:
+  std::shared_ptr<devices::SimulatedOperator> op_;
+  session::DeviceTeacher device_;
+};
 #endif
 
 // A six-axis teacher for this environment: a robot whose action is a pose target is driven by
@@ -125,6 +148,29 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
   EngineConfig engine = settings.engine_config();  // validates
   session::LoopConfig loop = settings.loop_config();
   const std::string task = settings.task.toStdString();
+  // The scooping robot's action space: the session's, or for a resumed session the file's (one
+  // recorded before the studio stored it was taught with the paper's target poses).
+  std::string action = settings.action.toStdString();
+  resume_note_.clear();
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  if (settings.resume && !settings.record_path.isEmpty()) {
+    const RecordedSession recorded = read_recorded_session(settings.record_path.toStdString());
+    std::vector<std::string> missing;
+    for (const std::string& m : recorded.not_stored) {
+      if (m == "action space" && task == "scoop") missing.push_back(m + " (target pose)");
+      if (m == "beta of the beta-NLL") missing.push_back(m + " (0, the Gaussian NLL)");
+      if (m == "passes per episode") missing.push_back(m + " (1)");
+    }
+    action = recorded.action.empty() ? std::string("target") : recorded.action;
+    if (!missing.empty()) {
+      std::string list;
+      for (std::size_t i = 0; i < missing.size(); ++i)
+        list += (i == 0 ? "" : i + 1 == missing.size() ? " and " : ", ") + missing[i];
+      resume_note_ = "The session file was recorded before the studio stored its " + list +
+                     ": the session continues with these, the paper's values.";
+    }
+  }
+#endif
   session::SessionParts parts;
   parts.task_name = task;
   std::function<std::unique_ptr<Expert>()> make_expert;
@@ -135,7 +181,10 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     // (the simulated robot's onboard camera, or a device, file or stream through OpenCV) delivers
     // frames on a thread of its own, the visual state is encoded on another, the loop only
     // copies the newest one.
-    auto robot = std::make_unique<scoop::ScoopRobot>();
+    scoop::ScoopConfig robot_config;
+    robot_config.action =
+        action == "rate" ? scoop::ScoopActionMode::kRate : scoop::ScoopActionMode::kTarget;
+    auto robot = std::make_unique<scoop::ScoopRobot>(robot_config);
     const scoop::ScoopRobot* r = robot.get();
     std::shared_ptr<devices::Camera> camera;
     if (!settings.camera.isEmpty()) {
@@ -156,14 +205,13 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
         scoop::PhysicsSnapshot snap;
         if (r->wait_snapshot(snap, -1, 0)) qpos = std::move(snap.qpos);
       };
-      // The field expert with rate labels (docs/learning.md); the simulated operator aims at the
-      // field expert's goals and drives the target itself.
+      // The field expert with rate labels (docs/learning.md): with target-pose actions the
+      // target one speed-limit step on, with rate actions that step as a rate. The simulated
+      // operator aims at the field expert's goals (target poses) and drives the target itself.
       make_expert = [r] {
         return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r, true);
       };
-      make_goal_expert = [r] {
-        return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r);
-      };
+      make_goal_expert = [r] { return std::make_unique<scoop::ReactiveScoopExpert>(*r, true); };
       scene_ = std::make_unique<Scene>();
       scene_->keep_alive = r->model();
       scene_->painter = make_scoop_painter(r->model().get());
@@ -183,6 +231,10 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
       lc.control_period_s = robot->control_period_s();
       lc.lower = robot->pose_lower();
       lc.upper = robot->pose_upper();
+      if (!robot->action_is_target()) {
+        const Vec& step = robot->rate_step();
+        lc.rate_step.assign(step.data(), step.data() + step.size());
+      }
       VecF home_obs;
       robot->reset(0, home_obs);
       const Vec home = robot->target();
@@ -242,19 +294,25 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
 #endif
   } else if (teacher == "operator") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    // A simulated person at a spring-return puck: rate control on a pose-target robot.
-    if (!parts.environment->action_is_target())
+    // A simulated person at a spring-return puck: rate control on a pose-target robot, or the
+    // deflection itself on the scooping robot with rate actions.
+    const bool rate_robot = task == "scoop" && !parts.environment->action_is_target();
+    if (!parts.environment->action_is_target() && !rate_robot)
       throw std::invalid_argument("the simulated operator drives a pose target by rate control; '" +
                                   task + "' takes efforts: choose the simulated human");
     devices::SimulatedOperatorOptions o;
     o.control_period_s = parts.environment->control_period_s();
     auto op = std::make_shared<devices::SimulatedOperator>(
         make_goal_expert ? make_goal_expert() : make_expert(), action_dim, o);
-    auto rate = device_teacher(op, *parts.environment, devices::SpaceMouseConfig{}.speed);
-    auto& rt = static_cast<session::RateTeacher&>(*rate);
-    rt.set_before_act([op](const VecF& obs, const Vec& target) { op->observe(obs, target); });
-    rt.set_on_reset([op] { op->reset(); });
-    parts.teacher = std::move(rate);
+    if (rate_robot) {
+      parts.teacher = std::make_unique<OperatorRateTeacher>(op, action_dim);
+    } else {
+      auto rate = device_teacher(op, *parts.environment, devices::SpaceMouseConfig{}.speed);
+      auto& rt = static_cast<session::RateTeacher&>(*rate);
+      rt.set_before_act([op](const VecF& obs, const Vec& target) { op->observe(obs, target); });
+      rt.set_on_reset([op] { op->reset(); });
+      parts.teacher = std::move(rate);
+    }
 #endif
   } else if (teacher == "spacemouse") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
@@ -297,7 +355,8 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
 #endif
   auto result = std::make_unique<session::TeachingLoop>(std::move(parts), engine, loop);
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
-  recording_ = std::make_shared<SessionRecording>(task, result->engine().config());
+  recording_ = std::make_shared<SessionRecording>(task, result->engine().config(),
+                                                  task == "scoop" ? action : std::string());
   recording_->install(*result);
   if (!path.empty()) recording_->switch_to(path, settings.resume);
   resume_path_ = settings.resume ? path : std::string();
@@ -320,8 +379,12 @@ QString StudioFactory::prepare(session::TeachingLoop& loop) {
   std::future<std::string> done = promise->get_future();
   auto message = std::make_shared<std::string>();
   const std::string path = resume_path_;
+  const std::string note = resume_note_;
   loop.run_between_episodes(
-      [path, message](Engine& e) { *message = record::resume_session(path, e).message; },
+      [path, message, note](Engine& e) {
+        *message = record::resume_session(path, e).message;
+        if (!note.empty()) *message += (message->empty() ? "" : " ") + note;
+      },
       [promise, message](const std::string& error) {
         promise->set_value(error.empty() ? *message : "!" + error);
       });
@@ -391,6 +454,10 @@ ui::SessionSettings StudioFactory::recorded_settings(const QString& path) {
   s.eps = c.eps;
   s.itp_budget = c.consensus.itp_budget;
   s.batch_size = c.batch_size;
+  s.nll_beta = c.nll_beta;
+  s.epochs_per_episode = c.epochs_per_episode;
+  // A file without the action space was recorded when the studio taught target poses only.
+  s.action = r.action.empty() ? QStringLiteral("target") : QString::fromStdString(r.action);
   s.seed = int(r.seed);
   s.record_path = path;
   s.resume = true;

@@ -47,6 +47,7 @@ class StudioFactory final : public ui::SessionFactory {
   std::unique_ptr<Scene> scene_;
   std::shared_ptr<SessionRecording> recording_;
   std::string resume_path_;
+  std::string resume_note_;  // said when the session resumes (what the file did not store)
   double scene_fps_ = 30;
   std::weak_ptr<devices::SpaceMouse> session_mouse_;  // the running session's SpaceMouse
 };

@@ -1,6 +1,7 @@
 #pragma once
-// "New session": robot or simulated task, method (EV1/EV2/C1/C2/C3 or a baseline), teacher, and
-// the paper's parameters with their defaults.
+// "New session": robot or simulated task, method (EV1/EV2/C1/C2/C3 or a baseline), teacher, the
+// paper's parameters with their defaults, and the learning settings (action space, beta-NLL,
+// passes per episode), each marked as the paper's or a departure.
 
 #include <QDialog>
 #include <QStringList>
@@ -30,12 +31,14 @@ class SessionDialog : public QDialog {
 
  private slots:
   void method_changed();
+  void update_learning_notes();
 
  private:
-  QComboBox *task_, *method_, *teacher_;
-  QSpinBox *heads_, *itp_, *batch_, *seed_, *steps_;
+  QComboBox *task_, *method_, *teacher_, *action_;
+  QSpinBox *heads_, *itp_, *batch_, *seed_, *steps_, *epochs_;
   QLineEdit *hidden_, *robot_, *camera_, *encoder_;
-  QDoubleSpinBox *lr_, *delta_, *sigma_, *noise_t_, *eps_, *rate_;
+  QDoubleSpinBox *lr_, *delta_, *sigma_, *noise_t_, *eps_, *rate_, *nll_beta_;
+  QLabel *action_note_, *nll_beta_note_, *epochs_note_;
   QLabel* error_;
 };
 

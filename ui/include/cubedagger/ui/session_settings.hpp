@@ -25,6 +25,15 @@ struct SessionSettings {
   double eps = 1e-3;
   int itp_budget = 16;
   int batch_size = 50;
+  /// The learning settings where the studio's scooping robot departs from the paper, because
+  /// they measurably teach better (docs/learning.md, "Rung (a), third pass"): the action space
+  /// ("target": the target pose, the paper's; "rate": the target's rate, -1..1 per dimension, as
+  /// a SpaceMouse drives it; the scooping robot only), the beta of the beta-NLL (0: the paper's
+  /// Gaussian NLL) and the passes over the dataset per episode (1: the paper's). A struct made
+  /// here holds the paper's values; apply_task_defaults() gives the scooping robot its own.
+  QString action = QStringLiteral("target");
+  double nll_beta = 0;
+  int epochs_per_episode = 1;
   int seed = 0;
   double rate_hz = 30;
   int episode_steps = 0;  ///< 0: the task's own
@@ -43,8 +52,20 @@ struct SessionSettings {
   /// Reset the method's own parameters (Delta_bar, sigma_bar, T) to the paper's values.
   void apply_method_defaults();
   /// The paper's network for the task: 512/256, learning rate 1e-4 and 8 ITP iterations on the
-  /// (simulated) robot, 100/100, 1e-3 and 16 in simulation.
+  /// (simulated) robot, 100/100, 1e-3 and 16 in simulation; and the learning departures of the
+  /// scooping robot (apply_learning_defaults).
   void apply_task_defaults();
+  /// The studio's action space, beta-NLL and passes per episode for the task: on the scooping
+  /// robot rate actions, beta 1 and 10 passes (departures from the paper, see `action`); on
+  /// every other task the paper's values ("target", which only the scooping robot reads, 0, 1).
+  void apply_learning_defaults();
+  /// Whether each of the three learning settings is the paper's (false: a departure).
+  bool action_is_papers() const { return action == QStringLiteral("target"); }
+  bool nll_beta_is_papers() const { return nll_beta == 0; }
+  bool epochs_are_papers() const { return epochs_per_episode == 1; }
+  /// "rate actions, beta-NLL 1, 10 passes per episode (departures from the paper)", or "the
+  /// paper's learning settings": for the session's title line and the unattended run's header.
+  QString learning_summary() const;
   /// Throws std::invalid_argument naming the bad field and its range.
   void validate() const;
   EngineConfig engine_config() const;

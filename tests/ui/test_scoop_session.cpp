@@ -1,0 +1,224 @@
+// The studio's simulated scooping robot with its learning settings: the session dialog's defaults
+// for it (rate actions, beta-NLL 1, 10 passes per episode, each marked a departure), a session
+// built from them that teaches through rate labels, moves the robot, holds it on a stop and
+// records the settings so that resuming keeps them; and a session file from before they were
+// stored, which resumes with the paper's values and says so.
+
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QLabel>
+#include <QSpinBox>
+#include <QStatusBar>
+#include <QtTest>
+#include <cmath>
+
+#include "cubedagger/record/json.hpp"
+#include "cubedagger/record/session_store.hpp"
+#include "cubedagger/ui/main_window.hpp"
+#include "cubedagger/ui/session_dialog.hpp"
+#include "cubedagger/ui/weight_bars.hpp"
+#include "session_recording.hpp"
+#include "studio_factory.hpp"
+#include "test_support.hpp"
+
+using namespace cubedagger;
+
+namespace {
+
+// The simulated robot's torso pose in the scene's qpos (x, y, z, yaw, pitch, roll: the model's
+// first six joints).
+double torso(const session::Snapshot& s, int i) {
+  return s.scene.size() > std::size_t(i) ? s.scene[std::size_t(i)] : std::nan("");
+}
+
+}  // namespace
+
+class ScoopSessionTest : public QObject {
+  Q_OBJECT
+ private:
+  QTemporaryDir dir_;
+  std::unique_ptr<QSettings> store_;
+  std::unique_ptr<studio::StudioFactory> factory_;
+  std::unique_ptr<ui::MainWindow> window_;
+
+  std::shared_ptr<const session::Snapshot> snap() const { return window_->loop()->snapshot(); }
+
+  // The dialog's settings once the operator has chosen the scooping robot.
+  ui::SessionSettings dialog_defaults() {
+    ui::SessionDialog d(test::small_pendulum(), factory_->tasks(), factory_->teachers());
+    d.findChild<QComboBox*>("task")->setCurrentText("scoop");
+    return d.settings();
+  }
+
+  // The dialog's scooping-robot defaults, with episodes short enough for a test.
+  ui::SessionSettings short_scoop() {
+    ui::SessionSettings s = dialog_defaults();
+    s.teacher = QStringLiteral("expert");
+    s.episode_steps = 120;
+    s.rate_hz = 60;
+    return s;
+  }
+
+ private slots:
+  void init() {
+    store_ = std::make_unique<QSettings>(dir_.filePath("settings.ini"), QSettings::IniFormat);
+    factory_ = std::make_unique<studio::StudioFactory>();
+    factory_->set_scene_fps(0);  // no 3-D view needed
+    window_ = std::make_unique<ui::MainWindow>(*factory_, *store_);
+    window_->resize(1400, 860);
+    window_->show();
+    window_->set_question_handler(
+        [](const QString&, const QString&, const QStringList&) { return 0; });
+  }
+  void cleanup() {
+    window_.reset();
+    factory_.reset();
+    store_.reset();
+  }
+
+  void dialogOffersTheLearningSettingsMarked() {
+    if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
+    ui::SessionDialog d(test::small_pendulum(), factory_->tasks(), factory_->teachers());
+    auto* task = d.findChild<QComboBox*>("task");
+    auto* action = d.findChild<QComboBox*>("action");
+    auto* beta = d.findChild<QDoubleSpinBox*>("nllBeta");
+    auto* epochs = d.findChild<QSpinBox*>("epochsPerEpisode");
+    auto* action_note = d.findChild<QLabel*>("actionNote");
+    auto* beta_note = d.findChild<QLabel*>("nllBetaNote");
+    auto* epochs_note = d.findChild<QLabel*>("epochsNote");
+    QVERIFY(action && beta && epochs && action_note && beta_note && epochs_note);
+    // A simulated task: the paper's loss and one pass; the action space is the robot's only.
+    QCOMPARE(d.settings().nll_beta, 0.0);
+    QCOMPARE(d.settings().epochs_per_episode, 1);
+    QVERIFY(!action->isEnabled());
+    QCOMPARE(beta_note->text(), QStringLiteral("the paper's"));
+    // The scooping robot: the departures that measurably teach better, each marked so.
+    task->setCurrentText("scoop");
+    ui::SessionSettings s = d.settings();
+    QCOMPARE(s.action, QStringLiteral("rate"));
+    QCOMPARE(s.nll_beta, 1.0);
+    QCOMPARE(s.epochs_per_episode, 10);
+    QCOMPARE(s.hidden, QStringLiteral("512,256"));  // the paper's network stays
+    QVERIFY(action->isEnabled());
+    for (QLabel* n : {action_note, beta_note, epochs_note})
+      QVERIFY2(n->text().startsWith("departure"), qPrintable(n->text()));
+    QVERIFY(action->toolTip().contains("14 of 15"));
+    QVERIFY(s.learning_summary().contains("departures from the paper"));
+    const EngineConfig c = s.engine_config();
+    QCOMPARE(c.nll_beta, 1.0);
+    QCOMPARE(c.epochs_per_episode, 10);
+    // The paper's values are one choice away, and then marked as the paper's.
+    action->setCurrentIndex(action->findData("target"));
+    beta->setValue(0);
+    epochs->setValue(1);
+    for (QLabel* n : {action_note, beta_note, epochs_note})
+      QCOMPARE(n->text(), QStringLiteral("the paper's"));
+    QCOMPARE(d.settings().learning_summary(), QStringLiteral("the paper's learning settings"));
+    d.restore_defaults();
+    QCOMPARE(d.settings().action, QStringLiteral("rate"));
+    QCOMPARE(d.settings().epochs_per_episode, 10);
+  }
+
+  void rateSessionMovesTheRobotAndAStopHoldsIt() {
+    if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
+    ui::SessionSettings s = short_scoop();
+    s.method = "EV1";  // the expert's action runs at first
+    s.apply_method_defaults();
+    s.episode_steps = 100000;  // the stop ends this one
+    QVERIFY2(window_->start_session(s), qPrintable(window_->error_text()));
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->has_record && snap()->record.has_expert, 30000);
+    const double x0 = torso(*snap(), 0), z0 = torso(*snap(), 2);
+    QVERIFY(std::isfinite(x0) && std::isfinite(z0));
+    // The rate-limited expert's labels are rates: the field expert first raises the net and
+    // drives on at full speed, so some label is at the end of the range.
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->record.expert_action.cwiseAbs().maxCoeff() > 0.99 &&
+                                 snap()->record.expert_action.cwiseAbs().maxCoeff() <= 1.0,
+                             10000);
+    // And the robot moves: a rate is integrated into its target.
+    QTRY_VERIFY_WITH_TIMEOUT(
+        std::abs(torso(*snap(), 0) - x0) + std::abs(torso(*snap(), 2) - z0) > 0.05, 20000);
+    // The protective stop holds it where it is: the hold is the rate that brings the target
+    // back onto the measured pose, so once the filter has caught up the torso stands still.
+    window_->findChild<QAction*>("protectiveStop")->trigger();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->protective_stop, 2000);
+    QCOMPARE(snap()->hold, session::HoldReason::kStop);
+    QTest::qWait(700);
+    const auto held = snap();
+    QTest::qWait(1000);
+    const auto later = snap();
+    QVERIFY(later->tick > held->tick + 20);
+    for (int i = 0; i < 3; ++i)
+      QVERIFY2(std::abs(torso(*later, i) - torso(*held, i)) < 0.005,
+               qPrintable(QStringLiteral("torso %1 moved from %2 to %3 while stopped")
+                              .arg(i)
+                              .arg(torso(*held, i))
+                              .arg(torso(*later, i))));
+    QVERIFY(later->command.cwiseAbs().maxCoeff() < 0.05);  // holding: no rate left to send
+    window_->end_session();
+  }
+
+  void defaultsAreRecordedAndResumed() {
+    if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
+    const QString file = dir_.filePath("rate.cdsession");
+    ui::SessionSettings s = short_scoop();
+    s.heads = 4;  // quicker training; the learning settings are the dialog's
+    s.hidden = QStringLiteral("64,64");
+    s.auto_episodes = 2;
+    s.auto_evaluate_every = 0;
+    s.record_path = file;
+    QVERIFY2(window_->start_session(s), qPrintable(window_->error_text()));
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->phase == session::Phase::kFinished, 90000);
+    QVERIFY(snap()->dataset_rows > 0);
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->training.epoch >= 10, 60000);  // 10 passes after episode 1
+    window_->end_session();
+    QVERIFY2(window_->error_text().isEmpty(), qPrintable(window_->error_text()));
+    const auto recorded = studio::read_recorded_session(file.toStdString());
+    QCOMPARE(recorded.action, std::string("rate"));
+    QCOMPARE(recorded.config.nll_beta, 1.0);
+    QCOMPARE(recorded.config.epochs_per_episode, 10);
+    QVERIFY(recorded.not_stored.empty());
+
+    // Resumed, the session keeps them.
+    QVERIFY2(window_->resume_from(file), qPrintable(window_->error_text()));
+    QCOMPARE(window_->settings().action, QStringLiteral("rate"));
+    QCOMPARE(window_->settings().nll_beta, 1.0);
+    QCOMPARE(window_->settings().epochs_per_episode, 10);
+    QCOMPARE(window_->loop()->engine().config().nll_beta, 1.0);
+    QCOMPARE(window_->loop()->engine().config().epochs_per_episode, 10);
+    window_->end_session();
+
+    // A file from before they were stored: the same episodes without the action space and the
+    // passes per episode in their parameters.
+    {
+      record::SessionStore store(file.toStdString(), record::OpenMode::kReadWrite);
+      store.begin_transaction();
+      for (record::EpisodeInfo e : store.episodes()) {
+        record::Json j = record::json_parse(e.params_json);
+        j.erase("environment");
+        j.erase("epochs_per_episode");
+        e.params_json = record::json_dump(j);
+        store.put_episode(e);
+      }
+      store.commit();
+      QCOMPARE(store.verify(), std::string("ok"));
+    }
+    const auto old = studio::read_recorded_session(file.toStdString());
+    QVERIFY(old.action.empty());
+    QCOMPARE(old.config.epochs_per_episode, 1);
+    QVERIFY2(window_->resume_from(file), qPrintable(window_->error_text()));
+    QCOMPARE(window_->settings().action, QStringLiteral("target"));
+    QCOMPARE(window_->settings().epochs_per_episode, 1);
+    QCOMPARE(window_->settings().nll_beta, 1.0);  // stored, so kept
+    QCOMPARE(window_->loop()->engine().config().epochs_per_episode, 1);
+    const QString said = window_->statusBar()->currentMessage();
+    QVERIFY2(said.contains("action space (target pose)") && said.contains("passes per episode") &&
+                 said.contains("the paper's values"),
+             qPrintable(said));
+    window_->end_session();
+  }
+};
+
+QTEST_MAIN(ScoopSessionTest)
+#include "test_scoop_session.moc"
