@@ -103,7 +103,11 @@ class ScoopSessionTest : public QObject {
     for (QLabel* n : {action_note, beta_note, epochs_note})
       QVERIFY2(n->text().startsWith("departure"), qPrintable(n->text()));
     QVERIFY(action->toolTip().contains("14 of 15"));
-    QVERIFY(s.learning_summary().contains("departures from the paper"));
+    QCOMPARE(s.learning_summary(),
+             QStringLiteral("rate actions, beta-NLL 1, 10 passes per episode (departures from the "
+                            "paper)"));
+    QCOMPARE(s.learning_summary(true),
+             QStringLiteral("departures: rate actions, beta-NLL 1, 10 passes"));
     const EngineConfig c = s.engine_config();
     QCOMPARE(c.nll_beta, 1.0);
     QCOMPARE(c.epochs_per_episode, 10);
@@ -155,6 +159,30 @@ class ScoopSessionTest : public QObject {
                               .arg(torso(*held, i))
                               .arg(torso(*later, i))));
     QVERIFY(later->command.cwiseAbs().maxCoeff() < 0.05);  // holding: no rate left to send
+    window_->end_session();
+  }
+
+  void aDevicesDeflectionIsTheRateLabel() {
+    // The keyboard, through the same path as a SpaceMouse (session::DeviceTeacher): with rate
+    // actions its reading is the label itself, not a target it moves.
+    if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
+    ui::SessionSettings s = short_scoop();
+    s.teacher = QStringLiteral("keyboard");
+    s.method = QStringLiteral("BC");  // the teacher's action runs
+    s.apply_method_defaults();
+    s.episode_steps = 100000;
+    QVERIFY2(window_->start_session(s), qPrintable(window_->error_text()));
+    window_->activateWindow();
+    window_->start_episode();
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->has_record && snap()->record.has_expert, 30000);
+    const double x0 = torso(*snap(), 0);
+    QTest::keyPress(window_.get(), Qt::Key_W);  // x at half deflection
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->record.expert_action[0] == 0.5, 5000);
+    QCOMPARE(snap()->record.expert_action[2], 0.0);
+    // Half the speed limit (0.3 m/s) for a while moves the torso forward.
+    QTRY_VERIFY_WITH_TIMEOUT(torso(*snap(), 0) > x0 + 0.05, 10000);
+    QTest::keyRelease(window_.get(), Qt::Key_W);
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->record.expert_action[0] == 0.0, 5000);
     window_->end_session();
   }
 

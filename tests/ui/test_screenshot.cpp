@@ -1,8 +1,12 @@
-// Under a real X server (Xvfb): PNGs of the main window during a session, checked for content.
+// Under a real X server (Xvfb): PNGs of the main window during a session and of the session
+// dialog on the scooping robot's defaults, checked for content.
 
+#include <QComboBox>
+#include <QLabel>
 #include <QtTest>
 
 #include "cubedagger/ui/main_window.hpp"
+#include "cubedagger/ui/session_dialog.hpp"
 #include "cubedagger/ui/weight_bars.hpp"
 #include "studio_factory.hpp"
 #include "test_support.hpp"
@@ -51,6 +55,31 @@ class ScreenshotTest : public QObject {
     QVERIFY2(banner.red() > 150 || banner.blue() > 120, qPrintable(banner.name()));
     QVERIFY(window.history().size() > 10);
     qInfo("screenshots in %s", qPrintable(out));
+  }
+
+  void sessionDialogOnTheScoopingRobot() {
+    studio::StudioFactory factory;
+    if (!factory.tasks().contains("scoop")) QSKIP("this build has no scooping robot");
+    ui::SessionDialog d(test::small_pendulum(), factory.tasks(), factory.teachers());
+    d.findChild<QComboBox*>("task")->setCurrentText("scoop");
+    d.restore_defaults();
+    d.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&d));
+    const QString out = QStringLiteral(CUBEDAGGER_TEST_OUTPUT_DIR "/screenshots");
+    QVERIFY(QDir().mkpath(out));
+    const QImage shot = d.grab().toImage();
+    QVERIFY(shot.save(out + "/session_dialog_scoop.png"));
+    // The departures are drawn marked, in their amber.
+    auto* note = d.findChild<QLabel*>("actionNote");
+    QVERIFY(note && note->text().startsWith("departure"));
+    const QImage n = note->grab().toImage();
+    bool amber = false;
+    for (int y = 0; y < n.height() && !amber; ++y)
+      for (int x = 0; x < n.width() && !amber; ++x) {
+        const QColor c = n.pixelColor(x, y);
+        amber = c.red() > 140 && c.green() > 60 && c.green() < 130 && c.blue() < 60;
+      }
+    QVERIFY(amber);
   }
 };
 

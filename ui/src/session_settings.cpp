@@ -49,14 +49,16 @@ void SessionSettings::apply_learning_defaults() {
   epochs_per_episode = robot ? 10 : 1;
 }
 
-QString SessionSettings::learning_summary() const {
+QString SessionSettings::learning_summary(bool brief) const {
   QStringList departures;
   if (task == QStringLiteral("scoop") && !action_is_papers())
     departures << QStringLiteral("rate actions");
   if (!nll_beta_is_papers()) departures << QStringLiteral("beta-NLL %1").arg(nll_beta);
   if (!epochs_are_papers())
-    departures << QStringLiteral("%1 passes per episode").arg(epochs_per_episode);
+    departures << (brief ? QStringLiteral("%1 passes") : QStringLiteral("%1 passes per episode"))
+                      .arg(epochs_per_episode);
   if (departures.isEmpty()) return QStringLiteral("the paper's learning settings");
+  if (brief) return QStringLiteral("departures: ") + departures.join(QStringLiteral(", "));
   return departures.join(QStringLiteral(", ")) + QStringLiteral(" (departures from the paper)");
 }
 

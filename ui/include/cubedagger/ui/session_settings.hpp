@@ -64,8 +64,9 @@ struct SessionSettings {
   bool nll_beta_is_papers() const { return nll_beta == 0; }
   bool epochs_are_papers() const { return epochs_per_episode == 1; }
   /// "rate actions, beta-NLL 1, 10 passes per episode (departures from the paper)", or "the
-  /// paper's learning settings": for the session's title line and the unattended run's header.
-  QString learning_summary() const;
+  /// paper's learning settings": for the unattended run's header; `brief` for the window's
+  /// session line ("departures: rate actions, beta-NLL 1, 10 passes").
+  QString learning_summary(bool brief = false) const;
   /// Throws std::invalid_argument naming the bad field and its range.
   void validate() const;
   EngineConfig engine_config() const;
