@@ -20,7 +20,8 @@ int cmd_scoop_study(const Args& args) {
         "DIR/summary.md, summary.csv and scoop_study.{png,svg}. Run it again to resume:\n"
         "finished trials are kept, an interrupted trial starts again. See docs/learning.md.");
     p.option("out", "DIR", "output directory (created; resumed when it exists)", "", true)
-        .option("conditions", "LIST", "EV1, C3-white, C3, C2, BC, DAgger, Agent", "EV1,C3-white,C3")
+        .option("conditions", "LIST", "EV1, EV2, C1, C2, C3-white, C3, BC, DAgger, Agent",
+                "EV1,C3-white,C3")
         .option("teachers", "LIST", "expert (scripted), human (simulated human)", "expert")
         .option("expert", "KIND",
                 "the scripted expert: field (a smooth function of the state), reactive (a "

@@ -176,12 +176,13 @@ EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& 
     c.method = MethodConfig::by_name("C3");
     c.method.name = "C3-white";
     c.method.noise = NoiseKind::kWhite;
-  } else if (condition == "EV1" || condition == "C3" || condition == "BC" || condition == "C2" ||
-             condition == "DAgger" || condition == "Agent") {
+  } else if (condition == "EV1" || condition == "EV2" || condition == "C1" || condition == "C2" ||
+             condition == "C3" || condition == "BC" || condition == "DAgger" ||
+             condition == "Agent") {
     c.method = MethodConfig::by_name(condition);
   } else {
     throw std::invalid_argument("unknown scoop-study condition '" + condition +
-                                "': use EV1, C3-white, C3, C2, BC, DAgger or Agent");
+                                "': use EV1, EV2, C1, C2, C3-white, C3, BC, DAgger or Agent");
   }
   c.policy.state_dim = state_dim;
   c.policy.action_dim = scoop::kPoseDim;
