@@ -75,6 +75,11 @@ int cmd_scoop_study(const Args& args) {
                 "beta of the beta-NLL, 0 to 1 (0: the paper's Gaussian NLL; 1: the means learn "
                 "as with a squared error)",
                 "0")
+        .option("sigma-bar", "X",
+                "sigma_bar of every condition, in action units (the paper: 0.1, set for "
+                "target-pose actions): EnsembleDAgger's uncertainty threshold; CubeDAgger's "
+                "controlled uncertainty and the scale sigma_bar/3 of the expert's weight",
+                "0.1")
         .option("end-teaching-after", "N",
                 "end a teaching episode N steps after all three balls counted (-1: never, the "
                 "paper's)",
@@ -145,6 +150,7 @@ int cmd_scoop_study(const Args& args) {
     o.normalization_floor = p.get_double("normalization-floor", 1e-9, 1e9);
     o.multiplier_lr_scale = p.get_double("multiplier-lr", 1e-9, 1e3);
     o.nll_beta = p.get_double("nll-beta", 0, 1);
+    o.sigma_bar = p.get_double("sigma-bar", 1e-6, 100);
     o.end_teaching_after_done = int(p.get_int("end-teaching-after", -1, 1000000));
     o.human_delay_ms = p.get_double("human-delay-ms", 0, 10000);
     o.human_noise = p.get_double("human-noise", 0, 10);

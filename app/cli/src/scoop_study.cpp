@@ -184,6 +184,7 @@ EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& 
     throw std::invalid_argument("unknown scoop-study condition '" + condition +
                                 "': use EV1, EV2, C1, C2, C3-white, C3, BC, DAgger or Agent");
   }
+  c.method.sigma_bar = o.sigma_bar;
   c.policy.state_dim = state_dim;
   c.policy.action_dim = scoop::kPoseDim;
   c.policy.heads = o.heads;
@@ -389,6 +390,8 @@ std::string options_json(const ScoopStudyOptions& o) {
   j["bias_correction"] = to_string(o.bias_correction);
   j["multiplier_lr_scale"] = o.multiplier_lr_scale;
   j["nll_beta"] = o.nll_beta;
+  // Written only when it is not the paper's, so that a study written before the option resumes.
+  if (o.sigma_bar != 0.1) j["sigma_bar"] = o.sigma_bar;
   j["human_delay_ms"] = o.human_delay_ms;
   j["human_noise"] = o.human_noise;
   j["teach_noise"] = o.teach_noise;

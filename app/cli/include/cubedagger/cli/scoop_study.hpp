@@ -74,6 +74,10 @@ struct ScoopStudyOptions {
   BiasCorrection bias_correction = BiasCorrection::kAdaptive;  ///< a departure (docs/learning.md)
   double nll_beta = 0;  ///< the paper's plain NLL; 1: beta-NLL (a departure, docs/learning.md)
   double multiplier_lr_scale = 1.0;  ///< the paper: every parameter at the same rate
+  /// sigma_bar of every condition: EnsembleDAgger's uncertainty threshold, and in CubeDAgger the
+  /// target of the controlled uncertainty and the scale sigma_bar / 3 of the expert's weight. In
+  /// units of the action: the paper's 0.1 was set for target-pose actions.
+  double sigma_bar = 0.1;
   double human_delay_ms = 200;
   double human_noise = 0.05;
   /// > 0: perturbed demonstrations (a departure): a smooth AR(1) deviation of this stationary std
