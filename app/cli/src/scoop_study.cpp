@@ -139,24 +139,24 @@ double fit_error(const Engine& engine, const std::vector<std::int64_t>* rows = n
 
 }  // namespace
 
-const char* to_string(ScoopState s) {
-  switch (s) {
-    case ScoopState::kPrivileged:
-      return "privileged";
-    case ScoopState::kVisual:
-      return "visual";
-    case ScoopState::kBlind:
-      return "blind";
-  }
-  return "unknown";
-}
+namespace {
+constexpr EnumName<ScoopState> kStateNames[] = {
+    {ScoopState::kPrivileged, "privileged"},
+    {ScoopState::kVisual, "visual"},
+    {ScoopState::kBlind, "blind"},
+};
+}  // namespace
+
+std::span<const EnumName<ScoopState>> enum_names(ScoopState) { return kStateNames; }
+
+const char* to_string(ScoopState s) { return enum_name(s); }
 
 ScoopState scoop_state_from_string(const std::string& name) {
-  for (auto s : {ScoopState::kPrivileged, ScoopState::kVisual, ScoopState::kBlind})
-    if (name == to_string(s)) return s;
-  throw std::invalid_argument("unknown learning state '" + name +
-                              "': use visual (the paper's 902-D state), blind (visual with the "
-                              "image features zeroed) or privileged (pose and ball positions)");
+  if (const auto s = enum_from_name<ScoopState>(name)) return *s;
+  throw std::invalid_argument("unknown learning state '" + name + "': use " +
+                              enum_name_list<ScoopState>() +
+                              " (privileged: pose and ball positions; visual: the paper's 902-D "
+                              "state; blind: visual with the image features zeroed)");
 }
 
 std::uint64_t scoop_teaching_seed(std::uint64_t seed, int trial, int episode) {

@@ -8,11 +8,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "cubedagger/engine.hpp"
+#include "cubedagger/names.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
 
 namespace cubedagger::cli {
@@ -23,8 +25,12 @@ enum class ScoopState : std::uint8_t {
   kVisual = 1,      ///< the paper's 902-D state: pose, 384 image features, 512 reservoir
   kBlind = 2,       ///< kVisual with the image features zeroed (pose and reservoir remain)
 };
+/// Its names in the form of the engine's one table (cubedagger/names.hpp).
+std::span<const EnumName<ScoopState>> enum_names(ScoopState);
+/// "privileged", "visual" or "blind".
 const char* to_string(ScoopState s);
-ScoopState scoop_state_from_string(const std::string& name);  // throws std::invalid_argument
+/// Throws std::invalid_argument naming the choices.
+ScoopState scoop_state_from_string(const std::string& name);
 
 struct ScoopStudyOptions {
   std::filesystem::path out;
