@@ -188,6 +188,37 @@ TEST(ScoopStudy, RateActionsTeachAndAreRecordedWithTheStudy) {
   fs::remove_all(dir);
 }
 
+// The paper's ablation ladder from EnsembleDAgger to CubeDAgger, and one sigma_bar for all.
+TEST(ScoopStudy, LadderConditionsAndSigmaBarReachTheEngine) {
+  ScoopStudyOptions o = short_protocol();
+  const EngineConfig ev2 = scoop_engine_config(o, "EV2", 21, 1);
+  EXPECT_EQ(ev2.method.rule, RuleKind::kSwitch);
+  EXPECT_DOUBLE_EQ(ev2.method.delta_bar, 0.1);
+  EXPECT_FALSE(ev2.method.controlled);
+  const EngineConfig c1 = scoop_engine_config(o, "C1", 21, 1);
+  EXPECT_EQ(c1.method.rule, RuleKind::kSwitch);
+  EXPECT_TRUE(c1.method.controlled);
+  EXPECT_DOUBLE_EQ(c1.method.sigma_bar, 0.1) << "the paper's";
+  EXPECT_THROW(scoop_engine_config(o, "EV3", 21, 1), std::invalid_argument);
+  o.sigma_bar = 0.7;
+  for (const char* c : {"EV1", "EV2", "C1", "C2", "C3", "C3-white"})
+    EXPECT_DOUBLE_EQ(scoop_engine_config(o, c, 21, 1).method.sigma_bar, 0.7) << c;
+
+  // Recorded with the study when it is not the paper's; a study of the paper's resumes as before.
+  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_sigma_bar_test";
+  ScoopStudyOptions s = one_episode_study(dir, "C1", 120);
+  s.final_tests = 0;
+  s.sigma_bar = 0.5;
+  ASSERT_EQ(run_scoop_study(s), 0);
+  std::ifstream in(dir / "options.json");
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"sigma_bar\": 0.5"), std::string::npos) << json;
+  ScoopStudyOptions paper = s;
+  paper.sigma_bar = 0.1;
+  EXPECT_THROW(run_scoop_study(paper), std::runtime_error) << "other options, same directory";
+  fs::remove_all(dir);
+}
+
 // The ladder's control rung: with the camera features zeroed, the state's 384 feature entries
 // are zero and the reservoir runs on the pose alone, so a policy that still scoops replays a path.
 TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
