@@ -44,6 +44,9 @@ struct Launch {
   double signal_after_s = -1;    ///< send SIGINT this long after the start
   bool ignore_sigint = false;    ///< start it with SIGINT ignored, as a shell's background job
   double timeout_s = 60;         ///< SIGKILL after this (the test then fails on the time)
+  /// With signal_after_s: not before this file exists. The run makes its session file after it
+  /// installs its SIGINT handler, so a slow start on a loaded machine is not killed first.
+  std::string signal_when_exists;
 };
 
 Outcome run(const Launch& l, const std::string& log) {
@@ -72,7 +75,8 @@ Outcome run(const Launch& l, const std::string& log) {
   while (true) {
     const pid_t r = ::waitpid(pid, &status, WNOHANG);
     if (r == pid) break;
-    if (!signalled && l.signal_after_s >= 0 && elapsed() >= l.signal_after_s) {
+    if (!signalled && l.signal_after_s >= 0 && elapsed() >= l.signal_after_s &&
+        (l.signal_when_exists.empty() || fs::exists(l.signal_when_exists))) {
       ::kill(pid, SIGINT);
       signalled = true;
       signal_at = elapsed();
@@ -192,6 +196,7 @@ TEST(CliFaults, SigintEndsARunAtOnceAndTheSessionMarksTheEpisode) {
     fs::remove(session);
     Launch l{run_args(dir.file("out"), session, 100000)};
     l.signal_after_s = 1.5;
+    l.signal_when_exists = session;
     l.ignore_sigint = ignored;  // a background job of a script: Ctrl-C must still work
     const Outcome o = run(l, dir.file("log"));
     std::printf("SIGINT%s: exit %d, %.3f s after the signal\n",
@@ -216,6 +221,7 @@ TEST(CliFaults, SigintOnAFullDiskEndsTheRunAtOnce) {
   Mount tmpfs(disk, "tmpfs", "size=1m");
   Launch l{run_args(dir.file("out"), disk + "/s.cdsession", 100000)};
   l.signal_after_s = 1.0;
+  l.signal_when_exists = disk + "/s.cdsession";
   const Outcome o = run(l, dir.file("log"));
   std::printf("SIGINT on a full disk: exit %d, %.3f s after the signal\n", o.code,
               o.after_signal_s);
