@@ -186,6 +186,28 @@ class ScoopSessionTest : public QObject {
     window_->end_session();
   }
 
+  void theSimulatedTeachersGiveRatesAndMoveTheRobot() {
+    // The simulated human (the rate-limited expert's labels, late and noisy) and the simulated
+    // operator (its deflection toward the field expert's goal is the label).
+    if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
+    for (const char* teacher : {"human", "operator"}) {
+      if (!factory_->teachers().contains(teacher)) continue;
+      ui::SessionSettings s = short_scoop();
+      s.teacher = QString::fromLatin1(teacher);
+      s.method = QStringLiteral("BC");  // the teacher's action runs
+      s.episode_steps = 100000;
+      QVERIFY2(window_->start_session(s), qPrintable(window_->error_text()));
+      window_->start_episode();
+      QTRY_VERIFY_WITH_TIMEOUT(snap()->has_record && snap()->record.has_expert, 30000);
+      const double x0 = torso(*snap(), 0), z0 = torso(*snap(), 2);
+      QTRY_VERIFY2_WITH_TIMEOUT(
+          std::abs(torso(*snap(), 0) - x0) + std::abs(torso(*snap(), 2) - z0) > 0.05, teacher,
+          20000);
+      QVERIFY(snap()->record.expert_action.cwiseAbs().maxCoeff() <= 1.0);
+      window_->end_session();
+    }
+  }
+
   void defaultsAreRecordedAndResumed() {
     if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
     const QString file = dir_.filePath("rate.cdsession");
