@@ -188,6 +188,51 @@ TEST(Pusher, ExpertBringsTheObjectToTheGoal) {
   EXPECT_LT(end, 0.05) << "from " << start;
 }
 
+TEST(Pusher, ExpertReachTorquesDoNotDependOnTheObservedJointRates) {
+  // Along an episode, the observed rates of the pan, lift, elbow and wrist-flex joints are
+  // replaced by others: their actions stay the same (the roll joints' hold is a PD law).
+  auto env = make_task("pusher");
+  auto expert = make_expert("pusher");
+  VecF obs;
+  env->reset(5, obs);
+  Vec a, b;
+  Rng rng(11);
+  for (int t = 0; t < env->episode_steps(); ++t) {
+    expert->act(obs, a);
+    if (t % 10 == 0) {
+      VecF other = obs;
+      for (const int j : {0, 1, 3, 5}) other[7 + j] = static_cast<float>(rng.uniform(-2.0, 2.0));
+      expert->act(other, b);
+      for (const int j : {0, 1, 3, 5}) EXPECT_EQ(a[j], b[j]) << "step " << t << ", joint " << j;
+    }
+    env->step(a, obs);
+  }
+}
+
+TEST(Pusher, ExpertScoresOnHeldApartSeeds) {
+  // Seeds outside those of the study's baselines (1000...) and runs (0-20).
+  auto env = make_task("pusher");
+  auto expert = make_expert("pusher");
+  for (const std::uint64_t seed : {7001, 7002, 7003}) {
+    VecF obs;
+    env->reset(seed, obs);
+    const Vec zero = Vec::Zero(7);
+    double score = 0, zero_score = 0;
+    Vec a;
+    for (int t = 0; t < env->episode_steps(); ++t) {
+      expert->act(obs, a);
+      score += env->step(a, obs).reward;
+    }
+    const double end = std::hypot(obs[17] - obs[20], obs[18] - obs[21]);
+    env->reset(seed, obs);
+    for (int t = 0; t < env->episode_steps(); ++t) zero_score += env->step(zero, obs).reward;
+    EXPECT_LT(end, 0.05) << "seed " << seed;
+    // The zero action scores about -128 and the expert about -42 (docs/tasks.md).
+    EXPECT_GT(score - zero_score, 50)
+        << "seed " << seed << ": " << score << " against " << zero_score;
+  }
+}
+
 TEST(HalfCheetahHeadstand, RewardFavoursHeadDownAndForwardMotion) {
   auto env = make_task("halfcheetah-headstand");
   auto& task = as_mujoco(*env);

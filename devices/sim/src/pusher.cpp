@@ -1,6 +1,6 @@
 // Task "pusher": a 7-DoF arm pushes a cylinder to a goal. Expert: a scripted fingertip path
-// (lift, move behind the object on the goal line, lower, push) tracked by a Jacobian-transpose
-// operational-space controller computed from the observed joint state.
+// (lift, move behind the object on the goal line, lower, push) tracked by resolved-rate control
+// whose reach torques are a function of the observed positions alone, not of the joint rates.
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -108,7 +108,7 @@ class PusherExpert final : public Expert {
   PusherExpert(const PusherExpert&) = delete;
   PusherExpert& operator=(const PusherExpert&) = delete;
 
-  std::string name() const override { return "pusher scripted Jacobian-transpose"; }
+  std::string name() const override { return "pusher scripted path, resolved-rate from positions"; }
 
   void act(const VecF& obs, Vec& action) override {
     if (obs.size() != 23)
@@ -119,7 +119,6 @@ class PusherExpert final : public Expert {
     }
     mj_kinematics(model_, data_);
     mj_comPos(model_, data_);
-    mj_crb(model_, data_);  // joint-space inertia for gains the 20 Hz control loop keeps stable
     mjtNum jacp[3 * 9];
     mj_jacSite(model_, data_, jacp, nullptr, tip_);
 
@@ -131,18 +130,21 @@ class PusherExpert final : public Expert {
     // The pan, lift, elbow and wrist-flex joints place the fingertip (one redundant DoF); the
     // three roll joints are held at zero by a PD law.
     Eigen::Matrix<double, 3, kReachDof> J;
-    Eigen::Matrix<double, kReachDof, 1> q, qd, q_nom, gain;
+    Eigen::Matrix<double, kReachDof, 1> q, q_nom, gain;
     for (int c = 0; c < kReachDof; ++c) {
       const int j = kReachJoints[c];
       for (int r = 0; r < 3; ++r) J(r, c) = jacp[r * model_->nv + j];
       q[c] = obs[j];
-      qd[c] = obs[kArmDof + j];
       q_nom[c] = kNominalPose[j];
       gain[c] = kPostureGain[j];
     }
     // Resolved-rate control: a fingertip velocity towards the waypoint, mapped to joint rates by
-    // damped least squares, plus a null-space pull towards the nominal posture; joint torques
-    // track those rates (with feed-forward of the joint damping).
+    // damped least squares, plus a null-space pull towards the nominal posture. The torques are
+    // those that hold the joints at these rates against the model's joint damping: a function
+    // of the positions alone, with no feedback on the observed joint rates. Along the expert's
+    // own path the observed rates follow the desired ones, so the data cannot tell a learner
+    // how a rate feedback answers rates off that path; one that got it wrong left the path
+    // (docs/tasks.md, "Why BC fails or succeeds").
     Eigen::Vector3d err = target - tip;
     if (err.norm() > kMaxStep) err *= kMaxStep / err.norm();
     const Eigen::Vector3d v_des = kKp * err;
@@ -153,13 +155,7 @@ class PusherExpert final : public Expert {
         Eigen::Matrix<double, kReachDof, kReachDof>::Identity() - j_pinv * J;
     const Eigen::Matrix<double, kReachDof, 1> qd_des =
         j_pinv * v_des + null * gain.cwiseProduct(q_nom - q);
-    Eigen::Matrix<double, kReachDof, 1> tau_reach;
-    for (int c = 0; c < kReachDof; ++c) {
-      const int j = kReachJoints[c];
-      const double inertia = data_->qM[model_->dof_Madr[j]];  // diagonal entry, kg m^2
-      const double kv = std::min(kKv, kRateBandwidth * inertia);
-      tau_reach[c] = kv * (qd_des[c] - qd[c]) + kJointDamping * qd_des[c];
-    }
+    const Eigen::Matrix<double, kReachDof, 1> tau_reach = kJointDamping * qd_des;
     Eigen::Matrix<double, kArmDof, 1> tau;
     for (int i = 0; i < kArmDof; ++i) tau[i] = -kRollKp * obs[i] - kRollKd * obs[kArmDof + i];
     for (int c = 0; c < kReachDof; ++c) tau[kReachJoints[c]] = tau_reach[c];
@@ -203,9 +199,10 @@ class PusherExpert final : public Expert {
     return {behind.x(), behind.y(), z_high};
   }
 
-  static constexpr double kKp = 6.0;               // 1/s, fingertip velocity per position error
-  static constexpr double kKv = 3.0;               // N m s/rad, largest joint rate tracking gain
-  static constexpr double kRateBandwidth = 8.0;    // rad/s, rate loop bandwidth (x inertia)
+  // 1/s, fingertip velocity per position error. Without rate feedback the joints reach their
+  // rates with the lag of their inertia against the damping; 6 /s, the gain used with rate
+  // feedback, then overshoots (worst of 42 episodes -75.3 against -51.6).
+  static constexpr double kKp = 3.0;
   static constexpr double kJointDamping = 1.0;     // N m s/rad, the model's joint damping
   static constexpr double kRollKp = 2.0;           // N m/rad, roll joints held at zero
   static constexpr double kRollKd = 0.2;           // N m s/rad
