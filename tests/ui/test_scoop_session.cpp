@@ -103,11 +103,22 @@ class ScoopSessionTest : public QObject {
     for (QLabel* n : {action_note, beta_note, epochs_note})
       QVERIFY2(n->text().startsWith("departure"), qPrintable(n->text()));
     QVERIFY(action->toolTip().contains("14 of 15"));
+    // CubeDAgger's sigma_bar is in the action's units: 1 with rate actions.
+    QCOMPARE(s.method, QStringLiteral("C3"));
+    QCOMPARE(s.sigma_bar, 1.0);
+    auto* sigma_note = d.findChild<QLabel*>("sigmaBarNote");
+    QVERIFY(sigma_note && sigma_note->text().startsWith("departure"));
     QCOMPARE(s.learning_summary(),
-             QStringLiteral("rate actions, beta-NLL 1, 10 passes per episode (departures from the "
-                            "paper)"));
+             QStringLiteral("rate actions, beta-NLL 1, 10 passes per episode, sigma_bar 1 "
+                            "(departures from the paper)"));
     QCOMPARE(s.learning_summary(true),
-             QStringLiteral("departures: rate actions, beta-NLL 1, 10 passes"));
+             QStringLiteral("departures: rate actions, beta-NLL 1, 10 passes, sigma_bar 1"));
+    // EnsembleDAgger keeps the paper's 0.1 (its 14 of 15 were measured with it).
+    d.findChild<QComboBox*>("method")->setCurrentText("EV1");
+    QCOMPARE(d.settings().sigma_bar, 0.1);
+    QCOMPARE(sigma_note->text(), QStringLiteral("the paper's"));
+    d.findChild<QComboBox*>("method")->setCurrentText("C3");
+    QCOMPARE(d.settings().sigma_bar, 1.0);
     const EngineConfig c = s.engine_config();
     QCOMPARE(c.nll_beta, 1.0);
     QCOMPARE(c.epochs_per_episode, 10);
@@ -115,12 +126,14 @@ class ScoopSessionTest : public QObject {
     action->setCurrentIndex(action->findData("target"));
     beta->setValue(0);
     epochs->setValue(1);
-    for (QLabel* n : {action_note, beta_note, epochs_note})
+    for (QLabel* n : {action_note, beta_note, epochs_note, sigma_note})
       QCOMPARE(n->text(), QStringLiteral("the paper's"));
+    QCOMPARE(d.settings().sigma_bar, 0.1);  // with target poses, the paper's
     QCOMPARE(d.settings().learning_summary(), QStringLiteral("the paper's learning settings"));
     d.restore_defaults();
     QCOMPARE(d.settings().action, QStringLiteral("rate"));
     QCOMPARE(d.settings().epochs_per_episode, 10);
+    QCOMPARE(d.settings().sigma_bar, 1.0);
   }
 
   void rateSessionMovesTheRobotAndAStopHoldsIt() {

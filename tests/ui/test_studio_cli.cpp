@@ -173,7 +173,7 @@ class StudioCliTest : public QObject {
       QVERIFY2(p.exitCode() == 0, qPrintable(out + err));
       QVERIFY2(out.contains(papers ? "teacher expert, the paper's learning settings"
                                    : "teacher expert, rate actions, beta-NLL 1, 10 passes per "
-                                     "episode (departures from the paper)"),
+                                     "episode, sigma_bar 1 (departures from the paper)"),
                qPrintable(out));
       QCOMPARE(out.count(QRegularExpression("\\n[0-9]+ +teach +30 ")), 1);
     }

@@ -92,7 +92,7 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   rf->addRow(tr("Image encoder"), enc_row);
   layout->addWidget(real);
 
-  auto* params = new QGroupBox(tr("Parameters (paper defaults)"), this);
+  auto* params = new QGroupBox(tr("Parameters (the paper's defaults unless marked)"), this);
   auto* pf = new QFormLayout(params);
   heads_ = ispin(params, 1, 64, "heads");
   hidden_ = new QLineEdit(params);
@@ -109,7 +109,18 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   pf->addRow(tr("Hidden layers"), hidden_);
   pf->addRow(tr("Learning rate (AdaTerm)"), lr_);
   pf->addRow(tr("Switching threshold \u0394\u0304"), delta_);
-  pf->addRow(tr("Uncertainty threshold \u03c3\u0304"), sigma_);
+  sigma_note_ = new QLabel(params);
+  sigma_note_->setObjectName("sigmaBarNote");
+  sigma_->setToolTip(
+      tr("sigma_bar, in units of the action. The paper's 0.1 was set for target-pose actions; "
+         "with rate actions it is a tenth of one period's travel, and CubeDAgger (C3) on the "
+         "scooping robot defaults to 1 (a departure). Measured headless on the privileged state "
+         "(docs/learning.md, fourth pass): C3's agent alone scooped all three balls in 0 of 15 "
+         "final tests at 0.1 and in 10 of 15 at 1."));
+  auto* sigma_row = new QHBoxLayout;
+  sigma_row->addWidget(sigma_, 1);
+  sigma_row->addWidget(sigma_note_);
+  pf->addRow(tr("Uncertainty threshold \u03c3\u0304"), sigma_row);
   pf->addRow(tr("Red-noise time constant T"), noise_t_);
   pf->addRow(tr("Constraint \u03b5"), eps_);
   pf->addRow(tr("ITP iterations"), itp_);
@@ -190,12 +201,23 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
     hidden_->setText(s.hidden);
     lr_->setValue(s.learning_rate);
     itp_->setValue(s.itp_budget);
+    action_->blockSignals(true);
     action_->setCurrentIndex(action_->findData(s.action));
+    action_->blockSignals(false);
     nll_beta_->setValue(s.nll_beta);
     epochs_->setValue(s.epochs_per_episode);
+    sigma_->setValue(s.sigma_bar);
     update_learning_notes();
   });
-  connect(action_, &QComboBox::currentIndexChanged, this, &SessionDialog::update_learning_notes);
+  // The action space changes sigma_bar's default (its unit is the action's).
+  connect(action_, &QComboBox::currentIndexChanged, this, [this] {
+    try {
+      sigma_->setValue(settings().default_sigma_bar());
+    } catch (const std::exception&) {
+    }
+    update_learning_notes();
+  });
+  connect(sigma_, &QDoubleSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
   connect(nll_beta_, &QDoubleSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
   connect(epochs_, &QSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
   update_learning_notes();
@@ -213,6 +235,7 @@ void SessionDialog::update_learning_notes() {
   if (!scoop) action_note_->setText(tr("(scooping robot only)"));
   mark(nll_beta_note_, s.nll_beta_is_papers());
   mark(epochs_note_, s.epochs_are_papers());
+  mark(sigma_note_, s.sigma_bar_is_papers());
 }
 
 void SessionDialog::set_settings(const SessionSettings& s) {
@@ -236,7 +259,9 @@ void SessionDialog::set_settings(const SessionSettings& s) {
   eps_->setValue(s.eps);
   itp_->setValue(s.itp_budget);
   batch_->setValue(s.batch_size);
+  action_->blockSignals(true);  // its own sigma_bar comes with the settings
   action_->setCurrentIndex(std::max(0, action_->findData(s.action)));
+  action_->blockSignals(false);
   nll_beta_->setValue(s.nll_beta);
   epochs_->setValue(s.epochs_per_episode);
   update_learning_notes();

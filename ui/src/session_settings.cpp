@@ -30,8 +30,23 @@ QStringList method_names() {
 void SessionSettings::apply_method_defaults() {
   const MethodConfig m = MethodConfig::by_name(method.toStdString());
   delta_bar = m.delta_bar;
-  sigma_bar = m.sigma_bar;
+  sigma_bar = default_sigma_bar();
   noise_time_constant_s = m.noise_time_constant_s;
+}
+
+double SessionSettings::default_sigma_bar() const {
+  if (task == QStringLiteral("scoop") && action == QStringLiteral("rate") &&
+      method == QStringLiteral("C3"))
+    return 1.0;
+  return MethodConfig::by_name(method.toStdString()).sigma_bar;
+}
+
+bool SessionSettings::sigma_bar_is_papers() const {
+  try {
+    return sigma_bar == MethodConfig::by_name(method.toStdString()).sigma_bar;
+  } catch (const std::exception&) {
+    return true;  // an unknown method: validate() names it
+  }
 }
 
 void SessionSettings::apply_task_defaults() {
@@ -47,6 +62,11 @@ void SessionSettings::apply_learning_defaults() {
   action = robot ? QStringLiteral("rate") : QStringLiteral("target");
   nll_beta = robot ? 1.0 : 0.0;
   epochs_per_episode = robot ? 10 : 1;
+  try {
+    sigma_bar = default_sigma_bar();
+  } catch (const std::exception&) {
+    // An unknown method keeps its value: validate() names the method.
+  }
 }
 
 QString SessionSettings::learning_summary(bool brief) const {
@@ -57,6 +77,7 @@ QString SessionSettings::learning_summary(bool brief) const {
   if (!epochs_are_papers())
     departures << (brief ? QStringLiteral("%1 passes") : QStringLiteral("%1 passes per episode"))
                       .arg(epochs_per_episode);
+  if (!sigma_bar_is_papers()) departures << QStringLiteral("sigma_bar %1").arg(sigma_bar);
   if (departures.isEmpty()) return QStringLiteral("the paper's learning settings");
   if (brief) return QStringLiteral("departures: ") + departures.join(QStringLiteral(", "));
   return departures.join(QStringLiteral(", ")) + QStringLiteral(" (departures from the paper)");

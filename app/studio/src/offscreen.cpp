@@ -219,6 +219,14 @@ ui::SessionSettings with_command_line(ui::SessionSettings s, const StudioOptions
     if (f == "camera") s.camera = o.session.camera;
     if (f == "encoder") s.encoder = o.session.encoder;
   }
+  // sigma_bar is in the action's units: its default follows the action space.
+  if (o.overridden.contains("action")) {
+    try {
+      s.sigma_bar = s.default_sigma_bar();
+    } catch (const std::exception&) {
+      // Unknown method: start_session() names it.
+    }
+  }
   return s;
 }
 

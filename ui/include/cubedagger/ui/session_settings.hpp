@@ -49,8 +49,15 @@ struct SessionSettings {
   QString record_path;  ///< record every step into this session file (empty: do not)
   bool resume = false;  ///< record_path holds a session to continue (dataset, policy, episodes)
 
-  /// Reset the method's own parameters (Delta_bar, sigma_bar, T) to the paper's values.
+  /// Reset the method's own parameters (Delta_bar, sigma_bar, T) to the paper's values, but for
+  /// CubeDAgger (C3) on the scooping robot with rate actions sigma_bar 1 (default_sigma_bar).
   void apply_method_defaults();
+  /// sigma_bar's default: the method's (the paper's 0.1), or 1 for C3 on the scooping robot with
+  /// rate actions, a departure: the threshold is in action units and with rate actions 0.1 is a
+  /// tenth of one period's travel (docs/learning.md, "Rung (a), fourth pass": C3 scooped all
+  /// three balls alone in 0 of 15 final tests at 0.1 and 10 of 15 at 1).
+  double default_sigma_bar() const;
+  bool sigma_bar_is_papers() const;
   /// The paper's network for the task: 512/256, learning rate 1e-4 and 8 ITP iterations on the
   /// (simulated) robot, 100/100, 1e-3 and 16 in simulation; and the learning departures of the
   /// scooping robot (apply_learning_defaults).
