@@ -112,7 +112,7 @@ class ScoopSessionTest : public QObject {
              QStringLiteral("rate actions, beta-NLL 1, 10 passes per episode, sigma_bar 1 "
                             "(departures from the paper)"));
     QCOMPARE(s.learning_summary(true),
-             QStringLiteral("departures: rate actions, beta-NLL 1, 10 passes, sigma_bar 1"));
+             QStringLiteral("departures: rate, \u03b2-NLL 1, 10 passes, \u03c3\u0304 1"));
     // EnsembleDAgger keeps the paper's 0.1 (its 14 of 15 were measured with it).
     d.findChild<QComboBox*>("method")->setCurrentText("EV1");
     QCOMPARE(d.settings().sigma_bar, 0.1);

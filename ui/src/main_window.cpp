@@ -376,6 +376,7 @@ bool MainWindow::start_session(const SessionSettings& settings) {
   session_label_->setText(
       tr("<b>%1</b> &middot; %2 &middot; teacher: %3 &middot; %4")
           .arg(settings.task, settings.method, settings.teacher, settings.learning_summary(true)));
+  session_label_->setToolTip(settings.learning_summary(false));
   record_act_->setChecked(!factory_.recording_path().isEmpty());
   if (!prepared.isEmpty()) show_info(prepared);
   update_actions(nullptr);

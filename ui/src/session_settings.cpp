@@ -70,14 +70,19 @@ void SessionSettings::apply_learning_defaults() {
 }
 
 QString SessionSettings::learning_summary(bool brief) const {
+  // The brief form fits the status bar beside the loop's figures; the full one is its tooltip.
   QStringList departures;
   if (task == QStringLiteral("scoop") && !action_is_papers())
-    departures << QStringLiteral("rate actions");
-  if (!nll_beta_is_papers()) departures << QStringLiteral("beta-NLL %1").arg(nll_beta);
+    departures << (brief ? QStringLiteral("rate") : QStringLiteral("rate actions"));
+  if (!nll_beta_is_papers())
+    departures << (brief ? QStringLiteral("\u03b2-NLL %1") : QStringLiteral("beta-NLL %1"))
+                      .arg(nll_beta);
   if (!epochs_are_papers())
     departures << (brief ? QStringLiteral("%1 passes") : QStringLiteral("%1 passes per episode"))
                       .arg(epochs_per_episode);
-  if (!sigma_bar_is_papers()) departures << QStringLiteral("sigma_bar %1").arg(sigma_bar);
+  if (!sigma_bar_is_papers())
+    departures << (brief ? QStringLiteral("\u03c3\u0304 %1") : QStringLiteral("sigma_bar %1"))
+                      .arg(sigma_bar);
   if (departures.isEmpty()) return QStringLiteral("the paper's learning settings");
   if (brief) return QStringLiteral("departures: ") + departures.join(QStringLiteral(", "));
   return departures.join(QStringLiteral(", ")) + QStringLiteral(" (departures from the paper)");
