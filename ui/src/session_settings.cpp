@@ -75,8 +75,8 @@ QString SessionSettings::learning_summary(bool brief) const {
   if (task == QStringLiteral("scoop") && !action_is_papers())
     departures << (brief ? QStringLiteral("rate") : QStringLiteral("rate actions"));
   if (!nll_beta_is_papers())
-    departures << (brief ? QStringLiteral("\u03b2-NLL %1") : QStringLiteral("beta-NLL %1"))
-                      .arg(nll_beta);
+    departures
+        << (brief ? QStringLiteral("\u03b2-NLL %1") : QStringLiteral("beta-NLL %1")).arg(nll_beta);
   if (!epochs_are_papers())
     departures << (brief ? QStringLiteral("%1 passes") : QStringLiteral("%1 passes per episode"))
                       .arg(epochs_per_episode);
