@@ -137,14 +137,12 @@ double fit_error(const Engine& engine, const std::vector<std::int64_t>* rows = n
   return sum / double(samples * engine.action_dim());
 }
 
-}  // namespace
-
-namespace {
 constexpr EnumName<ScoopState> kStateNames[] = {
     {ScoopState::kPrivileged, "privileged"},
     {ScoopState::kVisual, "visual"},
     {ScoopState::kBlind, "blind"},
 };
+
 }  // namespace
 
 std::span<const EnumName<ScoopState>> enum_names(ScoopState) { return kStateNames; }
