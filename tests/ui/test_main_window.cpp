@@ -13,29 +13,20 @@
 #include "cubedagger/ui/weight_bars.hpp"
 #include "session_recording.hpp"
 #include "studio_factory.hpp"
+#include "studio_window_test.hpp"
 #include "test_support.hpp"
 
 using namespace cubedagger;
 
-class MainWindowTest : public QObject {
+class MainWindowTest : public test::StudioWindowTest {
   Q_OBJECT
  private:
-  QTemporaryDir dir_;
-  std::unique_ptr<QSettings> store_;
-  std::unique_ptr<studio::StudioFactory> factory_;
-  std::unique_ptr<ui::MainWindow> window_;
   QStringList asked_;  // questions the window asked the operator
   int answer_ = 0;     // the answer the test gives
 
-  std::shared_ptr<const session::Snapshot> snap() const { return window_->loop()->snapshot(); }
-
  private slots:
   void init() {
-    store_ = std::make_unique<QSettings>(dir_.filePath("settings.ini"), QSettings::IniFormat);
-    factory_ = std::make_unique<studio::StudioFactory>();
-    window_ = std::make_unique<ui::MainWindow>(*factory_, *store_);
-    window_->resize(1400, 860);
-    window_->show();
+    open_window();
     asked_.clear();
     answer_ = 0;
     window_->set_question_handler([this](const QString&, const QString& text, const QStringList&) {
@@ -43,11 +34,7 @@ class MainWindowTest : public QObject {
       return answer_;
     });
   }
-  void cleanup() {
-    window_.reset();
-    factory_.reset();
-    store_.reset();
-  }
+  void cleanup() { close_window(); }
 
   void widgetsFollowTheEngineRecords() {
     auto settings = test::small_pendulum();

@@ -18,7 +18,7 @@
 #include "cubedagger/ui/session_dialog.hpp"
 #include "cubedagger/ui/weight_bars.hpp"
 #include "session_recording.hpp"
-#include "studio_factory.hpp"
+#include "studio_window_test.hpp"
 #include "test_support.hpp"
 
 using namespace cubedagger;
@@ -33,16 +33,9 @@ double torso(const session::Snapshot& s, int i) {
 
 }  // namespace
 
-class ScoopSessionTest : public QObject {
+class ScoopSessionTest : public test::StudioWindowTest {
   Q_OBJECT
  private:
-  QTemporaryDir dir_;
-  std::unique_ptr<QSettings> store_;
-  std::unique_ptr<studio::StudioFactory> factory_;
-  std::unique_ptr<ui::MainWindow> window_;
-
-  std::shared_ptr<const session::Snapshot> snap() const { return window_->loop()->snapshot(); }
-
   // The dialog's settings once the operator has chosen the scooping robot.
   ui::SessionSettings dialog_defaults() {
     ui::SessionDialog d(test::small_pendulum(), factory_->tasks(), factory_->teachers());
@@ -61,20 +54,11 @@ class ScoopSessionTest : public QObject {
 
  private slots:
   void init() {
-    store_ = std::make_unique<QSettings>(dir_.filePath("settings.ini"), QSettings::IniFormat);
-    factory_ = std::make_unique<studio::StudioFactory>();
-    factory_->set_scene_fps(0);  // no 3-D view needed
-    window_ = std::make_unique<ui::MainWindow>(*factory_, *store_);
-    window_->resize(1400, 860);
-    window_->show();
+    open_window(/*scene_view=*/false);
     window_->set_question_handler(
         [](const QString&, const QString&, const QStringList&) { return 0; });
   }
-  void cleanup() {
-    window_.reset();
-    factory_.reset();
-    store_.reset();
-  }
+  void cleanup() { close_window(); }
 
   void dialogOffersTheLearningSettingsMarked() {
     if (!factory_->tasks().contains("scoop")) QSKIP("this build has no scooping robot");
