@@ -97,6 +97,9 @@ int cmd_scoop_study(const Args& args) {
         .flag("trace-tests",
               "write test_N_trace.csv per test: pose, action and the expert's label every 5th "
               "step")
+        .flag("blind-final-tests",
+              "with --state visual: repeat every final test on its seed with the image features "
+              "zeroed (the control: a policy that still scoops replays a memorised path)")
         .flag("report", "only rewrite the report of DIR")
         .flag("quiet", "no progress bar");
     if (!p.parse(args)) return 0;
@@ -161,6 +164,9 @@ int cmd_scoop_study(const Args& args) {
     o.end_test_when_done = !p.flag_set("full-tests");
     o.progress = !p.flag_set("quiet");
     o.trace_tests = p.flag_set("trace-tests");
+    o.blind_final_tests = p.flag_set("blind-final-tests");
+    if (o.blind_final_tests && o.state != ScoopState::kVisual)
+      throw UsageError("--blind-final-tests needs --state visual (it zeroes the image features)");
     o.expert_rate_limited = p.get_choice("expert-labels", {"rate", "goal"}) == "rate";
     if (o.action == scoop::ScoopActionMode::kRate && !o.expert_rate_limited)
       throw UsageError("--action rate needs --expert-labels rate (the goals are target poses)");

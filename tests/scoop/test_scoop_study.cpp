@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -115,6 +116,37 @@ TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
   EXPECT_THROW(run_scoop_study(other), std::runtime_error);
   EXPECT_THROW(run_scoop_trial(o, "EV3", "expert", 0), std::invalid_argument);
   EXPECT_THROW(run_scoop_trial(o, "C3", "robot", 0), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
+// The report counts the control tests with the features zeroed apart from the final tests, and
+// reads tests.csv files written before those columns existed.
+TEST(ScoopStudy, ReportKeepsTheControlTestsApartFromTheFinalTests) {
+  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_report_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "C3_expert" / "trial_0");
+  fs::create_directories(dir / "EV1_expert" / "trial_0");
+  const std::string episodes = "episode,score,diff\n1,3,0.1\n";
+  std::ofstream(dir / "C3_expert" / "trial_0" / "episodes.csv") << episodes;
+  std::ofstream(dir / "EV1_expert" / "trial_0" / "episodes.csv") << episodes;
+  std::ofstream(dir / "C3_expert" / "trial_0" / "tests.csv")
+      << "after_episode,final,env_seed,steps,score,features_zeroed,label_error\n"
+         "1,1,7,100,3,0,0.1\n1,1,7,1800,1,1,0.5\n1,1,8,1800,2,0,0.3\n1,1,8,1800,0,1,0.6\n";
+  std::ofstream(dir / "EV1_expert" / "trial_0" / "tests.csv")
+      << "after_episode,final,env_seed,steps,score\n1,1,7,100,3\n";
+  write_scoop_report(dir);
+  const Table t = Table::read(dir / "summary.csv", {"group", "final_tests", "zeroed_tests"});
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.cell(0, "group"), "C3_expert");
+  EXPECT_EQ(t.number(0, "final_tests"), 2);
+  EXPECT_EQ(t.number(0, "final_all_three"), 1);
+  EXPECT_DOUBLE_EQ(t.number(0, "final_mean_balls"), 2.5);
+  EXPECT_NEAR(t.number(0, "final_label_error"), 0.2, 1e-12);
+  EXPECT_EQ(t.number(0, "zeroed_tests"), 2);
+  EXPECT_EQ(t.number(0, "zeroed_all_three"), 0);
+  EXPECT_DOUBLE_EQ(t.number(0, "zeroed_mean_balls"), 0.5);
+  EXPECT_EQ(t.number(1, "final_tests"), 1);
+  EXPECT_EQ(t.number(1, "zeroed_tests"), 0);
   fs::remove_all(dir);
 }
 
@@ -260,6 +292,52 @@ TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
   const ScoopTrialResult r = run_scoop_trial(o, "C3", "expert", 0);
   EXPECT_EQ(r.episodes.size(), 1u);
   EXPECT_EQ(r.tests.size(), 1u);
+}
+
+TEST(ScoopStudy, BlindFinalTestsRepeatEachFinalTestWithTheFeaturesZeroed) {
+  ScoopStudyOptions o = short_protocol();
+  o.state = ScoopState::kVisual;
+  o.camera_width = 160;
+  o.camera_height = 120;
+  o.episodes = 1;
+  o.steps = 40;
+  o.test_every = 0;
+  o.final_tests = 2;
+  o.test_untrained = false;
+  o.blind_final_tests = true;
+  ScoopTrialResult r;
+  try {
+    r = run_scoop_trial(o, "C3", "expert", 0);
+  } catch (const std::runtime_error& e) {
+    GTEST_SKIP() << "no EGL display can be made here: " << e.what();
+  }
+  ASSERT_EQ(r.tests.size(), 4u);
+  for (int k = 0; k < 2; ++k) {
+    const ScoopTest& seen = r.tests[std::size_t(2 * k)];
+    const ScoopTest& zeroed = r.tests[std::size_t(2 * k + 1)];
+    EXPECT_TRUE(seen.final_test && zeroed.final_test);
+    EXPECT_FALSE(seen.features_zeroed);
+    EXPECT_TRUE(zeroed.features_zeroed);
+    EXPECT_EQ(zeroed.env_seed, seen.env_seed);
+    // The untrained-by-much agent acts on what it sees: without the features it acts otherwise.
+    EXPECT_NE(zeroed.label_error, seen.label_error);
+    for (const ScoopTest* t : {&seen, &zeroed}) {
+      EXPECT_TRUE(std::isfinite(t->label_error));
+      EXPECT_GT(t->label_error, 0.0);
+    }
+  }
+  // The control tests leave the seeds of the other tests as they are without them.
+  o.blind_final_tests = false;
+  const ScoopTrialResult plain = run_scoop_trial(o, "C3", "expert", 0);
+  ASSERT_EQ(plain.tests.size(), 2u);
+  EXPECT_EQ(plain.tests[0].env_seed, r.tests[0].env_seed);
+  EXPECT_EQ(plain.tests[1].env_seed, r.tests[2].env_seed);
+  EXPECT_EQ(plain.tests[1].score, r.tests[2].score);
+  EXPECT_EQ(plain.tests[1].label_error, r.tests[2].label_error);
+  // They need the visual state.
+  o.state = ScoopState::kPrivileged;
+  o.blind_final_tests = true;
+  EXPECT_THROW(run_scoop_trial(o, "C3", "expert", 0), std::invalid_argument);
 }
 
 }  // namespace

@@ -49,28 +49,51 @@ void write_scoop_report(const fs::path& dir) {
   }
 
   std::ostringstream md, csv;
-  csv << "group,trials,finished_trials,final_tests,final_all_three,final_mean_balls\n";
-  md << "| condition / teacher | trials | final tests scooping 3/3 | mean balls in final tests |\n"
-     << "|---|---|---|---|\n";
+  csv << "group,trials,finished_trials,final_tests,final_all_three,final_mean_balls,"
+         "final_label_error,zeroed_tests,zeroed_all_three,zeroed_mean_balls\n";
+  md << "| condition / teacher | trials | final tests scooping 3/3 | mean balls in final tests | "
+        "mean \\|a - a^e\\| in final tests | with the features zeroed: 3/3, mean balls |\n"
+     << "|---|---|---|---|---|---|\n";
   for (const auto& g : groups) {
-    int finals = 0, all3 = 0, finished = 0;
-    double balls = 0;
+    // Final tests and, where the study ran them, their controls with the image features zeroed.
+    int finals = 0, all3 = 0, finished = 0, zeroed = 0, zeroed3 = 0, labelled = 0;
+    double balls = 0, zeroed_balls = 0, label_error = 0;
     for (std::size_t k = 0; k < g.tests.size(); ++k) {
+      const Table& t = g.tests[k];
+      const bool has_zeroed = t.has_column("features_zeroed");
+      const bool has_error = t.has_column("label_error");
       bool any_final = false;
-      for (std::size_t r = 0; r < g.tests[k].rows(); ++r) {
-        if (g.tests[k].number(r, "final") != 1) continue;
+      for (std::size_t r = 0; r < t.rows(); ++r) {
+        if (t.number(r, "final") != 1) continue;
+        const double s = t.number(r, "score");
+        if (has_zeroed && t.number(r, "features_zeroed") == 1) {
+          ++zeroed;
+          zeroed_balls += s;
+          zeroed3 += s >= 3 ? 1 : 0;
+          continue;
+        }
         any_final = true;
         ++finals;
-        const double s = g.tests[k].number(r, "score");
         balls += s;
         all3 += s >= 3 ? 1 : 0;
+        if (has_error) {
+          label_error += t.number(r, "label_error");
+          ++labelled;
+        }
       }
       finished += any_final ? 1 : 0;
     }
     md << "| " << g.name << " | " << finished << " of " << g.episodes.size() << " | " << all3
-       << " of " << finals << " | " << (finals ? fixed(balls / finals, 2) : "-") << " |\n";
+       << " of " << finals << " | " << (finals ? fixed(balls / finals, 2) : "-") << " | "
+       << (labelled ? fixed(label_error / labelled, 3) : "-") << " | "
+       << (zeroed ? std::to_string(zeroed3) + " of " + std::to_string(zeroed) + ", " +
+                        fixed(zeroed_balls / zeroed, 2)
+                  : "-")
+       << " |\n";
     csv << g.name << "," << g.episodes.size() << "," << finished << "," << finals << "," << all3
-        << "," << (finals ? fmt(balls / finals) : "") << "\n";
+        << "," << (finals ? fmt(balls / finals) : "") << ","
+        << (labelled ? fmt(label_error / labelled) : "") << "," << zeroed << "," << zeroed3 << ","
+        << (zeroed ? fmt(zeroed_balls / zeroed) : "") << "\n";
   }
 
   // Per block of 5 teaching episodes, means over trials.

@@ -94,10 +94,12 @@ Table episodes_table(const ScoopTrialResult& r) {
 }
 
 Table tests_table(const ScoopTrialResult& r) {
-  Table t({"after_episode", "final", "env_seed", "steps", "score"});
+  Table t(
+      {"after_episode", "final", "env_seed", "steps", "score", "features_zeroed", "label_error"});
   for (const auto& x : r.tests)
     t.add_row({std::to_string(x.after_episode), x.final_test ? "1" : "0",
-               std::to_string(x.env_seed), std::to_string(x.steps), std::to_string(x.score)});
+               std::to_string(x.env_seed), std::to_string(x.steps), std::to_string(x.score),
+               x.features_zeroed ? "1" : "0", fmt(x.label_error)});
   return t;
 }
 
@@ -238,11 +240,19 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
   int test_index = 0;
   std::vector<std::int64_t> moving_rows;  // dataset rows where the teacher moved the target
 
-  auto run_test = [&](int after_episode, bool final_test) {
+  auto* visual_env = dynamic_cast<scoop::VisualScoopEnvironment*>(&env);
+  if (o.blind_final_tests && (visual_env == nullptr || o.state != ScoopState::kVisual))
+    throw std::invalid_argument("blind final tests need the visual state (--state visual)");
+  auto run_test = [&](int after_episode, bool final_test, bool zeroed) {
     ScoopTest t;
     t.after_episode = after_episode;
     t.final_test = final_test;
-    t.env_seed = scoop_test_seed(o.seed, trial, test_index++);
+    t.features_zeroed = zeroed;
+    // A control test repeats the seed of the test before it and leaves the others' seeds as
+    // they are without control tests.
+    if (!zeroed) ++test_index;
+    t.env_seed = scoop_test_seed(o.seed, trial, test_index - 1);
+    if (zeroed) visual_env->set_blind(true);
     env.reset(t.env_seed, obs);
     expert.reset();
     std::unique_ptr<Table> trace;
@@ -251,13 +261,15 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
           "step",    "x",       "y",     "z",   "pitch", "yaw",     "t_x",     "t_y",   "t_z",
           "t_pitch", "t_yaw",   "a_x",   "a_y", "a_z",   "a_pitch", "a_yaw",   "e_x",   "e_y",
           "e_z",     "e_pitch", "e_yaw", "m_x", "m_y",   "m_z",     "m_pitch", "m_yaw", "score"});
+    double label_error = 0;
     for (int s = 0; s < o.steps; ++s) {
       const StepRecord& rec = engine.deploy_step(obs.data());
       // EnsembleDAgger deploys the mean of its ensemble; CubeDAgger its agent-only consensus.
       action = mean_deploy && !rec.policy_fault ? rec.agent_action : rec.executed;
+      // The expert's label in the agent's state (it does not act).
+      expert.act(obs, expert_action);
+      label_error += (action - expert_action).cwiseAbs().mean();
       if (trace && s % 5 == 0) {
-        // The expert's label in the agent's state (it does not act).
-        expert.act(obs, expert_action);
         const Vec q = se.robot->to_normalised(se.robot->torso_pose());
         std::vector<std::string> row{std::to_string(s)};
         const Vec target = se.robot->to_normalised(se.robot->target());
@@ -275,12 +287,14 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
       if (o.end_test_when_done && se.robot->score() == scoop::kBalls) break;
     }
     t.score = se.robot->score();
-    if (trace) result.traces.emplace_back(test_index - 1, trace->to_csv());
+    t.label_error = t.steps > 0 ? label_error / t.steps : 0;
+    if (zeroed) visual_env->set_blind(false);
+    if (trace) result.traces.emplace_back(int(result.tests.size()), trace->to_csv());
     result.tests.push_back(t);
     if (on_change) on_change(result);
   };
 
-  if (o.test_untrained) run_test(0, false);
+  if (o.test_untrained) run_test(0, false, false);
   for (int e = 0; e < o.episodes; ++e) {
     const auto t0 = Clock::now();
     env.reset(scoop_teaching_seed(o.seed, trial, e), obs);
@@ -347,9 +361,12 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     if (!err.empty()) throw std::runtime_error(err);
     result.episodes.push_back(ep);
     if (on_change) on_change(result);
-    if (o.test_every > 0 && (e + 1) % o.test_every == 0) run_test(e + 1, false);
+    if (o.test_every > 0 && (e + 1) % o.test_every == 0) run_test(e + 1, false, false);
   }
-  for (int k = 0; k < o.final_tests; ++k) run_test(o.episodes, true);
+  for (int k = 0; k < o.final_tests; ++k) {
+    run_test(o.episodes, true, false);
+    if (o.blind_final_tests) run_test(o.episodes, true, true);
+  }
   if (human) human->stop();
   result.wall_s = seconds_since(t_trial);
   return result;
@@ -390,6 +407,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   j["nll_beta"] = o.nll_beta;
   // Written only when it is not the paper's, so that a study written before the option resumes.
   if (o.sigma_bar != 0.1) j["sigma_bar"] = o.sigma_bar;
+  if (o.blind_final_tests) j["blind_final_tests"] = true;
   j["human_delay_ms"] = o.human_delay_ms;
   j["human_noise"] = o.human_noise;
   j["teach_noise"] = o.teach_noise;
@@ -427,8 +445,8 @@ int run_scoop_study(const ScoopStudyOptions& o) {
         if (!fs::exists(j.dir / "done")) jobs.push_back(j);
       }
   // Every teaching episode is o.steps steps; a test at most o.steps.
-  const int tests = (o.test_every > 0 ? o.episodes / o.test_every : 0) + o.final_tests +
-                    (o.test_untrained ? 1 : 0);
+  const int tests = (o.test_every > 0 ? o.episodes / o.test_every : 0) +
+                    o.final_tests * (o.blind_final_tests ? 2 : 1) + (o.test_untrained ? 1 : 0);
   const long long per_trial = (long long)(o.episodes + tests) * o.steps;
   ProgressBar bar("scoop-study", per_trial * (long long)jobs.size(), o.progress);
   std::mutex bar_mutex;

@@ -3,7 +3,12 @@
 // ball's position in the torso (net) frame, fits ridge regressions on the first episodes and
 // prints R^2 on the last one for three inputs: the pose alone, the features alone, both.
 // Balls move with the episode seed, so what the features add beyond the pose is what they see.
+// It also prints the scale of each block of the 902-D state (pose, features, reservoir): the
+// spread over the recorded steps of each dimension's std and |mean|, which is what a policy
+// without input normalisation sees.
 //   cubedagger-scoop-probe [--episodes N] [--steps N] [--camera WxH]   (defaults 6, 600, 160x120)
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -38,6 +43,24 @@ Eigen::VectorXd probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, Eigen:
   return r2;
 }
 
+// Quantile q of v (v is sorted in place).
+double quantile(std::vector<double>& v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[std::size_t(q * double(v.size() - 1) + 0.5)];
+}
+
+void print_scale(const char* name, const Eigen::MatrixXd& x) {
+  std::vector<double> sd, mean;
+  for (Eigen::Index j = 0; j < x.cols(); ++j) {
+    const double m = x.col(j).mean();
+    mean.push_back(std::abs(m));
+    sd.push_back(std::sqrt((x.col(j).array() - m).square().mean()));
+  }
+  std::printf("  %-10s %4d dims  std %.3g / %.3g / %.3g   |mean| %.3g / %.3g / %.3g\n", name,
+              int(x.cols()), quantile(sd, 0.1), quantile(sd, 0.5), quantile(sd, 0.9),
+              quantile(mean, 0.1), quantile(mean, 0.5), quantile(mean, 0.9));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -68,7 +91,7 @@ int main(int argc, char** argv) {
     scoop::VisualScoopEnvironment env(cfg);
     scoop::ScoopExpert expert(env.robot());
     const Eigen::Index n = Eigen::Index(episodes) * steps;
-    Eigen::MatrixXd pose(n, 6), feat(n, 384), target(n, 2 * scoop::kBalls);
+    Eigen::MatrixXd pose(n, 6), feat(n, 384), reservoir(n, 512), target(n, 2 * scoop::kBalls);
     VecF obs;
     Vec a(6);
     Eigen::Index row = 0;
@@ -79,6 +102,7 @@ int main(int argc, char** argv) {
         const auto p = env.robot().privileged();
         pose.row(row) = obs.head(6).cast<double>().transpose();
         feat.row(row) = obs.segment(6, 384).cast<double>().transpose();
+        reservoir.row(row) = obs.tail(512).cast<double>().transpose();
         for (int b = 0; b < scoop::kBalls; ++b)
           target.block(row, 2 * b, 1, 2) =
               p.ball_in_net_frame[std::size_t(b)].head<2>().transpose();
@@ -103,6 +127,10 @@ int main(int argc, char** argv) {
         std::printf("  %-5s %c                                      %6.3f  %8.3f  %13.3f\n",
                     scoop::ball_name(b), c ? 'y' : 'x', r_pose[j], r_feat[j], r_both[j]);
       }
+    std::printf("scale of the state's blocks over all steps (10th / 50th / 90th percentile)\n");
+    print_scale("pose", pose);
+    print_scale("features", feat);
+    print_scale("reservoir", reservoir);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

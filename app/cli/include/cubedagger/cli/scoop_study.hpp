@@ -96,6 +96,9 @@ struct ScoopStudyOptions {
   /// state's, t_), its executed action (a_), the expert's label in the agent's state (e_) and the
   /// mean of the agent's heads (m_; the executed action of the switching rules).
   bool trace_tests = false;
+  /// With the visual state: repeat every final test on its seed with the image features zeroed
+  /// (the trained policy unchanged). A policy that still scoops replays a memorised path.
+  bool blind_final_tests = false;
 };
 
 /// One test of the agent alone.
@@ -105,6 +108,13 @@ struct ScoopTest {
   std::uint64_t env_seed = 0;
   int steps = 0;
   int score = 0;
+  /// A control test: the trained visual policy with the 384 image features zeroed, on the seed
+  /// of the final test before it (ScoopStudyOptions::blind_final_tests).
+  bool features_zeroed = false;
+  /// Mean over the test's steps and the six dimensions of |a - a^e|: the executed action against
+  /// the scripted expert's label in the agent's own state (the error on the states the agent's
+  /// own actions lead to, which the dataset does not hold).
+  double label_error = 0;
 };
 
 struct ScoopEpisode {

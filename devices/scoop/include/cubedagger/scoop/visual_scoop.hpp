@@ -61,6 +61,8 @@ class VisualScoopEnvironment final : public Environment {
   bool action_is_target() const override { return robot_.action_is_target(); }
   void hold_action(Vec& action) const override { robot_.hold_action(action); }
 
+  /// Zero the image features from the next observation on (VisualScoopConfig::blind).
+  void set_blind(bool blind) { config_.blind = blind; }
   ScoopRobot& robot() { return robot_; }
   const ScoopRobot& robot() const { return robot_; }
   const SimCamera& camera() const { return *camera_; }
