@@ -37,7 +37,9 @@ int cmd_scoop_study(const Args& args) {
         .option("test-every", "N", "test the agent alone after every N teaching episodes", "5")
         .option("final-tests", "N", "tests at the end of each trial", "5")
         .option("state", "KIND",
-                "visual (902-D), blind (visual, image features zeroed), privileged", "visual")
+                "visual (902-D), blind (visual, image features zeroed), privileged, visual-balls "
+                "(visual and the balls' exact positions, a rung of the ladder)",
+                "visual")
         .option("pose", "KIND",
                 "pose in the state: measured (the torso's) or target (the commanded pose, the "
                 "previous action; with --state privileged: the measured pose and the target)",
@@ -165,8 +167,11 @@ int cmd_scoop_study(const Args& args) {
     o.progress = !p.flag_set("quiet");
     o.trace_tests = p.flag_set("trace-tests");
     o.blind_final_tests = p.flag_set("blind-final-tests");
-    if (o.blind_final_tests && o.state != ScoopState::kVisual)
-      throw UsageError("--blind-final-tests needs --state visual (it zeroes the image features)");
+    if (o.blind_final_tests && o.state != ScoopState::kVisual &&
+        o.state != ScoopState::kVisualBalls)
+      throw UsageError(
+          "--blind-final-tests needs --state visual or visual-balls (it zeroes the image "
+          "features)");
     o.expert_rate_limited = p.get_choice("expert-labels", {"rate", "goal"}) == "rate";
     if (o.action == scoop::ScoopActionMode::kRate && !o.expert_rate_limited)
       throw UsageError("--action rate needs --expert-labels rate (the goals are target poses)");

@@ -294,6 +294,30 @@ TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
   EXPECT_EQ(r.tests.size(), 1u);
 }
 
+TEST(ScoopStudy, VisualBallsRungAppendsTheBallsPositions) {
+  scoop::VisualScoopConfig cfg;
+  cfg.camera_width = 160;
+  cfg.camera_height = 120;
+  cfg.with_ball_positions = true;
+  std::unique_ptr<scoop::VisualScoopEnvironment> env;
+  try {
+    env = std::make_unique<scoop::VisualScoopEnvironment>(cfg);
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "no EGL display can be made here: " << e.what();
+  }
+  EXPECT_EQ(env->observation_dim(), 911);
+  VecF s;
+  env->reset(5, s);
+  Vec a = Vec::Zero(6);
+  env->step(a, s);
+  ASSERT_EQ(s.size(), 911);
+  const scoop::PrivilegedObservation p = env->robot().privileged();
+  for (int b = 0; b < scoop::kBalls; ++b)
+    EXPECT_EQ(s.segment(902 + 3 * b, 3), p.ball_position[std::size_t(b)].cast<float>());
+  EXPECT_GT(s.segment(6, 384).cwiseAbs().maxCoeff(), 0.1f);
+  EXPECT_EQ(scoop_state_from_string("visual-balls"), ScoopState::kVisualBalls);
+}
+
 TEST(ScoopStudy, BlindFinalTestsRepeatEachFinalTestWithTheFeaturesZeroed) {
   ScoopStudyOptions o = short_protocol();
   o.state = ScoopState::kVisual;

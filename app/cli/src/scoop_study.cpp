@@ -63,6 +63,7 @@ ScoopEnv make_env(const ScoopStudyOptions& o) {
     v.camera_width = o.camera_width;
     v.camera_height = o.camera_height;
     v.blind = o.state == ScoopState::kBlind;
+    v.with_ball_positions = o.state == ScoopState::kVisualBalls;
     auto p = std::make_unique<scoop::VisualScoopEnvironment>(v);
     e.robot = &p->robot();
     e.env = std::move(p);
@@ -143,6 +144,7 @@ constexpr EnumName<ScoopState> kStateNames[] = {
     {ScoopState::kPrivileged, "privileged"},
     {ScoopState::kVisual, "visual"},
     {ScoopState::kBlind, "blind"},
+    {ScoopState::kVisualBalls, "visual-balls"},
 };
 
 }  // namespace
@@ -156,7 +158,8 @@ ScoopState scoop_state_from_string(const std::string& name) {
   throw std::invalid_argument("unknown learning state '" + name + "': use " +
                               enum_name_list<ScoopState>() +
                               " (privileged: pose and ball positions; visual: the paper's 902-D "
-                              "state; blind: visual with the image features zeroed)");
+                              "state; blind: visual with the image features zeroed; visual-balls: "
+                              "visual and the balls' exact positions)");
 }
 
 std::uint64_t scoop_teaching_seed(std::uint64_t seed, int trial, int episode) {
@@ -241,8 +244,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
   std::vector<std::int64_t> moving_rows;  // dataset rows where the teacher moved the target
 
   auto* visual_env = dynamic_cast<scoop::VisualScoopEnvironment*>(&env);
-  if (o.blind_final_tests && (visual_env == nullptr || o.state != ScoopState::kVisual))
-    throw std::invalid_argument("blind final tests need the visual state (--state visual)");
+  if (o.blind_final_tests && (visual_env == nullptr || o.state == ScoopState::kBlind))
+    throw std::invalid_argument(
+        "blind final tests need the image features (--state visual or visual-balls)");
   auto run_test = [&](int after_episode, bool final_test, bool zeroed) {
     ScoopTest t;
     t.after_episode = after_episode;

@@ -40,6 +40,13 @@ void VisualScoopEnvironment::observe(const VecF& target_pose, VecF& observation)
   frame_wait_us_ =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   encode_us_ = pipeline_.update(frame_.image, pose, observation, config_.blind);
+  if (config_.with_ball_positions) {
+    const PrivilegedObservation p = robot_.privileged();
+    observation.conservativeResize(observation_dim());
+    for (int b = 0; b < kBalls; ++b)
+      observation.segment(vision::kVisualStateDim + 3 * b, 3) =
+          p.ball_position[std::size_t(b)].cast<float>();
+  }
 }
 
 void VisualScoopEnvironment::reset(std::uint64_t seed, VecF& observation) {

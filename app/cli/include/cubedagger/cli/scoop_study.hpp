@@ -21,13 +21,14 @@ namespace cubedagger::cli {
 
 /// What the learner sees (the rungs of docs/learning.md).
 enum class ScoopState : std::uint8_t {
-  kPrivileged = 0,  ///< measured pose + ball positions (15), no camera
-  kVisual = 1,      ///< the paper's 902-D state: pose, 384 image features, 512 reservoir
-  kBlind = 2,       ///< kVisual with the image features zeroed (pose and reservoir remain)
+  kPrivileged = 0,   ///< measured pose + ball positions (15), no camera
+  kVisual = 1,       ///< the paper's 902-D state: pose, 384 image features, 512 reservoir
+  kBlind = 2,        ///< kVisual with the image features zeroed (pose and reservoir remain)
+  kVisualBalls = 3,  ///< kVisual and the balls' exact positions (911): a rung, not a robot's state
 };
 /// Its names in the form of the engine's one table (cubedagger/names.hpp).
 std::span<const EnumName<ScoopState>> enum_names(ScoopState);
-/// "privileged", "visual" or "blind".
+/// "privileged", "visual", "blind" or "visual-balls".
 const char* to_string(ScoopState s);
 /// Throws std::invalid_argument naming the choices.
 ScoopState scoop_state_from_string(const std::string& name);

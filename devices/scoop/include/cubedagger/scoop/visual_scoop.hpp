@@ -38,6 +38,10 @@ struct VisualScoopConfig {
   /// Zero the 384 image features before they reach the state and the reservoir (a control: a
   /// policy that still scoops without them replays a memorised path).
   bool blind = false;
+  /// Append the three balls' positions in the world (9 floats, as the privileged state holds
+  /// them) after the 902 entries: a rung of the learning ladder between the privileged and the
+  /// visual state, not a state a real robot has.
+  bool with_ball_positions = false;
 };
 
 /// Steps the robot, waits for the camera frame of that very step (rendered on the camera's own
@@ -51,7 +55,9 @@ class VisualScoopEnvironment final : public Environment {
   ~VisualScoopEnvironment() override;
 
   std::string name() const override { return "scoop-visual"; }
-  int observation_dim() const override { return vision::kVisualStateDim; }
+  int observation_dim() const override {
+    return vision::kVisualStateDim + (config_.with_ball_positions ? 3 * kBalls : 0);
+  }
   int action_dim() const override { return kPoseDim; }
   double control_period_s() const override { return robot_.control_period_s(); }
   int episode_steps() const override { return robot_.episode_steps(); }
