@@ -57,6 +57,10 @@ int cmd_scoop_study(const Args& args) {
         .option("ball-frame", "KIND",
                 "with --state privileged: the balls' positions in the world or the net frame",
                 "world")
+        .option("balls", "LAYOUT",
+                "where the balls start: around (the robot; the camera sees only the front ball "
+                "from the home pose) or in-view (all three in the camera's view, the paper's)",
+                "around")
         .option("camera", "WxH", "rendered frame size (the encoder pools to 128x128)", "160x120")
         .option("hidden", "LIST", "hidden layer sizes", "512,256")
         .option("heads", "K", "ensemble heads", "10")
@@ -149,6 +153,7 @@ int cmd_scoop_study(const Args& args) {
       o.bias_correction = bias_correction_from_string(p.get("bias-correction"));
       o.expert = scoop::scoop_expert_from_string(p.get("expert"));
       o.optimizer = optimizer_from_string(p.get("optimizer"));
+      o.balls = scoop::ball_layout_from_string(p.get("balls"));
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }

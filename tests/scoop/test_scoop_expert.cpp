@@ -115,6 +115,28 @@ TEST_P(StateFeedbackExpert, ScoopsAllThreeOnMostSeeds) {
                           << all_three << " of " << seeds << " seeds within 400 steps";
 }
 
+TEST_P(StateFeedbackExpert, ScoopsAllThreeInTheInViewLayout) {
+  ScoopConfig c = config();
+  c.balls = BallLayout::kInView;
+  ScoopRobot r(c);
+  const auto expert = make_scoop_expert(GetParam(), r);
+  VecF obs;
+  Vec a;
+  int all_three = 0;
+  const int seeds = 4;
+  for (int seed = 0; seed < seeds; ++seed) {
+    r.reset(std::uint64_t(20 + seed), obs);
+    expert->reset();
+    for (int t = 0; t < 400; ++t) {
+      expert->act(obs, a);
+      r.step(a, obs);
+    }
+    if (r.score() == kBalls) ++all_three;
+  }
+  EXPECT_GE(all_three, 3) << to_string(GetParam()) << " scooped all three balls on only "
+                          << all_three << " of " << seeds << " seeds within 400 steps";
+}
+
 TEST_P(StateFeedbackExpert, ItsLabelIsAFunctionOfTheStateAlone) {
   ScoopRobot r(config()), copy(config());
   const auto e1 = make_scoop_expert(GetParam(), r);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -34,6 +35,47 @@ TEST(ScoopRobot, HasThePaperSizes) {
   EXPECT_EQ(r.observation_dim(), 6);
   EXPECT_EQ(r.episode_steps(), 1800);
   EXPECT_DOUBLE_EQ(r.control_period_s(), 1.0 / 30.0);
+}
+
+// Whether a point lies inside the view of the onboard camera with the torso at home (scoop.xml:
+// the camera at (0.215, 0, 0.04) on the torso, which stands at (0, 0, 0.4), pitched 40 degrees
+// down, vertical field of view 75 degrees, 4:3).
+bool in_home_camera_view(const Eigen::Vector3d& point) {
+  const double pitch = 40 * M_PI / 180, half_v = 37.5 * M_PI / 180;
+  const double half_h = std::atan(std::tan(half_v) * 4.0 / 3.0);
+  const Eigen::Vector3d rel = point - Eigen::Vector3d(0.215, 0, 0.44);
+  const double depth = rel.x() * std::cos(pitch) - rel.z() * std::sin(pitch);
+  const double up = rel.x() * std::sin(pitch) + rel.z() * std::cos(pitch);
+  return depth > 0 && std::abs(rel.y()) / depth < std::tan(half_h) &&
+         std::abs(up) / depth < std::tan(half_v);
+}
+
+TEST(ScoopRobot, InViewLayoutPutsTheBallsInFrontOfTheRobot) {
+  ScoopConfig cfg;
+  cfg.balls = ball_layout_from_string("in-view");
+  EXPECT_STREQ(to_string(cfg.balls), "in-view");
+  EXPECT_THROW(ball_layout_from_string("behind"), std::invalid_argument);
+  ScoopRobot r(cfg);
+  VecF obs;
+  const double slots[3][2] = {{0.85, 0.0}, {0.65, -0.4}, {0.65, 0.4}};
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    r.reset(seed, obs);
+    const auto p = r.privileged();
+    for (int i = 0; i < kBalls; ++i) {
+      EXPECT_NEAR(p.ball_position[i].x(), slots[i][0], 0.1 + 1e-9) << ball_name(i);
+      EXPECT_NEAR(p.ball_position[i].y(), slots[i][1], 0.1 + 1e-9) << ball_name(i);
+      EXPECT_TRUE(in_home_camera_view(p.ball_position[i])) << ball_name(i) << " seed " << seed;
+    }
+  }
+  // Around the robot, the default, the camera sees only the front ball from the home pose.
+  ScoopRobot around{ScoopConfig{}};
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    around.reset(seed, obs);
+    const auto p = around.privileged();
+    EXPECT_TRUE(in_home_camera_view(p.ball_position[0])) << "seed " << seed;
+    EXPECT_FALSE(in_home_camera_view(p.ball_position[1])) << "seed " << seed;
+    EXPECT_FALSE(in_home_camera_view(p.ball_position[2])) << "seed " << seed;
+  }
 }
 
 TEST(ScoopRobot, ResetPlacesThreeBallsFromTheSeed) {

@@ -50,6 +50,7 @@ ScoopEnv make_env(const ScoopStudyOptions& o) {
   scoop::ScoopConfig robot;
   robot.episode_steps = o.steps;
   robot.action = o.action;
+  robot.balls = o.balls;
   ScoopEnv e;
   if (o.state == ScoopState::kPrivileged) {
     auto p = std::make_unique<scoop::PrivilegedScoopEnvironment>(robot, !o.measured_pose,
@@ -412,6 +413,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   // Written only when it is not the paper's, so that a study written before the option resumes.
   if (o.sigma_bar != 0.1) j["sigma_bar"] = o.sigma_bar;
   if (o.blind_final_tests) j["blind_final_tests"] = true;
+  if (o.balls != scoop::BallLayout::kAround) j["balls"] = scoop::to_string(o.balls);
   j["human_delay_ms"] = o.human_delay_ms;
   j["human_noise"] = o.human_noise;
   j["teach_noise"] = o.teach_noise;

@@ -18,7 +18,8 @@ namespace {
 constexpr std::array<const char*, kPoseDim> kPoseJoint{"torso_x",    "torso_y",     "torso_z",
                                                        "torso_roll", "torso_pitch", "torso_yaw"};
 constexpr std::array<const char*, kBalls> kBallBody{"ball_front", "ball_right", "ball_left"};
-constexpr std::array<double, 2 * kBalls> kBallSlot{0.85, 0.0, 0.3, -0.65, 0.3, 0.65};
+constexpr std::array<double, 2 * kBalls> kBallSlotAround{0.85, 0.0, 0.3, -0.65, 0.3, 0.65};
+constexpr std::array<double, 2 * kBalls> kBallSlotInView{0.85, 0.0, 0.65, -0.4, 0.65, 0.4};
 constexpr std::array<double, kPoseDim> kHome{0.0, 0.0, 0.40, 0.0, 0.0, 0.0};
 
 [[noreturn]] void model_error(const std::string& path, const std::string& problem) {
@@ -157,10 +158,10 @@ void ScoopRobot::reset(std::uint64_t seed, VecF& observation) {
     data_->ctrl[actuator_[std::size_t(i)]] = kHome[std::size_t(i)];
   }
   Rng rng(Rng::derive(seed, 0x5C00Bull));
+  const auto& slot = config_.balls == BallLayout::kInView ? kBallSlotInView : kBallSlotAround;
   for (int b = 0; b < kBalls; ++b) {
-    const double x = kBallSlot[std::size_t(2 * b)] + rng.uniform(-1.0, 1.0) * config_.ball_jitter_m;
-    const double y =
-        kBallSlot[std::size_t(2 * b + 1)] + rng.uniform(-1.0, 1.0) * config_.ball_jitter_m;
+    const double x = slot[std::size_t(2 * b)] + rng.uniform(-1.0, 1.0) * config_.ball_jitter_m;
+    const double y = slot[std::size_t(2 * b + 1)] + rng.uniform(-1.0, 1.0) * config_.ball_jitter_m;
     double* q = data_->qpos + ball_qpos_adr_[std::size_t(b)];
     q[0] = x;
     q[1] = y;
@@ -248,11 +249,25 @@ constexpr EnumName<ScoopActionMode> kActionNames[] = {
     {ScoopActionMode::kTarget, "target"},
     {ScoopActionMode::kRate, "rate"},
 };
+constexpr EnumName<BallLayout> kLayoutNames[] = {
+    {BallLayout::kAround, "around"},
+    {BallLayout::kInView, "in-view"},
+};
 }  // namespace
 
 std::span<const EnumName<ScoopActionMode>> enum_names(ScoopActionMode) { return kActionNames; }
 
 const char* to_string(ScoopActionMode m) { return enum_name(m); }
+
+std::span<const EnumName<BallLayout>> enum_names(BallLayout) { return kLayoutNames; }
+
+const char* to_string(BallLayout l) { return enum_name(l); }
+
+BallLayout ball_layout_from_string(const std::string& name) {
+  if (const auto l = enum_from_name<BallLayout>(name)) return *l;
+  throw std::invalid_argument("unknown ball layout '" + name + "': use " +
+                              enum_name_list<BallLayout>());
+}
 
 bool ScoopRobot::inside_net_box(const Eigen::Vector3d& p) {
   return p.x() >= 0.0 && p.x() <= 0.30 && std::abs(p.y()) <= 0.13 && p.z() >= -0.26 &&

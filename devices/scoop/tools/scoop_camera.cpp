@@ -1,5 +1,5 @@
 // cubedagger-scoop-camera: render the scooping robot's onboard camera headless.
-//   cubedagger-scoop-camera [--seed N] [--steps N] [--out FILE.png] [--expert]
+//   cubedagger-scoop-camera [--seed N] [--steps N] [--out FILE.png] [--balls LAYOUT] [--expert]
 // Resets the robot with the seed, runs N steps (the scripted expert with --expert, else holding
 // the home pose), writes the last frame as a PNG, and prints the mean render time per frame.
 #include <chrono>
@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   p.option("seed", "N", "reset seed", "0")
       .option("steps", "N", "control steps before the frame is written", "0")
       .option("out", "FILE.png", "the image to write", "scoop_camera.png")
+      .option("balls", "LAYOUT", "where the balls start: around or in-view", "around")
       .flag("expert", "drive with the scripted expert");
   return options::run_main(p, argc, argv, [&] {
     const auto seed = std::uint64_t(p.get_int("seed", 0, std::numeric_limits<long long>::max()));
@@ -33,7 +34,13 @@ int main(int argc, char** argv) {
     const std::string out = p.get("out");
     const bool expert = p.flag_set("expert");
     try {
-      scoop::ScoopRobot robot;
+      scoop::ScoopConfig robot_cfg;
+      try {
+        robot_cfg.balls = scoop::ball_layout_from_string(p.get("balls"));
+      } catch (const std::invalid_argument& e) {
+        throw options::UsageError(std::string("--balls: ") + e.what());
+      }
+      scoop::ScoopRobot robot(robot_cfg);
       scoop::ScoopExpert scripted(robot);
       VecF obs;
       robot.reset(seed, obs);

@@ -1,6 +1,7 @@
 // cubedagger-scoop-score: the scripted expert's and a random policy's scores on the scooping
 // robot, one line per seed, then the means and the physics cost per control step.
 //   cubedagger-scoop-score [--seeds N] [--steps N] [--expert phased|reactive|field] [--rate]
+//                          [--balls around|in-view]
 //                          [--trace SEED]
 #include <chrono>
 #include <cstdio>
@@ -23,6 +24,9 @@ int main(int argc, char** argv) {
            "phased (a phase machine), reactive (a function of the state with sharp switches) or "
            "field (a smooth function of the state)",
            "phased");
+  p.option("balls", "LAYOUT",
+           "where the balls start: around (the robot) or in-view (of the onboard camera)",
+           "around");
   p.flag("rate", "label the target moved toward the expert's goal at the robot's speed limits");
   p.option("trace", "SEED", "print the expert's pose and decision every 10 steps of this seed");
   return options::run_main(p, argc, argv, [&] {
@@ -31,6 +35,11 @@ int main(int argc, char** argv) {
     try {
       scoop::ScoopConfig cfg;
       cfg.episode_steps = steps;
+      try {
+        cfg.balls = scoop::ball_layout_from_string(p.get("balls"));
+      } catch (const std::invalid_argument& e) {
+        throw options::UsageError(std::string("--balls: ") + e.what());
+      }
       scoop::ScoopRobot robot(cfg);
       const std::string kind = p.get("expert");
       scoop::ScoopExpertKind k{};

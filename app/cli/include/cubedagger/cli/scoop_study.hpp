@@ -100,6 +100,8 @@ struct ScoopStudyOptions {
   /// With the visual state: repeat every final test on its seed with the image features zeroed
   /// (the trained policy unchanged). A policy that still scoops replays a memorised path.
   bool blind_final_tests = false;
+  /// Where the balls start (ScoopConfig::balls); in-view is the paper's.
+  scoop::BallLayout balls = scoop::BallLayout::kAround;
 };
 
 /// One test of the agent alone.

@@ -45,15 +45,29 @@ enum class ScoopActionMode : std::uint8_t { kTarget, kRate };
 std::span<const EnumName<ScoopActionMode>> enum_names(ScoopActionMode);
 const char* to_string(ScoopActionMode m);
 
+/// Where the three balls start (before the jitter).
+///   around: front (0.85, 0), right (0.3, -0.65), left (0.3, 0.65), around the robot; from the
+///           home pose the onboard camera sees only the front ball.
+///   in-view: front (0.85, 0), right (0.65, -0.4), left (0.65, 0.4), in front of the robot, all
+///           three in the onboard camera's view from the home pose, as in the paper ("three balls
+///           are positioned around the net within the range captured").
+enum class BallLayout : std::uint8_t { kAround, kInView };
+/// Its names in the form of the engine's one table: "around", "in-view".
+std::span<const EnumName<BallLayout>> enum_names(BallLayout);
+const char* to_string(BallLayout l);
+/// Throws std::invalid_argument naming the choices.
+BallLayout ball_layout_from_string(const std::string& name);
+
 struct ScoopConfig {
-  std::string model_path;                ///< empty: <resource_dir>/models/scoop.xml
-  int episode_steps = 1800;              ///< 60 s at 30 Hz
-  double filter_time_constant_s = 0.08;  ///< first-order filter of the target, s
-  double max_linear_speed_m_s = 0.6;     ///< rate limit of the setpoint, m/s
-  double max_angular_speed_rad_s = 1.5;  ///< rate limit of the setpoint, rad/s
-  double lift_height_m = 0.06;           ///< ball centre above its resting height to count
-  int hold_steps = 10;                   ///< control steps in the net and lifted to count
-  double ball_jitter_m = 0.1;            ///< half-width of the uniform ball placement noise
+  std::string model_path;                  ///< empty: <resource_dir>/models/scoop.xml
+  int episode_steps = 1800;                ///< 60 s at 30 Hz
+  double filter_time_constant_s = 0.08;    ///< first-order filter of the target, s
+  double max_linear_speed_m_s = 0.6;       ///< rate limit of the setpoint, m/s
+  double max_angular_speed_rad_s = 1.5;    ///< rate limit of the setpoint, rad/s
+  double lift_height_m = 0.06;             ///< ball centre above its resting height to count
+  int hold_steps = 10;                     ///< control steps in the net and lifted to count
+  double ball_jitter_m = 0.1;              ///< half-width of the uniform ball placement noise
+  BallLayout balls = BallLayout::kAround;  ///< where the balls start
   ScoopActionMode action = ScoopActionMode::kTarget;  ///< what the action means
 };
 
