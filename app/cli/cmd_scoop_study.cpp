@@ -111,6 +111,8 @@ int cmd_scoop_study(const Args& args) {
     if (!p.parse(args)) return 0;
     ScoopStudyOptions o;
     o.out = p.get("out");
+    o.command = {"scoop-study"};
+    o.command.insert(o.command.end(), args.begin(), args.end());
     if (p.flag_set("report")) {
       write_scoop_report(o.out);
       return 0;

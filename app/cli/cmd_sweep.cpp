@@ -30,12 +30,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string self_exe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("cubedagger") : p.string();
-}
-
 pid_t spawn_job(const std::string& exe, const Job& job) {
   fs::create_directories(job.log.parent_path());
   std::vector<std::string> argv_s{exe};
@@ -179,17 +173,9 @@ int cmd_sweep(const Args& args) {
       // Provenance: the build and CPU of this sweep and its exact command. build.json holds the
       // latest; sweeps.log keeps one line per invocation (a study resumed by another build
       // shows it there, and every run.json names its own commit).
-      const BuildFingerprint f = this_build();
       std::vector<std::string> argv{"sweep"};
       argv.insert(argv.end(), args.begin(), args.end());
-      const std::string command = shell_command(exe, argv);
-      write_text_atomic(dir / "build.json", fingerprint_json(f, command));
-      std::ofstream log(dir / "sweeps.log", std::ios::app);
-      const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-      char stamp[32];
-      std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-      log << stamp << " commit=" << f.commit << " simd=\"" << f.simd << "\" command: " << command
-          << "\n";
+      record_provenance(dir, argv, "sweeps.log");
     }
     remove_stale_temporaries(dir / "runs");
     remove_stale_temporaries(dir / "baselines");

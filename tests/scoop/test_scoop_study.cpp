@@ -107,6 +107,9 @@ TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
   EXPECT_EQ(tests.rows(), 1u);
   EXPECT_TRUE(fs::exists(dir / "summary.md"));
   EXPECT_TRUE(fs::exists(dir / "scoop_study.png"));
+  // Provenance: the build and the command of every invocation.
+  EXPECT_NE(read_text(dir / "build.json").find("\"cpu_simd\""), std::string::npos);
+  EXPECT_NE(read_text(dir / "runs.log").find("commit="), std::string::npos);
   // A second run finds the trial done and leaves it alone.
   const auto stamp = fs::last_write_time(trial / "tests.csv");
   ASSERT_EQ(run_scoop_study(o), 0);

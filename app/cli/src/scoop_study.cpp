@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cubedagger/cli/progress.hpp"
+#include "cubedagger/cli/study.hpp"
 #include "cubedagger/cli/table.hpp"
 #include "cubedagger/devices/simulated_human.hpp"
 #include "cubedagger/random.hpp"
@@ -436,6 +437,8 @@ int run_scoop_study(const ScoopStudyOptions& o) {
   } else {
     write_text_atomic(opts_file, opts);
   }
+  // Provenance: the build, the CPU and the exact command of every invocation.
+  record_provenance(o.out, o.command, "runs.log");
 
   struct Job {
     std::string condition, teacher;

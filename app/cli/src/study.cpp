@@ -1,7 +1,9 @@
 #include "cubedagger/cli/study.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <iomanip>
 #include <limits>
 #include <set>
@@ -305,6 +307,25 @@ void write_or_check_plan(const SweepPlan& plan, const fs::path& dir) {
     return;
   }
   write_text_atomic(file, plan_to_json(plan));
+}
+
+std::string self_exe() {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("cubedagger") : p.string();
+}
+
+void record_provenance(const std::filesystem::path& dir, const std::vector<std::string>& args,
+                       const std::string& log_name) {
+  const BuildFingerprint f = this_build();
+  const std::string command = shell_command(self_exe(), args);
+  write_text_atomic(dir / "build.json", fingerprint_json(f, command));
+  std::ofstream log(dir / log_name, std::ios::app);
+  const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  log << stamp << " commit=" << f.commit << " simd=\"" << f.simd << "\" command: " << command
+      << "\n";
 }
 
 std::string shell_command(const std::string& exe, const std::vector<std::string>& args) {

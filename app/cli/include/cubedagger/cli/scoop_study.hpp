@@ -100,6 +100,9 @@ struct ScoopStudyOptions {
   /// With the visual state: repeat every final test on its seed with the image features zeroed
   /// (the trained policy unchanged). A policy that still scoops replays a memorised path.
   bool blind_final_tests = false;
+  /// The command line after the executable, for DIR/build.json and DIR/runs.log (not an option:
+  /// a study resumed with another spelling of the same options is the same study).
+  std::vector<std::string> command;
   /// Where the balls start (ScoopConfig::balls); in-view is the paper's.
   scoop::BallLayout balls = scoop::BallLayout::kAround;
 };

@@ -84,6 +84,13 @@ void write_or_check_plan(const SweepPlan& plan, const std::filesystem::path& dir
 
 /// A shell-quoted command line.
 std::string shell_command(const std::string& exe, const std::vector<std::string>& args);
+/// The path of the running executable ("cubedagger" when /proc/self/exe cannot be read).
+std::string self_exe();
+/// Provenance of a study directory: DIR/build.json holds this build's fingerprint and the exact
+/// command (`args`, after the executable) of the latest invocation; DIR/`log_name` keeps one line
+/// per invocation (a study resumed by another build shows it there).
+void record_provenance(const std::filesystem::path& dir, const std::vector<std::string>& args,
+                       const std::string& log_name);
 
 // --- Aggregation -----------------------------------------------------------------------------
 
