@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "cubedagger/cli/run_loop.hpp"
 #include "cubedagger/cli/table.hpp"
+#include "cubedagger/core_info.hpp"
 
 namespace cubedagger::cli {
 namespace {
@@ -116,6 +117,20 @@ TEST_F(CliSweep, RunsEverythingThenResumesOnlyWhatIsMissing) {
   EXPECT_TRUE(fs::exists(run_dir("EV2", 0) / "sentinel"));
   EXPECT_EQ(read_text(run_dir("EV2", 0) / "metrics.csv"), metrics_before);
   EXPECT_FALSE(fs::exists(dir_ / "runs" / "pendulum" / "C3" / "seed-1.tmp-99999"));
+}
+
+// build.json names the instruction sets of the core library the process loaded (the package
+// carries one per x86-64 level), not those this program was compiled for.
+TEST_F(CliSweep, BuildJsonNamesTheLoadedCoresInstructionSets) {
+  ASSERT_EQ(call(cmd_sweep, sweep_args()), 0) << err_;
+  const std::string build = read_text(dir_ / "build.json");
+  EXPECT_NE(build.find("\"simd\": \"" + core_simd_instruction_sets() + "\""), std::string::npos)
+      << build;
+  EXPECT_NE(core_library_path().find("libcubedagger_core.so"), std::string::npos)
+      << core_library_path();
+  EXPECT_NE(build.find("\"core_library\""), std::string::npos) << build;
+  EXPECT_NE(read_text(dir_ / "sweeps.log").find("simd=\"" + core_simd_instruction_sets()),
+            std::string::npos);
 }
 
 TEST_F(CliSweep, ChangedPlanInTheSameDirectoryIsRefused) {

@@ -10,10 +10,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <Eigen/Core>
 #include <fstream>
 
 #include "cubedagger/cli/args.hpp"
+#include "cubedagger/core_info.hpp"
 #include "cubedagger/names.hpp"
 #include "cubedagger/record/json.hpp"
 
@@ -30,7 +30,9 @@ BuildFingerprint this_build() {
   f.commit = generated::build_commit();
   f.compiler = generated::build_compiler();
   f.flags = generated::build_flags();
-  f.simd = Eigen::SimdInstructionSetsInUse();
+  // The kernels run in the core library, which may be another x86-64 level than this program.
+  f.simd = core_simd_instruction_sets();
+  f.core_library = core_library_path();
   std::ifstream in("/proc/cpuinfo");
   std::string line, flags;
   while (std::getline(in, line)) {
@@ -56,8 +58,10 @@ BuildFingerprint this_build() {
 }
 
 std::string fingerprint_json(const BuildFingerprint& f, const std::string& command) {
-  record::Json j = {{"commit", f.commit}, {"compiler", f.compiler},   {"flags", f.flags},
-                    {"simd", f.simd},     {"cpu_model", f.cpu_model}, {"cpu_simd", f.cpu_simd}};
+  record::Json j = {
+      {"commit", f.commit},    {"compiler", f.compiler},         {"flags", f.flags},
+      {"simd", f.simd},        {"core_library", f.core_library}, {"cpu_model", f.cpu_model},
+      {"cpu_simd", f.cpu_simd}};
   if (!command.empty()) j["command"] = command;
   return record::json_dump(j, 2);
 }

@@ -43,13 +43,15 @@ struct SweepPlan {
 };
 
 /// Where a result came from: the build (commit, compiler, flags, the SIMD instruction sets the
-/// kernels were compiled for, as Eigen reports them) and the CPU it ran on (model and SIMD
-/// features from /proc/cpuinfo). Same build + same CPU features = the same numbers.
+/// learning engine's kernels were compiled for, as Eigen reports them inside the core library the
+/// process loaded) and the CPU it ran on (model and SIMD features from /proc/cpuinfo). Same build
+/// + same core level + same CPU features = the same numbers.
 struct BuildFingerprint {
-  std::string commit;    ///< source commit, "+changes" when the tree had uncommitted edits
-  std::string compiler;  ///< e.g. "GNU 12.2.0"
-  std::string flags;     ///< build type and compiler flags
-  std::string simd;      ///< Eigen::SimdInstructionSetsInUse()
+  std::string commit;        ///< source commit, "+changes" when the tree had uncommitted edits
+  std::string compiler;      ///< e.g. "GNU 12.2.0"
+  std::string flags;         ///< build type and compiler flags
+  std::string simd;          ///< the loaded core's Eigen::SimdInstructionSetsInUse()
+  std::string core_library;  ///< the file the core was loaded from (which x86-64 level)
   std::string cpu_model;
   std::string cpu_simd;  ///< the CPU's SIMD-related feature flags, sorted
 };
