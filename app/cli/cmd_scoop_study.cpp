@@ -92,6 +92,11 @@ int cmd_scoop_study(const Args& args) {
                 "-1")
         .option("human-delay-ms", "MS", "the simulated human's reaction delay", "200")
         .option("human-noise", "X", "the simulated human's noise std (normalised units)", "0.05")
+        .option("human-model", "KIND",
+                "anticipating: the simulated human labels the state its answer will act on, "
+                "predicted from its own last answers on a model of the robot (a person's forward "
+                "model); late: it labels the state it saw, a reaction delay later",
+                "anticipating")
         .option("teach-noise", "X",
                 "perturbed demonstrations: std of a smooth deviation added to the executed action "
                 "while teaching (labels stay the teacher's; 0: off, the paper's)",
@@ -166,6 +171,7 @@ int cmd_scoop_study(const Args& args) {
     o.end_teaching_after_done = int(p.get_int("end-teaching-after", -1, 1000000));
     o.human_delay_ms = p.get_double("human-delay-ms", 0, 10000);
     o.human_noise = p.get_double("human-noise", 0, 10);
+    o.human_anticipates = p.get_choice("human-model", {"anticipating", "late"}) == "anticipating";
     o.teach_noise = p.get_double("teach-noise", 0, 10);
     o.seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
     o.jobs = int(p.get_int("jobs", 1, 2));

@@ -165,6 +165,41 @@ INSTANTIATE_TEST_SUITE_P(Kinds, StateFeedbackExpert,
                          ::testing::Values(ScoopExpertKind::kReactive, ScoopExpertKind::kField),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
+// Without delay the anticipating teacher is its inner expert; with a lookahead its label is the
+// inner expert's label in the state that its own last labels lead to.
+TEST(AnticipatingScoopTeacher, LabelsTheStateItsLastLabelsLeadTo) {
+  ScoopConfig c = config();
+  c.action = ScoopActionMode::kRate;
+  ScoopRobot robot(c), check(c);
+  AnticipatingScoopTeacher now(ScoopExpertKind::kField, robot, true, 0);
+  AnticipatingScoopTeacher ahead(ScoopExpertKind::kField, robot, true, 3);
+  const auto plain = make_scoop_expert(ScoopExpertKind::kField, robot, true);
+  const auto on_check = make_scoop_expert(ScoopExpertKind::kField, check, true);
+  EXPECT_THROW(AnticipatingScoopTeacher(ScoopExpertKind::kField, robot, true, -1),
+               std::invalid_argument);
+  VecF obs, unused;
+  robot.reset(21, obs);
+  now.reset();
+  ahead.reset();
+  Vec a_now, a_plain, a_ahead, a_check;
+  std::vector<Vec> given;
+  for (int t = 0; t < 60; ++t) {
+    now.act(obs, a_now);
+    plain->act(obs, a_plain);
+    EXPECT_EQ(a_now, a_plain) << "step " << t;
+    // The prediction: the robot's state stepped by the last (up to) 3 labels of `ahead`.
+    check.copy_state_from(robot);
+    for (const Vec& g : given) check.step(g, unused);
+    on_check->act(obs, a_check);
+    ahead.act(obs, a_ahead);
+    EXPECT_EQ(a_ahead, a_check) << "step " << t;
+    given.push_back(a_ahead);
+    if (given.size() > 3) given.erase(given.begin());
+    robot.step(a_plain, obs);
+  }
+  EXPECT_NE(ahead.name().find("anticipating"), std::string::npos);
+}
+
 TEST(ScoopExpertKind, NamesRoundTripAndUnknownNamesAreRefused) {
   for (auto k : {ScoopExpertKind::kPhased, ScoopExpertKind::kReactive, ScoopExpertKind::kField})
     EXPECT_EQ(scoop_expert_from_string(to_string(k)), k);

@@ -78,6 +78,28 @@ TEST(ScoopRobot, InViewLayoutPutsTheBallsInFrontOfTheRobot) {
   }
 }
 
+TEST(ScoopRobot, CopiedStateStepsAsTheOriginal) {
+  ScoopRobot a = make_robot(), b = make_robot();
+  VecF oa, ob;
+  a.reset(4, oa);
+  b.reset(9, ob);
+  Vec act(6);
+  act << 0.3, -0.2, -0.5, 0, 0.1, 0.4;
+  for (int t = 0; t < 20; ++t) a.step(act, oa);
+  b.copy_state_from(a);
+  EXPECT_EQ(b.step_index(), a.step_index());
+  EXPECT_EQ(b.target(), a.target());
+  for (int t = 0; t < 20; ++t) {
+    a.step(act, oa);
+    b.step(act, ob);
+  }
+  EXPECT_EQ(oa, ob);
+  EXPECT_EQ(a.torso_pose(), b.torso_pose());
+  for (int i = 0; i < kBalls; ++i)
+    EXPECT_EQ(a.privileged().ball_position[i], b.privileged().ball_position[i]);
+  EXPECT_EQ(a.score(), b.score());
+}
+
 TEST(ScoopRobot, ResetPlacesThreeBallsFromTheSeed) {
   ScoopRobot r = make_robot();
   VecF obs;

@@ -122,6 +122,26 @@ TEST(ScoopStudy, StudyDirectoryResumesAndRefusesOtherOptions) {
   fs::remove_all(dir);
 }
 
+// The simulated human answers 200 ms late. Labelling the state it saw, the scripted expert then
+// misses the balls; anticipating its delay on a model of the robot, it scoops all three while it
+// is in control (behaviour cloning: the teacher always acts).
+TEST(ScoopStudy, AnticipatingSimulatedHumanTeachesDespiteItsDelay) {
+  ScoopStudyOptions o = one_episode_study(fs::path(), "BC", 450);
+  o.action = scoop::ScoopActionMode::kRate;
+  o.teachers = {"human"};
+  o.human_delay_ms = 200;
+  o.human_noise = 0.05;
+  o.final_tests = 0;
+  o.human_anticipates = true;
+  const ScoopTrialResult anticipating = run_scoop_trial(o, "BC", "human", 0);
+  o.human_anticipates = false;
+  const ScoopTrialResult late = run_scoop_trial(o, "BC", "human", 0);
+  ASSERT_EQ(anticipating.episodes.size(), 1u);
+  ASSERT_EQ(late.episodes.size(), 1u);
+  EXPECT_EQ(anticipating.episodes[0].score, 3);
+  EXPECT_LT(late.episodes[0].score, anticipating.episodes[0].score);
+}
+
 // The report counts the control tests with the features zeroed apart from the final tests, and
 // reads tests.csv files written before those columns existed.
 TEST(ScoopStudy, ReportKeepsTheControlTestsApartFromTheFinalTests) {

@@ -229,8 +229,18 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     h.seed = Rng::derive(Rng::derive(o.seed, kHumanStream), std::uint64_t(trial));
     h.clock = devices::SimulatedHumanOptions::Clock::kManual;
     h.control_period_s = env.control_period_s();
-    human = std::make_unique<devices::SimulatedHuman>(std::make_shared<BorrowedExpert>(expert),
-                                                      scoop::kPoseDim, h);
+    std::shared_ptr<Expert> teacher_expert;
+    if (o.human_anticipates) {
+      // The answer to the observation of one call is released (and executed) this many control
+      // periods later (SimulatedHuman's rule: observed at t, visible once t + delay <= now).
+      const int lookahead =
+          int(std::ceil((h.reaction_delay_ms * 1e-3 - 1e-9) / h.control_period_s));
+      teacher_expert = std::make_shared<scoop::AnticipatingScoopTeacher>(
+          o.expert, *se.robot, o.expert_rate_limited, std::max(lookahead, 0));
+    } else {
+      teacher_expert = std::make_shared<BorrowedExpert>(expert);
+    }
+    human = std::make_unique<devices::SimulatedHuman>(teacher_expert, scoop::kPoseDim, h);
     human->start();
   }
   const std::uint64_t engine_seed =
@@ -417,6 +427,9 @@ std::string options_json(const ScoopStudyOptions& o) {
   if (o.balls != scoop::BallLayout::kAround) j["balls"] = scoop::to_string(o.balls);
   j["human_delay_ms"] = o.human_delay_ms;
   j["human_noise"] = o.human_noise;
+  // Written only when the human teaches, so that studies without it resume as before.
+  if (std::find(o.teachers.begin(), o.teachers.end(), "human") != o.teachers.end())
+    j["human_anticipates"] = o.human_anticipates;
   j["teach_noise"] = o.teach_noise;
   j["seed"] = o.seed;
   return j.dump(2) + "\n";

@@ -384,6 +384,37 @@ void RateLimitedScoopExpert::act(const VecF& observation, Vec& action) {
   }
 }
 
+AnticipatingScoopTeacher::AnticipatingScoopTeacher(ScoopExpertKind kind, const ScoopRobot& robot,
+                                                   bool rate_labels, int lookahead_steps)
+    : robot_(robot),
+      model_(std::make_unique<ScoopRobot>(robot.config())),
+      lookahead_(lookahead_steps) {
+  if (lookahead_steps < 0)
+    throw std::invalid_argument("AnticipatingScoopTeacher: lookahead_steps must not be negative");
+  inner_ = make_scoop_expert(kind, *model_, rate_labels);
+}
+
+AnticipatingScoopTeacher::~AnticipatingScoopTeacher() = default;
+
+std::string AnticipatingScoopTeacher::name() const {
+  return inner_->name() + "-anticipating-" + std::to_string(lookahead_);
+}
+
+void AnticipatingScoopTeacher::reset() {
+  inner_->reset();
+  given_.clear();
+}
+
+void AnticipatingScoopTeacher::act(const VecF& observation, Vec& action) {
+  model_->copy_state_from(robot_);
+  VecF unused;
+  for (const Vec& a : given_) model_->step(a, unused);
+  inner_->act(observation, action);
+  if (lookahead_ == 0) return;
+  if (int(given_.size()) == lookahead_) given_.erase(given_.begin());
+  given_.push_back(action);
+}
+
 namespace {
 constexpr EnumName<ScoopExpertKind> kExpertNames[] = {
     {ScoopExpertKind::kPhased, "phased"},

@@ -337,6 +337,25 @@ void ScoopRobot::place_ball(int ball, const Eigen::Vector3d& position) {
   publish_snapshot();
 }
 
+void ScoopRobot::copy_state_from(const ScoopRobot& other) {
+  if (&other == this) return;
+  const mjModel* a = model_.get();
+  const mjModel* b = other.model_.get();
+  if (a->nq != b->nq || a->nv != b->nv || a->nu != b->nu || a->na != b->na ||
+      a->nbody != b->nbody || a->opt.timestep != b->opt.timestep)
+    throw std::invalid_argument(
+        "scoop: copy_state_from needs a robot of the same model (sizes or timestep differ)");
+  mj_copyData(data_, a, other.data_);
+  target_ = other.target_;
+  setpoint_ = other.setpoint_;
+  hold_ = other.hold_;
+  scooped_ = other.scooped_;
+  step_ = other.step_;
+  ticks_ = other.ticks_;
+  physics_steps_ = other.physics_steps_;
+  publish_snapshot();
+}
+
 void ScoopRobot::publish_snapshot() {
   {
     std::lock_guard<std::mutex> lock(snapshot_mutex_);

@@ -87,6 +87,9 @@ struct ScoopStudyOptions {
   double sigma_bar = 0.1;
   double human_delay_ms = 200;
   double human_noise = 0.05;
+  /// The simulated human anticipates its own reaction delay (scoop::AnticipatingScoopTeacher);
+  /// false: it labels the state it saw, late (the scripted expert then stops scooping).
+  bool human_anticipates = true;
   /// > 0: perturbed demonstrations (a departure): a smooth AR(1) deviation of this stationary std
   /// (normalised units) is added to the executed action of teaching episodes; labels stay clean.
   double teach_noise = 0;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "cubedagger/environment.hpp"
 #include "cubedagger/names.hpp"
@@ -122,5 +123,34 @@ ScoopExpertKind scoop_expert_from_string(const std::string& name);
 /// A robot with rate actions needs rate labels (std::invalid_argument otherwise).
 std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot& robot,
                                           bool rate_labels = false);
+
+/// A teacher that answers late yet anticipates, as a skilled person does: each label is meant to
+/// act `lookahead_steps` control periods after the state it is computed from (the reaction delay
+/// of devices::SimulatedHuman, which calls act() at observation time and releases the answer that
+/// much later). It copies the robot's state into a model of its own, replays on it the labels it
+/// gave in the last `lookahead_steps` calls (which the robot executes in those periods when the
+/// teacher is in control), and labels the predicted state with the inner expert. Where the robot
+/// executed something else (an agent's action, the consensus, noise), the prediction is off by
+/// that much: what the teacher cannot foresee is what the agent does.
+class AnticipatingScoopTeacher final : public Expert {
+ public:
+  /// An expert of `kind` (with rate labels when `rate_labels`) on a model copy of `robot`.
+  AnticipatingScoopTeacher(ScoopExpertKind kind, const ScoopRobot& robot, bool rate_labels,
+                           int lookahead_steps);
+  ~AnticipatingScoopTeacher() override;
+  std::string name() const override;
+  void reset() override;
+  void act(const VecF& observation, Vec& action) override;
+  int lookahead_steps() const { return lookahead_; }
+  /// The model the labels are computed on (its state: the prediction of the last act()).
+  const ScoopRobot& model() const { return *model_; }
+
+ private:
+  const ScoopRobot& robot_;
+  std::unique_ptr<ScoopRobot> model_;
+  std::unique_ptr<Expert> inner_;
+  int lookahead_;
+  std::vector<Vec> given_;  ///< the last labels, oldest first (at most lookahead_)
+};
 
 }  // namespace cubedagger::scoop

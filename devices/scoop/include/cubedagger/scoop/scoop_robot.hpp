@@ -147,6 +147,10 @@ class ScoopRobot final : public Environment {
   /// ball (world position, at rest). Publishes a snapshot.
   void set_torso_pose(const Vec& physical);
   void place_ball(int ball, const Eigen::Vector3d& position);
+  /// Make this robot's whole state (physics, controller, scoring, step count) that of `other`,
+  /// which must run the same model (std::invalid_argument otherwise): a copy to simulate ahead
+  /// without touching the original (the anticipating teacher). Publishes a snapshot.
+  void copy_state_from(const ScoopRobot& other);
 
   /// Net volume in the net frame (the torso frame): x [0, 0.30], y [-0.13, 0.13], z [-0.26,
   /// -0.12] m, where the floor of the net is at z = -0.256.
