@@ -2,6 +2,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <future>
 #include <stdexcept>
 
@@ -175,6 +176,9 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
   parts.task_name = task;
   std::function<std::unique_ptr<Expert>()> make_expert;
   std::function<std::unique_ptr<Expert>()> make_goal_expert;  ///< the operator's aim, if other
+  /// The simulated human's expert for a reaction delay of this many control periods, if it is
+  /// not make_expert's.
+  std::function<std::unique_ptr<Expert>(int)> make_human_expert;
   if (task == "scoop") {
 #ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
     // The scooping robot: simulated in this process, or a robot over the UDP link. Its camera
@@ -212,6 +216,12 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
         return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r, true);
       };
       make_goal_expert = [r] { return std::make_unique<scoop::ReactiveScoopExpert>(*r, true); };
+      // The simulated human anticipates its reaction delay on a model of the robot, as a person
+      // does: labelling the state it saw, late, the field expert misses every ball (learning.md).
+      make_human_expert = [r](int lookahead) {
+        return std::make_unique<scoop::AnticipatingScoopTeacher>(scoop::ScoopExpertKind::kField, *r,
+                                                                 true, lookahead);
+      };
       scene_ = std::make_unique<Scene>();
       scene_->keep_alive = r->model();
       scene_->painter = make_scoop_painter(r->model().get());
@@ -288,9 +298,13 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     parts.teacher = std::make_unique<session::SimulatedExpertTeacher>(make_expert());
   } else if (teacher == "human") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    std::shared_ptr<Expert> expert = make_expert();
-    parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim,
-                                                            parts.environment->control_period_s());
+    const double period = parts.environment->control_period_s();
+    // The reaction delay in control periods (the loop's nominal rate).
+    const int lookahead =
+        int(std::ceil((devices::SimulatedHumanOptions{}.reaction_delay_ms * 1e-3 - 1e-9) / period));
+    std::shared_ptr<Expert> expert =
+        make_human_expert ? make_human_expert(std::max(lookahead, 0)) : make_expert();
+    parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim, period);
 #endif
   } else if (teacher == "operator") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
