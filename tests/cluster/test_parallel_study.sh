@@ -74,7 +74,8 @@ for _ in $(seq 100); do
   [ -n "$child" ] && break
   sleep 0.01
 done
-[ -z "$child" ] || kill -STOP $child
+# (A child that has already ended is no error: the check below tells whether the run finished.)
+[ -z "$child" ] || kill -STOP $child 2>/dev/null || true
 kill_session "$sid"
 kill -9 "$wrapper" $child 2>/dev/null || true
 wait "$sid" 2>/dev/null || true

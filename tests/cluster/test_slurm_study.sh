@@ -134,7 +134,8 @@ for _ in $(seq 100); do
   [ -n "$child" ] && break
   sleep 0.01
 done
-[ -n "$child" ] && kill -STOP $child
+# (A child that has already ended is no error: the check below tells whether the run finished.)
+[ -z "$child" ] || kill -STOP $child 2>/dev/null || true
 scancel "$task"
 wait_array "$c"
 run=$study/runs/pendulum/C3/seed-2
