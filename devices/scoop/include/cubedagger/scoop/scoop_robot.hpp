@@ -103,8 +103,8 @@ class ScoopRobot final : public Environment {
   double control_period_s() const override { return 1.0 / 30.0; }
   int episode_steps() const override { return config_.episode_steps; }
 
-  /// Torso at the home pose (x 0, y 0, z 0.40, level), balls at their slots plus seeded jitter:
-  /// front (0.85, 0), right (0.3, -0.65), left (0.3, 0.65).
+  /// Torso at the home pose (x 0, y 0, z 0.40, level), balls at the slots of the configured
+  /// layout (BallLayout) plus seeded jitter.
   void reset(std::uint64_t seed, VecF& observation) override;
   /// With kTarget the action is the absolute torso target and holding sends the measured pose as
   /// the target; with kRate holding is the rate that brings the target back to the measured pose
