@@ -24,6 +24,10 @@ for c in parallel flock setsid; do
 done
 
 work=$(mktemp -d /tmp/cubedagger-parallel-test.XXXXXX)
+# The run the test kills is slowed at its first execution (slow-first-run.sh) so that the kill
+# finds it running however fast or loaded the machine is; every other command passes through.
+export CUBEDAGGER_REAL_EXE=$exe CUBEDAGGER_SLOW_RUN=runs/pendulum/C3/seed-0 CUBEDAGGER_SLOW_MARK=$work/slowed
+exe=$here/slow-first-run.sh
 sid=""
 # SIGKILL to every process of the session started below (parallel gives each job its own process
 # group, so a kill of parallel's group alone leaves the job running).

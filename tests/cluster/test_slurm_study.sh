@@ -43,6 +43,10 @@ for c in munged slurmctld slurmd sbatch squeue scancel flock python3; do
 done
 
 work=$(mktemp -d /tmp/cubedagger-slurm-test.XXXXXX)
+# The run the test kills is slowed at its first execution (slow-first-run.sh) so that the kill
+# finds it running however fast or loaded the machine is; every other command passes through.
+export CUBEDAGGER_REAL_EXE=$exe CUBEDAGGER_SLOW_RUN=runs/pendulum/C3/seed-2 CUBEDAGGER_SLOW_MARK=$work/slowed
+exe=$here/slow-first-run.sh
 chmod 755 "$work" # munged's socket is inside: every folder above it must be searchable
 cluster=$work/c
 study=$work/study
