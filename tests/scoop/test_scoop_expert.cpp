@@ -94,47 +94,38 @@ TEST(ScoopExpert, RandomPolicyScoopsAlmostNothing) {
 // state alone (the same positions give the same label whatever came before).
 class StateFeedbackExpert : public ::testing::TestWithParam<ScoopExpertKind> {};
 
-TEST_P(StateFeedbackExpert, ScoopsAllThreeOnMostSeeds) {
-  ScoopRobot r(config());
-  const auto expert = make_scoop_expert(GetParam(), r);
+// Seeds of 4 on which the expert of `kind` scoops all three balls within 400 steps.
+int seeds_with_all_three(ScoopExpertKind kind, const ScoopConfig& c) {
+  ScoopRobot r(c);
+  const auto expert = make_scoop_expert(kind, r);
   VecF obs;
   Vec a;
   int all_three = 0;
-  const int seeds = 4;
-  for (int seed = 0; seed < seeds; ++seed) {
+  for (int seed = 0; seed < 4; ++seed) {
     r.reset(std::uint64_t(20 + seed), obs);
     expert->reset();
     for (int t = 0; t < 400; ++t) {
       expert->act(obs, a);
-      ASSERT_LE(a.cwiseAbs().maxCoeff(), 1.0);
+      EXPECT_LE(a.cwiseAbs().maxCoeff(), 1.0);
       r.step(a, obs);
     }
     if (r.score() == kBalls) ++all_three;
   }
+  return all_three;
+}
+
+TEST_P(StateFeedbackExpert, ScoopsAllThreeOnMostSeeds) {
+  const int all_three = seeds_with_all_three(GetParam(), config());
   EXPECT_GE(all_three, 3) << to_string(GetParam()) << " scooped all three balls on only "
-                          << all_three << " of " << seeds << " seeds within 400 steps";
+                          << all_three << " of 4 seeds within 400 steps";
 }
 
 TEST_P(StateFeedbackExpert, ScoopsAllThreeInTheInViewLayout) {
   ScoopConfig c = config();
   c.balls = BallLayout::kInView;
-  ScoopRobot r(c);
-  const auto expert = make_scoop_expert(GetParam(), r);
-  VecF obs;
-  Vec a;
-  int all_three = 0;
-  const int seeds = 4;
-  for (int seed = 0; seed < seeds; ++seed) {
-    r.reset(std::uint64_t(20 + seed), obs);
-    expert->reset();
-    for (int t = 0; t < 400; ++t) {
-      expert->act(obs, a);
-      r.step(a, obs);
-    }
-    if (r.score() == kBalls) ++all_three;
-  }
+  const int all_three = seeds_with_all_three(GetParam(), c);
   EXPECT_GE(all_three, 3) << to_string(GetParam()) << " scooped all three balls on only "
-                          << all_three << " of " << seeds << " seeds within 400 steps";
+                          << all_three << " of 4 seeds within 400 steps (in-view layout)";
 }
 
 TEST_P(StateFeedbackExpert, ItsLabelIsAFunctionOfTheStateAlone) {

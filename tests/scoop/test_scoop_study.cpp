@@ -276,6 +276,21 @@ TEST(ScoopStudy, LadderConditionsAndSigmaBarReachTheEngine) {
 
 // The ladder's control rung: with the camera features zeroed, the state's 384 feature entries
 // are zero and the reservoir runs on the pose alone, so a policy that still scoops replays a path.
+// One teaching episode of `steps` steps on a state with the camera (160 x 120), then `final_tests`
+// tests.
+ScoopStudyOptions one_camera_episode(ScoopState state, int steps, int final_tests) {
+  ScoopStudyOptions o = short_protocol();
+  o.state = state;
+  o.camera_width = 160;
+  o.camera_height = 120;
+  o.episodes = 1;
+  o.steps = steps;
+  o.test_every = 0;
+  o.final_tests = final_tests;
+  o.test_untrained = false;
+  return o;
+}
+
 TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
   scoop::VisualScoopConfig sighted_cfg;
   sighted_cfg.camera_width = 160;
@@ -303,15 +318,7 @@ TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
   EXPECT_EQ(b.head(6), s.head(6));
   EXPECT_GT((b.tail(512) - s.tail(512)).cwiseAbs().maxCoeff(), 1e-3f);
   // And the blind rung runs through the protocol.
-  ScoopStudyOptions o = short_protocol();
-  o.state = ScoopState::kBlind;
-  o.camera_width = 160;
-  o.camera_height = 120;
-  o.episodes = 1;
-  o.steps = 60;
-  o.test_every = 0;
-  o.final_tests = 1;
-  o.test_untrained = false;
+  const ScoopStudyOptions o = one_camera_episode(ScoopState::kBlind, 60, 1);
   const ScoopTrialResult r = run_scoop_trial(o, "C3", "expert", 0);
   EXPECT_EQ(r.episodes.size(), 1u);
   EXPECT_EQ(r.tests.size(), 1u);
@@ -342,15 +349,7 @@ TEST(ScoopStudy, VisualBallsRungAppendsTheBallsPositions) {
 }
 
 TEST(ScoopStudy, BlindFinalTestsRepeatEachFinalTestWithTheFeaturesZeroed) {
-  ScoopStudyOptions o = short_protocol();
-  o.state = ScoopState::kVisual;
-  o.camera_width = 160;
-  o.camera_height = 120;
-  o.episodes = 1;
-  o.steps = 40;
-  o.test_every = 0;
-  o.final_tests = 2;
-  o.test_untrained = false;
+  ScoopStudyOptions o = one_camera_episode(ScoopState::kVisual, 40, 2);
   o.blind_final_tests = true;
   ScoopTrialResult r;
   try {
