@@ -180,8 +180,7 @@ int cmd_scoop_study(const Args& args) {
     o.progress = !p.flag_set("quiet");
     o.trace_tests = p.flag_set("trace-tests");
     o.blind_final_tests = p.flag_set("blind-final-tests");
-    if (o.blind_final_tests && o.state != ScoopState::kVisual &&
-        o.state != ScoopState::kVisualBalls)
+    if (o.blind_final_tests && !has_image_features(o.state))
       throw UsageError(
           "--blind-final-tests needs --state visual or visual-balls (it zeroes the image "
           "features)");

@@ -66,6 +66,22 @@ TEST(SimulatedHuman, AnswersAppearExactlyTheReactionDelayLater) {
   EXPECT_NEAR(quick.latest().axes[1], 0.3, 1e-7);
 }
 
+// delay_in_periods() is the number of control periods after which the manual clock releases an
+// answer, for delays that are and are not whole multiples of the period.
+TEST(SimulatedHuman, DelayInPeriodsIsWhenTheAnswerAppears) {
+  for (const double delay_ms : {0.0, 20.0, 20.5, 100.0, 200.0, 33.4}) {
+    SimulatedHumanOptions o = manual(delay_ms, 0.0);
+    SimulatedHuman human(std::make_shared<LinearExpert>(1, 1.0), 1, o);
+    human.start();
+    int first_visible = -1;
+    for (int t = 0; t < 30 && first_visible < 0; ++t) {
+      human.observe(filled(1, 1.0f));
+      if (human.last_observation_time_s() >= 0) first_visible = t;
+    }
+    EXPECT_EQ(first_visible, o.delay_in_periods(o.control_period_s)) << delay_ms << " ms";
+  }
+}
+
 TEST(SimulatedHuman, SteadyClockDelayIsWallClockTime) {
   SimulatedHumanOptions o;
   o.reaction_delay_ms = 80;

@@ -155,6 +155,10 @@ std::span<const EnumName<ScoopState>> enum_names(ScoopState) { return kStateName
 
 const char* to_string(ScoopState s) { return enum_name(s); }
 
+bool has_image_features(ScoopState s) {
+  return s == ScoopState::kVisual || s == ScoopState::kVisualBalls;
+}
+
 ScoopState scoop_state_from_string(const std::string& name) {
   if (const auto s = enum_from_name<ScoopState>(name)) return *s;
   throw std::invalid_argument("unknown learning state '" + name + "': use " +
@@ -232,11 +236,9 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
     std::shared_ptr<Expert> teacher_expert;
     if (o.human_anticipates) {
       // The answer to the observation of one call is released (and executed) this many control
-      // periods later (SimulatedHuman's rule: observed at t, visible once t + delay <= now).
-      const int lookahead =
-          int(std::ceil((h.reaction_delay_ms * 1e-3 - 1e-9) / h.control_period_s));
+      // periods later.
       teacher_expert = std::make_shared<scoop::AnticipatingScoopTeacher>(
-          o.expert, *se.robot, o.expert_rate_limited, std::max(lookahead, 0));
+          o.expert, *se.robot, o.expert_rate_limited, h.delay_in_periods(h.control_period_s));
     } else {
       teacher_expert = std::make_shared<BorrowedExpert>(expert);
     }
@@ -256,7 +258,7 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
   std::vector<std::int64_t> moving_rows;  // dataset rows where the teacher moved the target
 
   auto* visual_env = dynamic_cast<scoop::VisualScoopEnvironment*>(&env);
-  if (o.blind_final_tests && (visual_env == nullptr || o.state == ScoopState::kBlind))
+  if (o.blind_final_tests && (visual_env == nullptr || !has_image_features(o.state)))
     throw std::invalid_argument(
         "blind final tests need the image features (--state visual or visual-balls)");
   auto run_test = [&](int after_episode, bool final_test, bool zeroed) {

@@ -4,13 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
-
-#include <fstream>
 
 #include "cubedagger/cli/args.hpp"
 #include "cubedagger/core_info.hpp"

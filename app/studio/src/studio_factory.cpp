@@ -2,7 +2,6 @@
 
 #include <array>
 #include <chrono>
-#include <cmath>
 #include <future>
 #include <stdexcept>
 
@@ -300,10 +299,10 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
     const double period = parts.environment->control_period_s();
     // The reaction delay in control periods (the loop's nominal rate).
-    const int lookahead =
-        int(std::ceil((devices::SimulatedHumanOptions{}.reaction_delay_ms * 1e-3 - 1e-9) / period));
     std::shared_ptr<Expert> expert =
-        make_human_expert ? make_human_expert(std::max(lookahead, 0)) : make_expert();
+        make_human_expert
+            ? make_human_expert(devices::SimulatedHumanOptions{}.delay_in_periods(period))
+            : make_expert();
     parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim, period);
 #endif
   } else if (teacher == "operator") {

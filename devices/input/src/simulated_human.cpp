@@ -58,11 +58,19 @@ double SimulatedHuman::now_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+namespace {
+// Small tolerance so that a delay that is an exact multiple of the manual step is not lost to
+// rounding of the accumulated time.
+constexpr double kReleaseTolerance_s = 1e-9;
+}  // namespace
+
+int SimulatedHumanOptions::delay_in_periods(double period_s) const {
+  return std::max(0, int(std::ceil((reaction_delay_ms * 1e-3 - kReleaseTolerance_s) / period_s)));
+}
+
 void SimulatedHuman::release_due_locked(double now) const {
   const double delay_s = options_.reaction_delay_ms * 1e-3;
-  // Small tolerance so that a delay that is an exact multiple of the manual step is not lost to
-  // rounding of the accumulated time.
-  while (!pending_.empty() && pending_.front().time_s + delay_s <= now + 1e-9) {
+  while (!pending_.empty() && pending_.front().time_s + delay_s <= now + kReleaseTolerance_s) {
     visible_ = pending_.front().action;
     visible_time_s_ = pending_.front().time_s;
     ++released_;

@@ -34,6 +34,10 @@ struct SimulatedHumanOptions {
   /// that go faster or slower than real time.
   enum class Clock { kSteady, kManual } clock = Clock::kSteady;
   double control_period_s = 1.0 / 30.0;  ///< step of the kManual clock on observe(obs)
+  /// The answer to an observation becomes visible this many control periods of `period_s` later
+  /// (the release rule of SimulatedHuman, with its rounding tolerance): what a teacher that
+  /// anticipates its own delay must look ahead by.
+  int delay_in_periods(double period_s) const;
 };
 
 class SimulatedHuman final : public InputDevice {

@@ -32,6 +32,8 @@ std::span<const EnumName<ScoopState>> enum_names(ScoopState);
 const char* to_string(ScoopState s);
 /// Throws std::invalid_argument naming the choices.
 ScoopState scoop_state_from_string(const std::string& name);
+/// Whether the state holds the camera's image features (what --blind-final-tests zeroes).
+bool has_image_features(ScoopState s);
 
 struct ScoopStudyOptions {
   std::filesystem::path out;
