@@ -47,6 +47,22 @@ std::int64_t steady_ns() {
       .count();
 }
 
+// False while the file holds no committed schema: missing, zero bytes, or (a kill between
+// SQLite's switch to WAL, which writes the file header, and the schema's first commit) a header
+// without the session tables, which the store reports as an empty session.
+bool has_first_commit(const std::string& path) {
+  if (!std::filesystem::exists(path) || std::filesystem::file_size(path) == 0) return false;
+  try {
+    SessionStore probe(path, OpenMode::kReadOnly);
+    return true;
+  } catch (const SessionError& e) {
+    if (e.kind() == SessionErrorKind::kNotASession &&
+        std::string(e.what()).find("before its first commit") != std::string::npos)
+      return false;
+    throw;
+  }
+}
+
 [[noreturn]] void record_forever(const std::string& path, Shared* shared) {
   try {
     RecorderConfig c;
@@ -114,7 +130,7 @@ TEST(RecordCrash, SigkillAtRandomMomentsLosesAtMostTheLastSecond) {
         << "round " << kill << ": the recorder failed: " << shared->message;
     ASSERT_TRUE(WIFSIGNALED(wstatus)) << "round " << kill << ": the child exited by itself";
 
-    if (!std::filesystem::exists(path) || std::filesystem::file_size(path) == 0) {
+    if (!has_first_commit(path)) {
       // Killed before the first commit: nothing may have been recorded yet.
       ASSERT_EQ(shared->pushed_ns[0].load(), 0) << "round " << kill;
       continue;
@@ -164,6 +180,50 @@ TEST(RecordCrash, SigkillAtRandomMomentsLosesAtMostTheLastSecond) {
       kKills, static_cast<long long>(store.total_steps()), static_cast<long long>(total_lost),
       max_loss_s);
   EXPECT_GT(store.total_steps(), 1000);
+  ::munmap(mem, sizeof(Shared));
+}
+
+// The first milliseconds of a new file (creation, the switch to WAL, the schema's commit), many
+// times: whatever moment the kill lands on, the file left behind reads as empty or as what was
+// committed, and a new recording into it starts.
+TEST(RecordCrash, SigkillWhileANewFileIsCreatedLeavesAFileThatOpens) {
+  TempDir dir;
+  const std::string path = dir.file("new.cdsession");
+  void* mem =
+      ::mmap(nullptr, sizeof(Shared), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(mem, MAP_FAILED);
+  std::mt19937 rng(20261223);
+  int empty = 0, committed = 0;
+  for (int kill = 0; kill < 80; ++kill) {
+    for (const char* extra : {"", "-wal", "-shm", "-journal", ".lock"})
+      std::filesystem::remove(path + extra);
+    auto* shared = new (mem) Shared();
+    fflush(nullptr);
+    pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) record_forever(path, shared);
+    std::this_thread::sleep_for(std::chrono::microseconds(rng() % 6000));
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    int wstatus = 0;
+    ASSERT_EQ(::waitpid(pid, &wstatus, 0), pid);
+    ASSERT_FALSE(shared->child_failed.load())
+        << "round " << kill << ": the recorder failed: " << shared->message;
+    if (!has_first_commit(path)) {
+      ++empty;
+    } else {
+      ++committed;
+      SessionStore store(path, OpenMode::kReadOnly);
+      ASSERT_EQ(store.integrity_check(), "ok") << "round " << kill;
+    }
+    RecorderConfig c;
+    c.state_dim = kS;
+    c.action_dim = kA;
+    c.heads = kK;
+    Recorder rec(path, c);
+    ASSERT_TRUE(rec.close()) << "round " << kill << ": " << rec.status().message;
+  }
+  std::printf("80 kills of a new recording: %d left an empty file, %d a committed schema\n", empty,
+              committed);
   ::munmap(mem, sizeof(Shared));
 }
 

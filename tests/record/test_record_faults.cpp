@@ -234,6 +234,74 @@ std::string recorded_session(const std::string& dir, int steps) {
   return path;
 }
 
+// A process dies in the middle of a write in rollback-journal mode (the recorder does this only
+// while it switches a new file to WAL; here a bulk delete with a one-page cache, so that SQLite
+// has already written uncommitted pages into the file): a hot "-journal" is left beside it.
+void die_inside_a_write(const std::string& path) {
+  fflush(nullptr);
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    sqlite3* db = nullptr;
+    if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) ::_exit(3);
+    if (sqlite3_exec(db,
+                     "PRAGMA journal_mode=DELETE; PRAGMA cache_size=1; BEGIN; DELETE FROM steps;",
+                     nullptr, nullptr, nullptr) != SQLITE_OK)
+      ::_exit(4);
+    ::kill(::getpid(), SIGKILL);
+    ::_exit(5);
+  }
+  int wstatus = 0;
+  ASSERT_EQ(::waitpid(pid, &wstatus, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(wstatus)) << "child status " << wstatus;
+  ASSERT_TRUE(std::filesystem::exists(path + "-journal"));
+}
+
+TEST(RecordFaults, AWriteInterruptedInRollbackModeIsUndoneBeforeReadingOrRecording) {
+  TempDir dir;
+  const std::string path = recorded_session(dir.path(), 30);
+  const std::string before = test::read_bytes(path);
+  die_inside_a_write(path);
+  ASSERT_NE(test::read_bytes(path), before) << "the interrupted write did not reach the file";
+  {
+    SessionStore reader(path, OpenMode::kReadOnly);
+    EXPECT_EQ(reader.step_count(0), 30);
+    EXPECT_EQ(reader.integrity_check(), "ok");
+  }
+  EXPECT_FALSE(std::filesystem::exists(path + "-journal"));
+  EXPECT_EQ(test::read_bytes(path), before);
+
+  // The recorder reopens such a file too, and goes on after what was committed.
+  die_inside_a_write(path);
+  {
+    Recorder rec(path, robot_config());
+    EXPECT_EQ(rec.first_free_episode(), 1);
+    ASSERT_TRUE(rec.close()) << rec.status().message;
+  }
+  SessionStore reader(path, OpenMode::kReadOnly);
+  EXPECT_EQ(reader.step_count(0), 30);
+}
+
+TEST(RecordFaults, AnInterruptedWriteOnAReadOnlyFolderSaysWhatToDo) {
+  REQUIRE_MOUNTS();
+  TempDir dir;
+  const std::string path = recorded_session(dir.path(), 30);
+  die_inside_a_write(path);
+  const std::string interrupted = test::read_bytes(path);
+  Mount ro(dir.path());
+  try {
+    SessionStore reader(path, OpenMode::kReadOnly);
+    FAIL() << "a file with an unfinished write was read without undoing it";
+  } catch (const SessionError& e) {
+    EXPECT_EQ(e.kind(), SessionErrorKind::kReadOnly) << e.what();
+    EXPECT_NE(std::string(e.what()).find("-journal"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("interrupted recording"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("writable folder"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(test::read_bytes(path), interrupted);
+  EXPECT_TRUE(std::filesystem::exists(path + "-journal"));
+}
+
 TEST(RecordFaults, ReadOnlyFolderRefusesRecordingButStillReads) {
   REQUIRE_MOUNTS();
   TempDir dir;

@@ -204,6 +204,25 @@ std::string folder_of(const std::string& path) {
   return path.substr(0, slash);
 }
 
+// A recording killed in the middle of a write in rollback-journal mode (the switch to WAL when a
+// new file is created) leaves a hot journal "<file>-journal" that holds the file's committed
+// pages. SQLite undoes such a write when a read-write connection first reads the file; a
+// read-only connection reports SQLITE_READONLY_ROLLBACK instead. Undo it here: this puts back
+// only what was committed, and the connection never checkpoints a WAL into the file on close.
+int undo_interrupted_write(const std::string& path, std::string* detail) {
+  sqlite3* db = nullptr;
+  int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc == SQLITE_OK) {
+    sqlite3_extended_result_codes(db, 1);
+    sqlite3_busy_timeout(db, 5000);
+    sqlite3_db_config(db, SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 1, nullptr);
+    rc = sqlite3_exec(db, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr);
+  }
+  if (rc != SQLITE_OK) *detail = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+  sqlite3_close_v2(db);
+  return rc;
+}
+
 }  // namespace
 
 const char* to_string(SessionErrorKind k) {
@@ -324,7 +343,7 @@ void SessionStore::open_and_validate() {
   // read-write connection could checkpoint a WAL into it on close).
   bool empty_database = !exists || size == 0;
   bool validated = false;
-  if (!empty_database) {
+  for (int attempt = 0; !empty_database && !validated && attempt < 2; ++attempt) {
     int rc =
         sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr);
     if (rc != SQLITE_OK) {
@@ -339,16 +358,40 @@ void SessionStore::open_and_validate() {
         if (rc != SQLITE_OK) fail(rc, "cannot open session file");
       }
     }
-    if (db_) {
+    if (!db_) break;
+    {
       sqlite3_extended_result_codes(db_, 1);
       sqlite3_busy_timeout(db_, 5000);
       try {
         empty_database = !check_existing();
       } catch (const SessionError& e) {
+        const bool hot_journal = sqlite3_extended_errcode(db_) == SQLITE_READONLY_ROLLBACK ||
+                                 (e.kind() == SessionErrorKind::kReadOnly &&
+                                  ::access((path + "-journal").c_str(), F_OK) == 0);
+        const std::string folder = folder_of(path);
+        if (hot_journal) {
+          sqlite3_close_v2(db_);
+          db_ = nullptr;
+          std::string detail;
+          if (attempt == 0 && ::access(folder.c_str(), W_OK) == 0 &&
+              ::access(path.c_str(), W_OK) == 0) {
+            const int undo = undo_interrupted_write(path, &detail);
+            if (undo == SQLITE_OK) continue;  // validate again, now without the journal
+            throw make_session_error(undo, path,
+                                     "cannot undo the interrupted write in session file", detail);
+          }
+          throw SessionError(SessionErrorKind::kReadOnly,
+                             "session file '" + path +
+                                 "' holds an unfinished write of an interrupted recording in '" +
+                                 path + "-journal', and the file or its folder '" + folder +
+                                 "' is read-only, so SQLite cannot undo that write there. Copy "
+                                 "the file together with its -journal file to a writable folder "
+                                 "and open the copy (or make the folder writable); nothing was "
+                                 "changed.");
+        }
         // A crashed recording's log (-wal) without its index (-shm) in a folder that cannot be
         // written: SQLite cannot build the index there, and reading without the log would lose
         // the last commits. Say so instead of SQLite's "unable to open".
-        const std::string folder = folder_of(path);
         if (e.kind() != SessionErrorKind::kCorrupt &&
             ::access((path + "-wal").c_str(), F_OK) == 0 &&
             ::access((path + "-shm").c_str(), F_OK) != 0 && ::access(folder.c_str(), W_OK) != 0)
