@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "cubedagger/cli/args.hpp"
+#include "cubedagger/cli/claims.hpp"
 #include "cubedagger/cli/report.hpp"
 #include "cubedagger/cli/study.hpp"
 
@@ -25,9 +26,16 @@ int cmd_report(const Args& args) {
                 "Also writes DIR/summary.csv, DIR/runs.csv, DIR/summary.md, and DIR/claims.csv\n"
                 "and DIR/claims.md: every ordering the paper's text states, per task and pooled,\n"
                 "with the paired difference over seeds, its bootstrap 95 % interval, a Wilcoxon\n"
-                "signed-rank p-value (Holm-corrected) and the verdict.");
+                "signed-rank p-value (Holm-corrected) and the verdict, and DIR/claims-causes.csv\n"
+                "and .md: for every claim row not reproduced, the measured quantities that can\n"
+                "explain it (the expert's share, the warm-up, Diff; the undisturbed score, what\n"
+                "the disturbance costs, the imitation error) and the seeds a test would need.");
     p.positional("DIR", "study directory")
-        .option("figures", "DIR", "where the figures go (default: DIR/figures)");
+        .option("figures", "DIR", "where the figures go (default: DIR/figures)")
+        .option("against", "BASE",
+                "a study with the paper's settings that DIR departs from (same seeds): also "
+                "writes DIR/departure.md and DIR/departure.csv, every shared condition, task "
+                "and metric as DIR - BASE with its interval and Holm-corrected p");
     if (!p.parse(args)) return 0;
     const fs::path dir = p.get("DIR");
     const fs::path figures = p.given("figures") ? fs::path(p.get("figures")) : dir / "figures";
@@ -40,7 +48,19 @@ int cmd_report(const Args& args) {
                      t.c_str());
       }
     }
-    const auto files = write_report(data, dir, figures);
+    auto files = write_report(data, dir, figures);
+    if (p.given("against")) {
+      const fs::path base_dir = p.get("against");
+      const StudyData base = load_study(base_dir);
+      const auto effects = compare_studies(data, base);
+      if (effects.empty())
+        throw std::runtime_error(dir.string() + " and " + base_dir.string() +
+                                 " share no condition, task and seed: nothing to compare");
+      write_text_atomic(dir / "departure.csv", departure_table(effects).to_csv());
+      write_text_atomic(dir / "departure.md", departure_markdown(effects, base_dir.string()));
+      files.push_back(dir / "departure.csv");
+      files.push_back(dir / "departure.md");
+    }
     std::cout << summary_markdown(data) << "\n" << read_text(dir / "claims.md");
     for (const auto& f : files) std::fprintf(stderr, "wrote %s\n", f.string().c_str());
     return 0;

@@ -3,7 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <set>
 #include <string>
 
@@ -141,6 +146,122 @@ TEST(Claims, VerdictsFollowTheStatedRule) {
   const std::string md = claims_markdown(results);
   EXPECT_NE(md.find("Holm"), std::string::npos);
   EXPECT_NE(md.find("line 482"), std::string::npos);
+}
+
+// C3's robustness is below C2's only because its undisturbed policy is worse: the explanation
+// names that mediator, with the disturbance's cost equal, and reproduced rows get no entry.
+TEST(Claims, CausesDecomposeAFailedRobustnessClaim) {
+  StudyData data = synthetic(21, 0.0);
+  for (auto& r : data.runs) {
+    r.disturbance_cost = 0.1 + 0.01 * std::sin(2.3 * double(r.seed));
+    r.imitation_error = 0.05;
+    r.expert_share_mean = r.method == "EV1" ? 0.2 : 0.6;
+    r.warmup_episodes = 5;
+    if (r.method == "C3") {
+      r.clean -= 0.2;
+      r.robustness = r.clean - r.disturbance_cost;
+    } else if (r.method == "C2") {
+      r.robustness = r.clean - r.disturbance_cost;
+    }
+  }
+  const auto results = evaluate_claims(data);
+  ASSERT_EQ(find(results, "robustness C3 > C2", "all").verdict, "not reproduced");
+  const auto causes = explain_claims(data, results);
+  std::map<std::string, ClaimCause> of_c3;
+  for (const auto& c : causes) {
+    EXPECT_NE(c.verdict, "reproduced") << c.claim;
+    EXPECT_NE(c.verdict, "no data") << c.claim;
+    if (c.claim == "robustness C3 > C2" && c.scope == "all") of_c3[c.mediator] = c;
+  }
+  ASSERT_EQ(of_c3.size(), 3u);
+  EXPECT_NEAR(of_c3["clean"].diff, -0.2, 0.02);
+  EXPECT_LT(of_c3["clean"].ci_hi, 0);
+  EXPECT_LT(of_c3["clean"].p_two_sided, 1e-3);
+  EXPECT_NEAR(of_c3["disturbance_cost"].diff, 0.0, 1e-12);
+  EXPECT_EQ(of_c3["disturbance_cost"].p_two_sided, 1.0);
+  EXPECT_EQ(of_c3["clean"].n, 21);
+  // A large effect still needs the seeds the signed-rank test needs to reach alpha / rows.
+  const double rows = double(results.size());
+  EXPECT_GE(of_c3["clean"].seeds_needed, std::ceil(std::log2(2 * rows / kClaimsAlpha)));
+  const std::string md = causes_markdown(causes);
+  EXPECT_NE(md.find("disturbance_cost"), std::string::npos);
+  EXPECT_EQ(causes_table(causes).rows(), causes.size());
+}
+
+// The loader's mediators from a run's files: the warm-up ends at the first episode in which the
+// agent's share reaches kAgentActsShare (a share of 4e-8 is the expert's action), the imitation
+// error is the clean evaluation's expert_diff, and the disturbance's cost is over the clean
+// baselines' range.
+TEST(Claims, LoaderMeasuresWarmupShareImitationAndDisturbanceCost) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("cubedagger-claims-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  auto write = [](const fs::path& file, const std::string& text) {
+    fs::create_directories(file.parent_path());
+    std::ofstream(file) << text;
+  };
+  for (const char* actor : {"expert", "zero"}) {
+    const fs::path b = dir / "baselines" / "t" / actor;
+    const bool expert = std::string(actor) == "expert";
+    write(b / "eval.csv", std::string("episode,disturbed,score\n0,0,") + (expert ? "10" : "0") +
+                              "\n1,1," + (expert ? "8" : "-2") + "\n");
+    write(b / "DONE", "finished\n");
+  }
+  const fs::path run = dir / "runs" / "t" / "C2" / "seed-0";
+  write(run / "metrics.csv",
+        "episode,score,diff,expert_share\n0,10,0,0.99999996\n1,10,0,0.9995\n2,6,0.1,0.5\n"
+        "3,8,0.1,0.7\n");
+  write(run / "eval.csv",
+        "episode,disturbed,score,expert_diff\n0,0,9,0.02\n1,0,7,0.04\n2,1,4,0.5\n");
+  write(run / "DONE", "finished\n");
+  const StudyData data = load_study(dir);
+  ASSERT_EQ(data.runs.size(), 1u);
+  const RunData& r = data.runs[0];
+  EXPECT_EQ(r.warmup_episodes, 2);
+  EXPECT_DOUBLE_EQ(r.retention_after_warmup_raw, 7.0);
+  EXPECT_NEAR(r.expert_share_mean, (0.99999996 + 0.9995 + 0.5 + 0.7) / 4, 1e-12);
+  EXPECT_NEAR(r.imitation_error, 0.03, 1e-12);  // clean episodes only
+  EXPECT_NEAR(r.disturbance_cost, (8.0 - 4.0) / 10.0, 1e-12);
+  EXPECT_NEAR(r.clean, 0.8, 1e-12);
+  fs::remove_all(dir);
+}
+
+// A departure that lowers C3's robustness by 0.1 on every seed is found (and Holm keeps it);
+// the unchanged conditions and metrics are not flagged.
+TEST(Claims, DepartureEffectsArePairedBySeed) {
+  const StudyData base = synthetic(21, 0.2);
+  StudyData departure = base;
+  for (auto& r : departure.runs) {
+    if (r.method == "C3") r.robustness -= 0.1 + 0.01 * std::cos(double(r.seed));
+  }
+  std::erase_if(departure.runs, [](const RunData& r) { return r.method == "EV1"; });
+  departure.methods = {"EV2", "C1", "C2", "C3"};
+  const auto effects = compare_studies(departure, base);
+  // 4 shared conditions x 6 metrics x (2 tasks + pooled).
+  EXPECT_EQ(effects.size(), 4u * departure_metrics().size() * 3u);
+  for (const auto& e : effects) {
+    EXPECT_EQ(e.n, 21) << e.method << " " << e.metric << " " << e.scope;
+    EXPECT_NE(e.method, "EV1");
+    if (e.method == "C3" && e.metric == "robustness") {
+      EXPECT_NEAR(e.diff, -0.1, 0.02) << e.scope;
+      EXPECT_LT(e.p_adjusted, kClaimsAlpha) << e.scope;
+      EXPECT_LT(e.ci_hi, 0) << e.scope;
+    } else {
+      EXPECT_EQ(e.diff, 0.0) << e.method << " " << e.metric << " " << e.scope;
+      EXPECT_EQ(e.p_adjusted, 1.0) << e.method << " " << e.metric << " " << e.scope;
+    }
+  }
+  const std::string md = departure_markdown(effects, "paper-study");
+  EXPECT_NE(md.find("paper-study"), std::string::npos);
+  EXPECT_NE(md.find("| all | C3 | robustness | 21 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("changed"), std::string::npos);
+  EXPECT_EQ(departure_table(effects).rows(), effects.size());
+  // Nothing shared: nothing to compare.
+  StudyData other = base;
+  for (auto& r : other.runs) r.task = "elsewhere";
+  other.tasks = {"elsewhere"};
+  EXPECT_TRUE(compare_studies(other, base).empty());
 }
 
 TEST(Claims, MissingConditionsGiveNoData) {

@@ -169,6 +169,18 @@ TEST_F(CliSweep, ReportWritesValidPngAndSvg) {
   }
   const std::string md = read_text(dir_ / "summary.md");
   EXPECT_NE(md.find("| pendulum | EV2 | 2 |"), std::string::npos) << md;
+  EXPECT_TRUE(fs::exists(dir_ / "claims-causes.md"));
+  EXPECT_TRUE(fs::exists(dir_ / "claims-causes.csv"));
+  // A study against itself: every condition and metric paired, no difference anywhere.
+  ASSERT_EQ(call(cmd_report, {dir_.string(), "--against", dir_.string()}), 0) << err_;
+  const Table dep = Table::read(dir_ / "departure.csv", {"method", "metric", "n", "diff"});
+  EXPECT_GT(dep.rows(), 0u);
+  for (std::size_t r = 0; r < dep.rows(); ++r) {
+    EXPECT_EQ(dep.number(r, "n"), 2);
+    EXPECT_EQ(dep.number(r, "diff"), 0.0) << dep.cell(r, "method") << " " << dep.cell(r, "metric");
+  }
+  fs::remove(dir_ / "departure.csv");
+  fs::remove(dir_ / "departure.md");
 }
 
 TEST_F(CliSweep, ReportErrorsNameTheProblem) {
@@ -185,6 +197,8 @@ TEST_F(CliSweep, ReportErrorsNameTheProblem) {
   std::ofstream(run / "metrics.csv") << "episode,score\n0,1,2\n";
   EXPECT_EQ(call(cmd_report, {empty.string()}), 1);
   EXPECT_NE(err_.find("metrics.csv"), std::string::npos) << err_;
+  EXPECT_EQ(call(cmd_report, {dir_.string(), "--against", dir_.string() + "-nowhere"}), 1);
+  EXPECT_NE(err_.find("-nowhere: no such directory"), std::string::npos) << err_;
   EXPECT_EQ(call(cmd_report, {}), 2);
   fs::remove_all(empty);
 }

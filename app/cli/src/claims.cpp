@@ -38,11 +38,67 @@ double metric_of(const RunData& r, const std::string& metric) {
   if (metric == "clean") return r.clean;
   if (metric == "diff") return r.diff_mean;
   if (metric == "diff_late") return r.diff_late;
+  if (metric == "expert_share") return r.expert_share_mean;
+  if (metric == "warmup_episodes") return r.warmup_episodes;
+  if (metric == "imitation_error") return r.imitation_error;
+  if (metric == "disturbance_cost") return r.disturbance_cost;
   return kNaN;
 }
 
+// Paired values of `metric` for conditions a and b over the seeds both have, on one task or
+// pooled ("all": each seed's mean over the tasks; a seed missing on any task is left out).
+void paired_values(const StudyData& data, const std::string& metric, const std::string& a,
+                   const std::string& b, const std::string& scope, std::vector<double>& va,
+                   std::vector<double>& vb) {
+  va.clear();
+  vb.clear();
+  std::map<std::string, std::map<std::uint64_t, double>> by_key;  // method|task -> seed -> value
+  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
+  std::map<std::uint64_t, bool> seeds;
+  for (const auto& r : data.runs) {
+    if (r.method != a && r.method != b) continue;
+    by_key[key(r.method, r.task)][r.seed] = metric_of(r, metric);
+    seeds[r.seed] = true;
+  }
+  auto value = [&](const std::string& method, const std::string& task, std::uint64_t seed) {
+    auto it = by_key.find(key(method, task));
+    if (it == by_key.end()) return kNaN;
+    auto jt = it->second.find(seed);
+    return jt == it->second.end() ? kNaN : jt->second;
+  };
+  auto scoped = [&](const std::string& method, std::uint64_t seed) {
+    if (scope != "all") return value(method, scope, seed);
+    double sum = 0;
+    for (const auto& t : data.tasks) {
+      const double v = value(method, t, seed);
+      if (!std::isfinite(v)) return kNaN;
+      sum += v;
+    }
+    return sum / double(data.tasks.size());
+  };
+  for (const auto& [seed, unused] : seeds) {
+    const double x = scoped(a, seed), y = scoped(b, seed);
+    if (std::isfinite(x) && std::isfinite(y)) {
+      va.push_back(x);
+      vb.push_back(y);
+    }
+  }
+}
+
+// z with P(Z > z) = q, by bisection on the upper tail (0 < q < 1).
+double normal_upper_quantile(double q);
+
 // Standard normal upper tail.
 double normal_sf(double z) { return 0.5 * std::erfc(z / std::sqrt(2.0)); }
+
+double normal_upper_quantile(double q) {
+  double lo = -40, hi = 40;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (normal_sf(mid) > q ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
 
 }  // namespace
 
@@ -190,52 +246,17 @@ void bootstrap_mean_ci(const std::vector<double>& d, double level, int resamples
 }
 
 std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha) {
-  // value[metric][method][task][seed]
-  std::map<std::string, std::map<std::uint64_t, double>> by_key;
-  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
   std::vector<ClaimResult> out;
   std::vector<std::string> scopes = data.tasks;
   if (data.tasks.size() > 1) scopes.push_back("all");
   std::uint64_t row_seed = 0;
   for (const Claim& claim : paper_claims()) {
-    by_key.clear();
-    for (const auto& r : data.runs) {
-      if (r.method != claim.a && r.method != claim.b) continue;
-      by_key[key(r.method, r.task)][r.seed] = metric_of(r, claim.metric);
-    }
     for (const auto& scope : scopes) {
       ClaimResult res;
       res.claim = claim;
       res.scope = scope;
       std::vector<double> va, vb;
-      auto value = [&](const std::string& method, std::uint64_t seed) {
-        if (scope != "all") {
-          auto it = by_key.find(key(method, scope));
-          if (it == by_key.end()) return kNaN;
-          auto jt = it->second.find(seed);
-          return jt == it->second.end() ? kNaN : jt->second;
-        }
-        double s = 0;
-        for (const auto& t : data.tasks) {
-          auto it = by_key.find(key(method, t));
-          if (it == by_key.end()) return kNaN;
-          auto jt = it->second.find(seed);
-          if (jt == it->second.end() || !std::isfinite(jt->second)) return kNaN;
-          s += jt->second;
-        }
-        return s / double(data.tasks.size());
-      };
-      std::map<std::uint64_t, bool> seeds;
-      for (const auto& [k, m] : by_key) {
-        for (const auto& [seed, v] : m) seeds[seed] = true;
-      }
-      for (const auto& [seed, unused] : seeds) {
-        const double a = value(claim.a, seed), b = value(claim.b, seed);
-        if (std::isfinite(a) && std::isfinite(b)) {
-          va.push_back(a);
-          vb.push_back(b);
-        }
-      }
+      paired_values(data, claim.metric, claim.a, claim.b, scope, va, vb);
       res.n = static_cast<int>(va.size());
       ++row_seed;
       if (res.n == 0) {
@@ -298,6 +319,235 @@ std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha) {
     }
   }
   return out;
+}
+
+std::vector<std::string> mediators_of(const std::string& claim_metric) {
+  if (claim_metric == "robustness") return {"clean", "disturbance_cost", "imitation_error"};
+  if (claim_metric == "clean") return {"imitation_error"};
+  if (claim_metric == "retention" || claim_metric == "retention_after_warmup")
+    return {"expert_share", "warmup_episodes", "diff"};
+  return {"expert_share"};  // diff, diff_late
+}
+
+std::vector<ClaimCause> explain_claims(const StudyData& data,
+                                       const std::vector<ClaimResult>& results, double alpha) {
+  std::vector<ClaimCause> out;
+  int rows = 0;
+  for (const auto& r : results) rows += r.verdict != "no data";
+  const double z = normal_upper_quantile(0.5 * alpha / std::max(1, rows)) +
+                   normal_upper_quantile(0.2);  // two-sided strictest Holm level, 80 % power
+  std::uint64_t row_seed = 0;
+  for (const auto& r : results) {
+    if (r.verdict == "no data" || r.verdict == "reproduced") continue;
+    std::vector<double> va, vb;
+    paired_values(data, r.claim.metric, r.claim.a, r.claim.b, r.scope, va, vb);
+    std::vector<double> d(va.size());
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] = va[i] - vb[i];
+    const Stat sd = stat_of(d);
+    // Never fewer than the signed-rank test needs to reach that level at all: its smallest
+    // two-sided p with n pairs is 2 / 2^n.
+    const double fewest = std::ceil(std::log2(2.0 * std::max(1, rows) / alpha));
+    const double needed =
+        sd.mean != 0 ? std::max(fewest, std::ceil(std::pow(z * sd.std / std::abs(sd.mean), 2.0)))
+                     : kNaN;
+    for (const auto& mediator : mediators_of(r.claim.metric)) {
+      ClaimCause c;
+      c.claim = r.claim.id;
+      c.scope = r.scope;
+      c.verdict = r.verdict;
+      c.claim_diff_sd = sd.std;
+      c.seeds_needed = needed;
+      c.mediator = mediator;
+      paired_values(data, mediator, r.claim.a, r.claim.b, r.scope, va, vb);
+      c.n = static_cast<int>(va.size());
+      ++row_seed;
+      if (c.n == 0) {
+        c.mean_a = c.mean_b = c.diff = c.ci_lo = c.ci_hi = c.p_two_sided = kNaN;
+        out.push_back(c);
+        continue;
+      }
+      std::vector<double> m(va.size());
+      for (std::size_t i = 0; i < m.size(); ++i) m[i] = va[i] - vb[i];
+      c.mean_a = stat_of(va).mean;
+      c.mean_b = stat_of(vb).mean;
+      c.diff = stat_of(m).mean;
+      bootstrap_mean_ci(m, 0.95, kBootstrapResamples, Rng::derive(0x6361757365ULL, row_seed),
+                        c.ci_lo, c.ci_hi);
+      c.p_two_sided = wilcoxon_signed_rank_p(m, 0);
+      out.push_back(c);
+    }
+  }
+  return out;
+}
+
+Table causes_table(const std::vector<ClaimCause>& causes) {
+  Table t({"claim", "scope", "verdict", "claim_diff_sd", "seeds_needed", "mediator", "n", "mean_a",
+           "mean_b", "diff", "ci95_lo", "ci95_hi", "p_two_sided"});
+  for (const auto& c : causes) {
+    t.add_row({c.claim, c.scope, c.verdict, fmt(c.claim_diff_sd), fmt(c.seeds_needed), c.mediator,
+               std::to_string(c.n), fmt(c.mean_a), fmt(c.mean_b), fmt(c.diff), fmt(c.ci_lo),
+               fmt(c.ci_hi), fmt(c.p_two_sided)});
+  }
+  return t;
+}
+
+std::string causes_markdown(const std::vector<ClaimCause>& causes) {
+  std::ostringstream o;
+  o << "For every claim row that is not reproduced (claims.md), the quantities that can explain "
+       "it, on the same paired seeds: a - b, its 95 % bootstrap interval and an unadjusted "
+       "two-sided Wilcoxon p (descriptive, outside the claims' family). Mediators: expert_share "
+       "= the expert's mean share of a^c while teaching; warmup_episodes = episodes before the "
+       "agent's share first reaches "
+    << kAgentActsShare
+    << "; diff = mean |a - a^c|; clean = the trained policy alone, undisturbed; "
+       "disturbance_cost = (clean - disturbed score) over the expert's margin over the zero "
+       "action; imitation_error = mean |a - a^expert| of the policy alone on the states it "
+       "visits, undisturbed. 'sd' is the seeds' sd of the claim's own paired difference and "
+       "'seeds for 80 %' the seeds a paired test at the strictest Holm level would need to "
+       "detect the observed difference with 80 % power (normal approximation, and never fewer than "
+       "the signed-rank test needs to reach that level at all).\n\n"
+    << "| claim | scope | verdict | sd | seeds for 80 % | mediator | n | a | b | diff [95 % CI] | "
+       "p |\n"
+    << "|---|---|---|---:|---:|---|---:|---:|---:|---|---:|\n";
+  for (const auto& c : causes) {
+    o << "| " << c.claim << " | " << c.scope << " | " << c.verdict << " | " << std::fixed
+      << std::setprecision(3) << c.claim_diff_sd << " | ";
+    if (std::isfinite(c.seeds_needed))
+      o << std::setprecision(0) << c.seeds_needed;
+    else
+      o << "-";
+    o << " | " << c.mediator << " | " << c.n << " | ";
+    if (c.n == 0) {
+      o << "| | | |\n";
+      continue;
+    }
+    o << std::setprecision(3) << c.mean_a << " | " << c.mean_b << " | " << c.diff << " [" << c.ci_lo
+      << ", " << c.ci_hi << "] | " << std::defaultfloat << std::setprecision(2) << c.p_two_sided
+      << " |\n";
+  }
+  return o.str();
+}
+
+std::vector<std::string> departure_metrics() {
+  return {"retention", "retention_after_warmup", "robustness", "clean", "diff", "expert_share"};
+}
+
+std::vector<DepartureEffect> compare_studies(const StudyData& departure, const StudyData& base) {
+  // value[study][method|task][seed]
+  using Values = std::map<std::string, std::map<std::uint64_t, double>>;
+  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
+  std::vector<std::string> tasks;
+  for (const auto& t : departure.tasks) {
+    if (std::find(base.tasks.begin(), base.tasks.end(), t) != base.tasks.end()) tasks.push_back(t);
+  }
+  std::vector<std::string> methods;
+  for (const auto& m : departure.methods) {
+    if (std::find(base.methods.begin(), base.methods.end(), m) != base.methods.end())
+      methods.push_back(m);
+  }
+  std::vector<std::string> scopes = tasks;
+  if (tasks.size() > 1) scopes.push_back("all");
+  std::vector<DepartureEffect> out;
+  std::uint64_t row_seed = 0;
+  for (const auto& method : methods) {
+    for (const auto& metric : departure_metrics()) {
+      Values dv, bv;
+      std::map<std::uint64_t, bool> seeds;
+      for (const auto& r : departure.runs) {
+        if (r.method == method) dv[key(r.method, r.task)][r.seed] = metric_of(r, metric);
+      }
+      for (const auto& r : base.runs) {
+        if (r.method != method) continue;
+        bv[key(r.method, r.task)][r.seed] = metric_of(r, metric);
+        seeds[r.seed] = true;
+      }
+      auto value = [&](const Values& v, const std::string& task, std::uint64_t seed) {
+        auto it = v.find(key(method, task));
+        if (it == v.end()) return kNaN;
+        auto jt = it->second.find(seed);
+        return jt == it->second.end() ? kNaN : jt->second;
+      };
+      for (const auto& scope : scopes) {
+        std::vector<double> a, b;
+        for (const auto& [seed, unused] : seeds) {
+          double x = 0, y = 0;
+          if (scope == "all") {
+            for (const auto& t : tasks) {
+              x += value(dv, t, seed) / double(tasks.size());
+              y += value(bv, t, seed) / double(tasks.size());
+            }
+          } else {
+            x = value(dv, scope, seed);
+            y = value(bv, scope, seed);
+          }
+          if (std::isfinite(x) && std::isfinite(y)) {
+            a.push_back(x);
+            b.push_back(y);
+          }
+        }
+        ++row_seed;
+        if (a.empty()) continue;
+        DepartureEffect e;
+        e.scope = scope;
+        e.method = method;
+        e.metric = metric;
+        e.n = static_cast<int>(a.size());
+        std::vector<double> d(a.size());
+        for (std::size_t i = 0; i < d.size(); ++i) d[i] = a[i] - b[i];
+        e.base_mean = stat_of(b).mean;
+        e.departure_mean = stat_of(a).mean;
+        e.diff = stat_of(d).mean;
+        bootstrap_mean_ci(d, 0.95, kBootstrapResamples, Rng::derive(0x6465706172ULL, row_seed),
+                          e.ci_lo, e.ci_hi);
+        e.p_two_sided = wilcoxon_signed_rank_p(d, 0);
+        out.push_back(e);
+      }
+    }
+  }
+  std::vector<std::size_t> idx(out.size());
+  std::iota(idx.begin(), idx.end(), std::size_t{0});
+  std::sort(idx.begin(), idx.end(),
+            [&](std::size_t a, std::size_t b) { return out[a].p_two_sided < out[b].p_two_sided; });
+  const double m = static_cast<double>(idx.size());
+  double running = 0;
+  for (std::size_t r = 0; r < idx.size(); ++r) {
+    running = std::max(running, std::min(1.0, (m - double(r)) * out[idx[r]].p_two_sided));
+    out[idx[r]].p_adjusted = running;
+  }
+  return out;
+}
+
+Table departure_table(const std::vector<DepartureEffect>& effects) {
+  Table t({"scope", "method", "metric", "n", "paper_setting", "departure", "diff", "ci95_lo",
+           "ci95_hi", "p_two_sided", "p_holm"});
+  for (const auto& e : effects) {
+    t.add_row({e.scope, e.method, e.metric, std::to_string(e.n), fmt(e.base_mean),
+               fmt(e.departure_mean), fmt(e.diff), fmt(e.ci_lo), fmt(e.ci_hi), fmt(e.p_two_sided),
+               fmt(e.p_adjusted)});
+  }
+  return t;
+}
+
+std::string departure_markdown(const std::vector<DepartureEffect>& effects,
+                               const std::string& base_label, double alpha) {
+  std::ostringstream o;
+  o << "This study against " << base_label
+    << " (the paper's settings), paired by seed: diff = departure - paper's setting, its 95 % "
+       "percentile bootstrap interval ("
+    << kBootstrapResamples << " resamples), a two-sided Wilcoxon signed-rank p and Holm over all "
+    << effects.size() << " rows (family-wise alpha " << alpha
+    << "); 'changed' when the adjusted p is below alpha.\n\n"
+    << "| scope | condition | metric | n | paper's setting | departure | diff [95 % CI] | p | "
+       "p (Holm) | |\n"
+    << "|---|---|---|---:|---:|---:|---|---:|---:|---|\n";
+  for (const auto& e : effects) {
+    o << "| " << e.scope << " | " << e.method << " | " << e.metric << " | " << e.n << " | "
+      << std::fixed << std::setprecision(3) << e.base_mean << " | " << e.departure_mean << " | "
+      << e.diff << " [" << e.ci_lo << ", " << e.ci_hi << "] | " << std::defaultfloat
+      << std::setprecision(2) << e.p_two_sided << " | " << e.p_adjusted << " | "
+      << (e.p_adjusted < alpha ? "changed" : "") << " |\n";
+  }
+  return o.str();
 }
 
 Table claims_table(const std::vector<ClaimResult>& results) {

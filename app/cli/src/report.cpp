@@ -268,6 +268,11 @@ std::vector<fs::path> write_report(const StudyData& data, const fs::path& study_
   write_text_atomic(study_dir / "claims.md", claims_markdown(claims));
   written.push_back(study_dir / "claims.csv");
   written.push_back(study_dir / "claims.md");
+  const auto causes = explain_claims(data, claims);
+  write_text_atomic(study_dir / "claims-causes.csv", causes_table(causes).to_csv());
+  write_text_atomic(study_dir / "claims-causes.md", causes_markdown(causes));
+  written.push_back(study_dir / "claims-causes.csv");
+  written.push_back(study_dir / "claims-causes.md");
   return written;
 }
 

@@ -393,13 +393,17 @@ namespace {
 
 struct EvalSplit {
   std::vector<double> clean, disturbed;
+  std::vector<double> clean_expert_diff;  ///< empty when eval.csv has no expert_diff column
 };
 
 EvalSplit read_eval(const fs::path& file) {
   Table t = Table::read(file, {"disturbed", "score"});
   EvalSplit out;
+  const bool has_expert_diff = t.has_column("expert_diff");
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    (t.number(r, "disturbed") != 0 ? out.disturbed : out.clean).push_back(t.number(r, "score"));
+    const bool disturbed = t.number(r, "disturbed") != 0;
+    (disturbed ? out.disturbed : out.clean).push_back(t.number(r, "score"));
+    if (!disturbed && has_expert_diff) out.clean_expert_diff.push_back(t.number(r, "expert_diff"));
   }
   return out;
 }
@@ -477,7 +481,10 @@ StudyData load_study(const fs::path& dir) {
             run.diff_late =
                 stat_of(std::vector<double>(run.diff.begin() + long(half), run.diff.end())).mean;
             std::size_t first = 0;
-            while (first < run.expert_share.size() && run.expert_share[first] >= 1.0) ++first;
+            while (first < run.expert_share.size() &&
+                   run.expert_share[first] >= 1.0 - kAgentActsShare)
+              ++first;
+            run.expert_share_mean = stat_of(run.expert_share).mean;
             run.warmup_episodes = static_cast<int>(first);
             run.retention_after_warmup_raw =
                 first < run.score.size()
@@ -488,6 +495,9 @@ StudyData load_study(const fs::path& dir) {
           const auto ev = read_eval(p / "eval.csv");
           run.robustness_raw = stat_of(ev.disturbed).mean;
           run.clean_raw = stat_of(ev.clean).mean;
+          run.imitation_error = ev.clean_expert_diff.empty()
+                                    ? std::numeric_limits<double>::quiet_NaN()
+                                    : stat_of(ev.clean_expert_diff).mean;
           if (fs::exists(p / "run.json")) {
             const record::Json json = read_json(p / "run.json");
             run.steps_per_s = number_member(json, "collect_steps_per_s");
@@ -501,12 +511,14 @@ StudyData load_study(const fs::path& dir) {
                                        b->second.expert_disturbed_mean);
             run.clean =
                 normalise(run.clean_raw, b->second.zero_clean_mean, b->second.expert_clean_mean);
+            run.disturbance_cost = (run.clean_raw - run.robustness_raw) /
+                                   (b->second.expert_clean_mean - b->second.zero_clean_mean);
             run.retention_after_warmup =
                 normalise(run.retention_after_warmup_raw, b->second.zero_clean_mean,
                           b->second.expert_clean_mean);
           } else {
             run.retention = run.robustness = run.clean = run.retention_after_warmup =
-                std::numeric_limits<double>::quiet_NaN();
+                run.disturbance_cost = std::numeric_limits<double>::quiet_NaN();
           }
           tasks_seen.insert(run.task);
           methods_seen.insert(run.method);

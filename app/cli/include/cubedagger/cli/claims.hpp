@@ -70,6 +70,54 @@ struct ClaimResult {
 inline constexpr double kClaimsAlpha = 0.05;
 inline constexpr int kBootstrapResamples = 10000;
 
+/// A measured quantity that can explain a claim row's verdict, on the same paired seeds: for a
+/// retention or Diff row the agent's share of a^c and the warm-up, for a robustness row the
+/// undisturbed score, what the disturbance costs and the imitation error.
+struct ClaimCause {
+  std::string claim;    ///< the claim row's id
+  std::string scope;    ///< its task, or "all"
+  std::string verdict;  ///< the claim row's verdict
+  /// For the claim row itself: the sd over seeds of the paired difference, and the seeds that a
+  /// paired test at the strictest Holm level (alpha / rows) would need for 80 % power at the
+  /// observed mean difference (normal approximation; NaN when the difference is 0).
+  double claim_diff_sd = 0, seeds_needed = 0;
+  std::string mediator;  ///< a metric of RunData (see mediators_of)
+  int n = 0;
+  double mean_a = 0, mean_b = 0, diff = 0, ci_lo = 0, ci_hi = 0;
+  double p_two_sided = 1;  ///< Wilcoxon signed-rank, not adjusted: descriptive
+};
+
+/// The mediators reported for a claim metric.
+std::vector<std::string> mediators_of(const std::string& claim_metric);
+
+/// For every row of `results` that is not reproduced (and has data): its mediators' paired
+/// differences. Descriptive: these p-values are not part of the claims' family.
+std::vector<ClaimCause> explain_claims(const StudyData& data,
+                                       const std::vector<ClaimResult>& results,
+                                       double alpha = kClaimsAlpha);
+Table causes_table(const std::vector<ClaimCause>& causes);
+std::string causes_markdown(const std::vector<ClaimCause>& causes);
+
+/// One condition and metric of a departure study against the study with the paper's settings,
+/// paired by seed (the same initial states and policy seeds).
+struct DepartureEffect {
+  std::string scope;  ///< a task, or "all" (each seed's mean over the tasks)
+  std::string method, metric;
+  int n = 0;
+  double base_mean = 0, departure_mean = 0, diff = 0, ci_lo = 0, ci_hi = 0;
+  double p_two_sided = 1;  ///< Wilcoxon signed-rank
+  double p_adjusted = 1;   ///< Holm over every row of the comparison
+};
+
+/// The metrics a departure is measured on.
+std::vector<std::string> departure_metrics();
+
+/// Every condition, task and metric that both studies have: departure - base.
+std::vector<DepartureEffect> compare_studies(const StudyData& departure, const StudyData& base);
+Table departure_table(const std::vector<DepartureEffect>& effects);
+std::string departure_markdown(const std::vector<DepartureEffect>& effects,
+                               const std::string& base_label, double alpha = kClaimsAlpha);
+
 /// Test every claim on every task of the study and pooled.
 std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha = kClaimsAlpha);
 Table claims_table(const std::vector<ClaimResult>& results);

@@ -103,6 +103,10 @@ struct Baseline {
   double zero_clean_mean = 0, zero_disturbed_mean = 0;
 };
 
+/// The agent "acts" in an episode once its mean share of a^c reaches this: below it the executed
+/// action is the expert's to within 0.1 % of its weight (the consensus never gives exactly 0).
+inline constexpr double kAgentActsShare = 1e-3;
+
 struct RunData {
   std::string task, method;
   std::uint64_t seed = 0;
@@ -113,8 +117,17 @@ struct RunData {
   double retention = 0, robustness = 0;           ///< normalised (NaN without a baseline)
   /// The trained policy alone, undisturbed, normalised by the clean baselines.
   double clean = 0;
-  /// Episodes before the agent first acts (expert share 1 throughout: behaviour cloning).
+  /// Episodes before the agent first acts: its share of a^c stays below kAgentActsShare (all
+  /// episodes for behaviour cloning).
   int warmup_episodes = 0;
+  double expert_share_mean = 0;  ///< mean over the episodes of the expert's share of a^c
+  /// The trained policy alone, undisturbed: mean over steps of mean_i |a_i - a^expert_i| on the
+  /// states it visits (eval.csv's expert_diff; NaN when eval.csv has none).
+  double imitation_error = 0;
+  /// What the disturbance costs the trained policy: (clean_raw - robustness_raw) over the clean
+  /// baselines' range (expert - zero action), so robustness and clean differ by it up to their
+  /// two normalisations.
+  double disturbance_cost = 0;
   /// Mean score of the episodes from the first one in which the agent acted, raw and normalised
   /// (NaN when the agent never acted).
   double retention_after_warmup_raw = 0, retention_after_warmup = 0;
