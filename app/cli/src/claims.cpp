@@ -88,8 +88,36 @@ void paired_values(const StudyData& data, const std::string& metric, const std::
 // z with P(Z > z) = q, by bisection on the upper tail (0 < q < 1).
 double normal_upper_quantile(double q);
 
+// What every table here says of paired values a - b: the means, the mean difference, its
+// bootstrap interval (resampled with `seed`) and the two-sided signed-rank p. NaN (p 1) without
+// pairs.
+struct Paired {
+  int n = 0;
+  double mean_a = kNaN, mean_b = kNaN, diff = kNaN, ci_lo = kNaN, ci_hi = kNaN;
+  double p_two_sided = 1;
+  std::vector<double> d;  ///< the differences
+};
+
+Paired summarize_pairs(const std::vector<double>& va, const std::vector<double>& vb,
+                       std::uint64_t seed);
+
 // Standard normal upper tail.
 double normal_sf(double z) { return 0.5 * std::erfc(z / std::sqrt(2.0)); }
+
+Paired summarize_pairs(const std::vector<double>& va, const std::vector<double>& vb,
+                       std::uint64_t seed) {
+  Paired out;
+  out.n = static_cast<int>(va.size());
+  if (out.n == 0) return out;
+  out.d.resize(va.size());
+  for (std::size_t i = 0; i < va.size(); ++i) out.d[i] = va[i] - vb[i];
+  out.mean_a = stat_of(va).mean;
+  out.mean_b = stat_of(vb).mean;
+  out.diff = stat_of(out.d).mean;
+  bootstrap_mean_ci(out.d, 0.95, kBootstrapResamples, seed, out.ci_lo, out.ci_hi);
+  out.p_two_sided = wilcoxon_signed_rank_p(out.d, 0);
+  return out;
+}
 
 double normal_upper_quantile(double q) {
   double lo = -40, hi = 40;
@@ -257,24 +285,22 @@ std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha) {
       res.scope = scope;
       std::vector<double> va, vb;
       paired_values(data, claim.metric, claim.a, claim.b, scope, va, vb);
-      res.n = static_cast<int>(va.size());
       ++row_seed;
+      const Paired pr = summarize_pairs(va, vb, Rng::derive(0x636c61696dULL, row_seed));
+      res.n = pr.n;
+      res.mean_a = pr.mean_a;
+      res.mean_b = pr.mean_b;
+      res.diff = pr.diff;
+      res.ci_lo = pr.ci_lo;
+      res.ci_hi = pr.ci_hi;
+      res.p_two_sided = pr.p_two_sided;
       if (res.n == 0) {
-        res.mean_a = res.mean_b = res.diff = res.ci_lo = res.ci_hi = kNaN;
         res.verdict = "no data";
         out.push_back(res);
         continue;
       }
-      std::vector<double> d(va.size());
-      for (std::size_t i = 0; i < d.size(); ++i) d[i] = va[i] - vb[i];
-      res.mean_a = stat_of(va).mean;
-      res.mean_b = stat_of(vb).mean;
-      res.diff = stat_of(d).mean;
-      bootstrap_mean_ci(d, 0.95, kBootstrapResamples, Rng::derive(0x636c61696dULL, row_seed),
-                        res.ci_lo, res.ci_hi);
-      res.p_two_sided = wilcoxon_signed_rank_p(d, 0);
       if (claim.relation == Relation::kEquivalent) {
-        std::vector<double> up(d), down(d);
+        std::vector<double> up(pr.d), down(pr.d);
         for (auto& x : up) x += claim.margin;    // H1: d > -margin
         for (auto& x : down) x -= claim.margin;  // H1: d < +margin
         res.p = std::max(wilcoxon_signed_rank_p(up, +1), wilcoxon_signed_rank_p(down, -1));
@@ -359,21 +385,15 @@ std::vector<ClaimCause> explain_claims(const StudyData& data,
       c.seeds_needed = needed;
       c.mediator = mediator;
       paired_values(data, mediator, r.claim.a, r.claim.b, r.scope, va, vb);
-      c.n = static_cast<int>(va.size());
       ++row_seed;
-      if (c.n == 0) {
-        c.mean_a = c.mean_b = c.diff = c.ci_lo = c.ci_hi = c.p_two_sided = kNaN;
-        out.push_back(c);
-        continue;
-      }
-      std::vector<double> m(va.size());
-      for (std::size_t i = 0; i < m.size(); ++i) m[i] = va[i] - vb[i];
-      c.mean_a = stat_of(va).mean;
-      c.mean_b = stat_of(vb).mean;
-      c.diff = stat_of(m).mean;
-      bootstrap_mean_ci(m, 0.95, kBootstrapResamples, Rng::derive(0x6361757365ULL, row_seed),
-                        c.ci_lo, c.ci_hi);
-      c.p_two_sided = wilcoxon_signed_rank_p(m, 0);
+      const Paired pr = summarize_pairs(va, vb, Rng::derive(0x6361757365ULL, row_seed));
+      c.n = pr.n;
+      c.mean_a = pr.mean_a;
+      c.mean_b = pr.mean_b;
+      c.diff = pr.diff;
+      c.ci_lo = pr.ci_lo;
+      c.ci_hi = pr.ci_hi;
+      c.p_two_sided = pr.n > 0 ? pr.p_two_sided : kNaN;
       out.push_back(c);
     }
   }
@@ -487,19 +507,18 @@ std::vector<DepartureEffect> compare_studies(const StudyData& departure, const S
         }
         ++row_seed;
         if (a.empty()) continue;
+        const Paired pr = summarize_pairs(a, b, Rng::derive(0x6465706172ULL, row_seed));
         DepartureEffect e;
         e.scope = scope;
         e.method = method;
         e.metric = metric;
-        e.n = static_cast<int>(a.size());
-        std::vector<double> d(a.size());
-        for (std::size_t i = 0; i < d.size(); ++i) d[i] = a[i] - b[i];
-        e.base_mean = stat_of(b).mean;
-        e.departure_mean = stat_of(a).mean;
-        e.diff = stat_of(d).mean;
-        bootstrap_mean_ci(d, 0.95, kBootstrapResamples, Rng::derive(0x6465706172ULL, row_seed),
-                          e.ci_lo, e.ci_hi);
-        e.p_two_sided = wilcoxon_signed_rank_p(d, 0);
+        e.n = pr.n;
+        e.base_mean = pr.mean_b;
+        e.departure_mean = pr.mean_a;
+        e.diff = pr.diff;
+        e.ci_lo = pr.ci_lo;
+        e.ci_hi = pr.ci_hi;
+        e.p_two_sided = pr.p_two_sided;
         out.push_back(e);
       }
     }
