@@ -5,9 +5,12 @@
 # and the baselines are re-run with the same options. Measures the departures that only change
 # the evaluation: the disturbance mode (--disturbance add) and the deployment (--deploy).
 #
-# Usage: scripts/reevaluate-study.sh [--methods LIST] [--exe PATH] [--jobs N] SRC DST -- EVAL-OPTIONS...
+# Usage: scripts/reevaluate-study.sh [--methods LIST] [--tasks LIST] [--eval-episodes N]
+#                                    [--exe PATH] [--jobs N] SRC DST -- EVAL-OPTIONS...
 #   --methods LIST  re-evaluate only these conditions (comma-separated); the others are copied
 #                   with their original evaluation
+#   --tasks LIST    re-evaluate only the runs of these tasks (the others are copied)
+#   --eval-episodes N  evaluation episodes per variant (default: the study's own)
 #   --jobs N        evaluations at once (default 2); resumable like the sweep: a policy whose
 #                   DST directory is finished is skipped
 # Example: scripts/reevaluate-study.sh study-quick study-quick-add -- --disturbance add
@@ -15,19 +18,23 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 exe="$here/build/app/cli/cubedagger"
 methods=""
+tasks=""
+episodes=""
 jobs=2
 while [ $# -gt 0 ]; do
   case "$1" in
     --methods) methods="$2"; shift 2 ;;
     --exe) exe="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
-    -h|--help) sed -n 2,15p "$0"; exit 0 ;;
+    --tasks) tasks="$2"; shift 2 ;;
+    --eval-episodes) episodes="$2"; shift 2 ;;
+    -h|--help) sed -n 2,18p "$0"; exit 0 ;;
     --) break ;;
     *) break ;;
   esac
 done
 if [ $# -lt 3 ] || [ "$3" != "--" ]; then
-  echo "usage: scripts/reevaluate-study.sh [--methods LIST] [--exe PATH] [--jobs N] SRC DST -- EVAL-OPTIONS" >&2
+  echo "usage: scripts/reevaluate-study.sh [--methods LIST] [--tasks LIST] [--eval-episodes N] [--exe PATH] [--jobs N] SRC DST -- EVAL-OPTIONS" >&2
   exit 2
 fi
 src="$1"; dst="$2"; shift 3
@@ -36,11 +43,21 @@ src="$1"; dst="$2"; shift 3
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "reevaluate-study: --jobs needs a positive number, not '$jobs'" >&2; exit 2; }
 num() { sed -n "s/^ *\"$2\": \\([0-9]*\\).*/\\1/p" "$1" | head -n 1; }
 eval_episodes=$(num "$src/study.json" eval_episodes)
+if [ -n "$episodes" ]; then
+  [[ "$episodes" =~ ^[1-9][0-9]*$ ]] || { echo "reevaluate-study: --eval-episodes needs a positive number, not '$episodes'" >&2; exit 2; }
+  eval_episodes="$episodes"
+fi
 baseline_episodes=$(num "$src/study.json" baseline_episodes)
 mkdir -p "$dst"
 cp "$src/study.json" "$dst/study.json"
-{ echo "re-evaluation of $src with: $*"; "$exe" build-info; } > "$dst/reevaluation.txt"
-selected() { [ -z "$methods" ] || [[ ",$methods," == *",$1,"* ]]; }
+{
+  echo "re-evaluation of $src (methods: ${methods:-all}; tasks: ${tasks:-all}; $eval_episodes episodes per variant) with: $*"
+  "$exe" build-info
+} > "$dst/reevaluation.txt"
+selected() {  # selected METHOD TASK
+  { [ -z "$methods" ] || [[ ",$methods," == *",$1,"* ]]; } &&
+    { [ -z "$tasks" ] || [[ ",$tasks," == *",$2,"* ]]; }
+}
 
 for b in "$src"/baselines/*/; do
   task=$(basename "$b")
@@ -55,11 +72,12 @@ for run in "$src"/runs/*/*/seed-*/; do
   [ -f "$run/DONE" ] || continue
   rel=${run#"$src"/}
   method=$(basename "$(dirname "$run")")
+  task=$(basename "$(dirname "$(dirname "$run")")")
   out="$dst/$rel"
   [ -f "$out/DONE" ] && continue
   mkdir -p "$out"
   cp "$run/metrics.csv" "$run/run.json" "$out/"
-  if selected "$method"; then
+  if selected "$method" "$task"; then
     seed=$(num "$run/run.json" seed)
     # At most $jobs evaluations at once; a failed one leaves no DONE (checked below).
     while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done

@@ -157,6 +157,7 @@ TEST(Claims, CausesDecomposeAFailedRobustnessClaim) {
     r.imitation_error = 0.05;
     r.expert_share_mean = r.method == "EV1" ? 0.2 : 0.6;
     r.warmup_episodes = 5;
+    r.robustness_sampling_var = 1e-5;
     if (r.method == "C3") {
       r.clean -= 0.2;
       r.robustness = r.clean - r.disturbance_cost;
@@ -180,6 +181,15 @@ TEST(Claims, CausesDecomposeAFailedRobustnessClaim) {
   EXPECT_NEAR(of_c3["disturbance_cost"].diff, 0.0, 1e-12);
   EXPECT_EQ(of_c3["disturbance_cost"].p_two_sided, 1.0);
   EXPECT_EQ(of_c3["clean"].n, 21);
+  // Pooled over two tasks a seed's sampling variance is (1e-5 + 1e-5) / 4 per condition.
+  const double sd = of_c3["clean"].claim_diff_sd;
+  EXPECT_GT(sd, 0);
+  EXPECT_NEAR(of_c3["clean"].eval_noise_share, 2 * 0.5e-5 / (sd * sd), 1e-9);
+  for (const auto& c : causes) {
+    if (c.claim.rfind("robustness", 0) != 0) {
+      EXPECT_TRUE(std::isnan(c.eval_noise_share));
+    }
+  }
   // A large effect still needs the seeds the signed-rank test needs to reach alpha / rows.
   const double rows = double(results.size());
   EXPECT_GE(of_c3["clean"].seeds_needed, std::ceil(std::log2(2 * rows / kClaimsAlpha)));
@@ -224,6 +234,8 @@ TEST(Claims, LoaderMeasuresWarmupShareImitationAndDisturbanceCost) {
   EXPECT_NEAR(r.imitation_error, 0.03, 1e-12);  // clean episodes only
   EXPECT_NEAR(r.disturbance_cost, (8.0 - 4.0) / 10.0, 1e-12);
   EXPECT_NEAR(r.clean, 0.8, 1e-12);
+  // One disturbed episode: no sampling variance can be estimated.
+  EXPECT_TRUE(std::isnan(r.robustness_sampling_var));
   fs::remove_all(dir);
 }
 

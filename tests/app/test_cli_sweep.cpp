@@ -183,6 +183,50 @@ TEST_F(CliSweep, ReportWritesValidPngAndSvg) {
   fs::remove(dir_ / "departure.md");
 }
 
+// scripts/reevaluate-study.sh: the selected policies evaluated again with other options (in
+// parallel), the others copied; a second call does nothing; a policy that cannot be evaluated
+// leaves no DONE, and the script names it and fails.
+TEST_F(CliSweep, ReevaluateStudyRedoesOnlyTheSelectedPoliciesAndNamesAFailure) {
+  const std::string script =
+      std::string(CUBEDAGGER_TEST_DIR) + "/../../scripts/reevaluate-study.sh";
+  const fs::path dst = dir_.string() + "-re";
+  fs::remove_all(dst);
+  const std::string cmd = script + " --exe " + CUBEDAGGER_CLI_EXE +
+                          " --methods C3 --eval-episodes 2 --jobs 2 " + dir_.string() + " " +
+                          dst.string() + " -- --disturbance add > " + dst.string() + ".log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text(dst.string() + ".log");
+  for (int seed = 0; seed < 2; ++seed) {
+    const auto rel = run_dir("C3", seed).lexically_relative(dir_);
+    EXPECT_EQ(Table::read(dst / rel / "eval.csv", {"disturbed"}).rows(), 4u);
+    const auto ev2 = run_dir("EV2", seed).lexically_relative(dir_);
+    EXPECT_EQ(read_text(dst / ev2 / "eval.csv"), read_text(run_dir("EV2", seed) / "eval.csv"));
+  }
+  EXPECT_NE(read_text(dst / "reevaluation.txt").find("--disturbance add"), std::string::npos);
+  const auto stamp = fs::last_write_time(dst / "runs" / "pendulum" / "C3" / "seed-0" / "eval.csv");
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text(dst.string() + ".log");
+  EXPECT_EQ(fs::last_write_time(dst / "runs" / "pendulum" / "C3" / "seed-0" / "eval.csv"), stamp);
+
+  // A damaged policy: its evaluation fails, the others finish.
+  const fs::path src = dir_.string() + "-damaged";
+  fs::remove_all(src);
+  fs::copy(dir_, src, fs::copy_options::recursive);
+  std::ofstream(src / "runs" / "pendulum" / "C3" / "seed-1" / "policy.cdp") << "not a policy";
+  const fs::path dst2 = dir_.string() + "-re2";
+  fs::remove_all(dst2);
+  const std::string bad = script + " --exe " + CUBEDAGGER_CLI_EXE + " --methods C3 " +
+                          src.string() + " " + dst2.string() + " -- > " + dst2.string() +
+                          ".log 2>&1";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  const std::string log = read_text(dst2.string() + ".log");
+  EXPECT_NE(log.find("runs/pendulum/C3/seed-1/ failed"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(dst2 / "runs" / "pendulum" / "C3" / "seed-0" / "DONE"));
+  EXPECT_FALSE(fs::exists(dst2 / "runs" / "pendulum" / "C3" / "seed-1" / "DONE"));
+  for (const fs::path& p : {dst, src, dst2}) {
+    fs::remove_all(p);
+    fs::remove(p.string() + ".log");
+  }
+}
+
 TEST_F(CliSweep, ReportErrorsNameTheProblem) {
   const fs::path empty = dir_.string() + "-empty";
   fs::create_directories(empty);

@@ -42,6 +42,7 @@ double metric_of(const RunData& r, const std::string& metric) {
   if (metric == "warmup_episodes") return r.warmup_episodes;
   if (metric == "imitation_error") return r.imitation_error;
   if (metric == "disturbance_cost") return r.disturbance_cost;
+  if (metric == "robustness_sampling_var") return r.robustness_sampling_var;
   return kNaN;
 }
 
@@ -376,6 +377,16 @@ std::vector<ClaimCause> explain_claims(const StudyData& data,
     const double needed =
         sd.mean != 0 ? std::max(fewest, std::ceil(std::pow(z * sd.std / std::abs(sd.mean), 2.0)))
                      : kNaN;
+    double noise_share = kNaN;
+    if (r.claim.metric == "robustness") {
+      std::vector<double> sa, sb;
+      paired_values(data, "robustness_sampling_var", r.claim.a, r.claim.b, r.scope, sa, sb);
+      // Pooled, a seed's value is a mean over the tasks: its sampling variance is the tasks'
+      // mean over their number.
+      const double tasks = r.scope == "all" ? double(data.tasks.size()) : 1.0;
+      if (!sa.empty() && sd.std > 0)
+        noise_share = (stat_of(sa).mean + stat_of(sb).mean) / tasks / (sd.std * sd.std);
+    }
     for (const auto& mediator : mediators_of(r.claim.metric)) {
       ClaimCause c;
       c.claim = r.claim.id;
@@ -383,6 +394,7 @@ std::vector<ClaimCause> explain_claims(const StudyData& data,
       c.verdict = r.verdict;
       c.claim_diff_sd = sd.std;
       c.seeds_needed = needed;
+      c.eval_noise_share = noise_share;
       c.mediator = mediator;
       paired_values(data, mediator, r.claim.a, r.claim.b, r.scope, va, vb);
       ++row_seed;
@@ -401,12 +413,12 @@ std::vector<ClaimCause> explain_claims(const StudyData& data,
 }
 
 Table causes_table(const std::vector<ClaimCause>& causes) {
-  Table t({"claim", "scope", "verdict", "claim_diff_sd", "seeds_needed", "mediator", "n", "mean_a",
-           "mean_b", "diff", "ci95_lo", "ci95_hi", "p_two_sided"});
+  Table t({"claim", "scope", "verdict", "claim_diff_sd", "seeds_needed", "eval_noise_share",
+           "mediator", "n", "mean_a", "mean_b", "diff", "ci95_lo", "ci95_hi", "p_two_sided"});
   for (const auto& c : causes) {
-    t.add_row({c.claim, c.scope, c.verdict, fmt(c.claim_diff_sd), fmt(c.seeds_needed), c.mediator,
-               std::to_string(c.n), fmt(c.mean_a), fmt(c.mean_b), fmt(c.diff), fmt(c.ci_lo),
-               fmt(c.ci_hi), fmt(c.p_two_sided)});
+    t.add_row({c.claim, c.scope, c.verdict, fmt(c.claim_diff_sd), fmt(c.seeds_needed),
+               fmt(c.eval_noise_share), c.mediator, std::to_string(c.n), fmt(c.mean_a),
+               fmt(c.mean_b), fmt(c.diff), fmt(c.ci_lo), fmt(c.ci_hi), fmt(c.p_two_sided)});
   }
   return t;
 }
@@ -425,15 +437,23 @@ std::string causes_markdown(const std::vector<ClaimCause>& causes) {
        "visits, undisturbed. 'sd' is the seeds' sd of the claim's own paired difference and "
        "'seeds for 80 %' the seeds a paired test at the strictest Holm level would need to "
        "detect the observed difference with 80 % power (normal approximation, and never fewer than "
-       "the signed-rank test needs to reach that level at all).\n\n"
-    << "| claim | scope | verdict | sd | seeds for 80 % | mediator | n | a | b | diff [95 % CI] | "
-       "p |\n"
-    << "|---|---|---|---:|---:|---|---:|---:|---:|---|---:|\n";
+       "the signed-rank test needs to reach that level at all). 'eval noise' (robustness rows) "
+       "is the share of that sd's square that the evaluation episodes' sampling alone accounts "
+       "for: near 1, more evaluation episodes per policy, not more seeds, would decide the "
+       "row.\n\n"
+    << "| claim | scope | verdict | sd | seeds for 80 % | eval noise | mediator | n | a | b | "
+       "diff [95 % CI] | p |\n"
+    << "|---|---|---|---:|---:|---:|---|---:|---:|---:|---|---:|\n";
   for (const auto& c : causes) {
     o << "| " << c.claim << " | " << c.scope << " | " << c.verdict << " | " << std::fixed
       << std::setprecision(3) << c.claim_diff_sd << " | ";
     if (std::isfinite(c.seeds_needed))
       o << std::setprecision(0) << c.seeds_needed;
+    else
+      o << "-";
+    o << " | ";
+    if (std::isfinite(c.eval_noise_share))
+      o << std::setprecision(2) << c.eval_noise_share;
     else
       o << "-";
     o << " | " << c.mediator << " | " << c.n << " | ";

@@ -513,12 +513,18 @@ StudyData load_study(const fs::path& dir) {
                 normalise(run.clean_raw, b->second.zero_clean_mean, b->second.expert_clean_mean);
             run.disturbance_cost = (run.clean_raw - run.robustness_raw) /
                                    (b->second.expert_clean_mean - b->second.zero_clean_mean);
+            const Stat dist = stat_of(ev.disturbed);
+            const double range = b->second.expert_disturbed_mean - b->second.zero_disturbed_mean;
+            run.robustness_sampling_var =
+                dist.n > 1 ? dist.std * dist.std / (double(dist.n) * range * range)
+                           : std::numeric_limits<double>::quiet_NaN();
             run.retention_after_warmup =
                 normalise(run.retention_after_warmup_raw, b->second.zero_clean_mean,
                           b->second.expert_clean_mean);
           } else {
             run.retention = run.robustness = run.clean = run.retention_after_warmup =
-                run.disturbance_cost = std::numeric_limits<double>::quiet_NaN();
+                run.disturbance_cost = run.robustness_sampling_var =
+                    std::numeric_limits<double>::quiet_NaN();
           }
           tasks_seen.insert(run.task);
           methods_seen.insert(run.method);

@@ -81,6 +81,11 @@ struct ClaimCause {
   /// paired test at the strictest Holm level (alpha / rows) would need for 80 % power at the
   /// observed mean difference (normal approximation; NaN when the difference is 0).
   double claim_diff_sd = 0, seeds_needed = 0;
+  /// Robustness rows: the share of the paired difference's variance over seeds that the
+  /// evaluation episodes' sampling alone accounts for (mean of a's and b's sampling variances
+  /// over the variance of a - b). Near 1 or above: more evaluation episodes, not more seeds,
+  /// would sharpen the row. NaN for the other metrics.
+  double eval_noise_share = 0;
   std::string mediator;  ///< a metric of RunData (see mediators_of)
   int n = 0;
   double mean_a = 0, mean_b = 0, diff = 0, ci_lo = 0, ci_hi = 0;

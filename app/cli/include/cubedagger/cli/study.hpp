@@ -128,6 +128,9 @@ struct RunData {
   /// baselines' range (expert - zero action), so robustness and clean differ by it up to their
   /// two normalisations.
   double disturbance_cost = 0;
+  /// The sampling variance of `robustness` from its evaluation episodes alone: the normalised
+  /// disturbed scores' variance over their number (what more evaluation episodes would shrink).
+  double robustness_sampling_var = 0;
   /// Mean score of the episodes from the first one in which the agent acted, raw and normalised
   /// (NaN when the agent never acted).
   double retention_after_warmup_raw = 0, retention_after_warmup = 0;
