@@ -299,6 +299,63 @@ TEST(TeachingLoop, LosingTheTeacherPausesAndHoldsAndTheAgentNeverTakesOver) {
   EXPECT_EQ(without_expert.load(), 0);  // no step without a teacher was ever recorded
 }
 
+// A teacher whose act() throws (a simulated teacher's own physics failing, a driver error).
+class ThrowingTeacher final : public Teacher {
+ public:
+  explicit ThrowingTeacher(std::shared_ptr<std::atomic<bool>> fail)
+      : inner_(std::make_unique<test::TrackingExpert>()), fail_(std::move(fail)) {}
+  std::string name() const override { return "throwing teacher"; }
+  bool act(const VecF& observation, Vec& action, bool& gate) override {
+    if (fail_->load()) throw std::runtime_error("its model went unstable at t = 1.5 s");
+    return inner_.act(observation, action, gate);
+  }
+  devices::DeviceStatus status() const override { return inner_.status(); }
+
+ private:
+  SimulatedExpertTeacher inner_;
+  std::shared_ptr<std::atomic<bool>> fail_;
+};
+
+TEST(TeachingLoop, ATeacherThatThrowsIsATeacherLostNotACrash) {
+  auto fail = std::make_shared<std::atomic<bool>>(false);
+  test::PoseTask* task = nullptr;
+  SessionParts p = pose_parts(&task);
+  p.teacher = std::make_unique<ThrowingTeacher>(fail);
+  LoopConfig lc;
+  lc.rate_hz = 1000;
+  lc.realtime = false;
+  std::atomic<int> recorded{0};
+  TeachingLoop loop(std::move(p), small_engine(), lc);
+  loop.set_step_sink([&](const StepRecord&, const Vec&, double) { ++recorded; });
+  loop.start();
+  loop.post(Command::kStartEpisode);
+  ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 20; }));
+  fail->store(true);
+  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  ASSERT_TRUE(lost);
+  EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
+  EXPECT_NE(lost->pause_reason.find(
+                "teacher failed: throwing teacher: its model went unstable at t = 1.5 s"),
+            std::string::npos)
+      << lost->pause_reason;
+  const std::int64_t rows = loop.engine().dataset().size();
+  const int recorded_then = recorded.load();
+  auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > lost->tick + 30; });
+  ASSERT_TRUE(later);
+  // The loop still runs and holds the robot where it is; nothing more is learned or recorded.
+  EXPECT_EQ(later->hold, HoldReason::kTeacherLost);
+  EXPECT_DOUBLE_EQ(later->command[0], task->last_action());
+  EXPECT_EQ(loop.engine().dataset().size(), rows);
+  EXPECT_EQ(recorded.load(), recorded_then);
+  // Once the teacher works again, resuming teaches on.
+  fail->store(false);
+  loop.post(Command::kResume);
+  ASSERT_TRUE(wait_for(loop, [&](const Snapshot& s) {
+    return s.phase == Phase::kTeaching && s.episode_step > later->episode_step + 5;
+  }));
+  loop.stop();
+}
+
 TEST(TeachingLoop, AnAbsentTeacherFromTheStartNeverLetsTheAgentAct) {
   auto device = std::make_shared<UnpluggedDevice>();
   SessionParts p;

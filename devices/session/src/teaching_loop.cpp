@@ -293,6 +293,7 @@ void TeachingLoop::handle(Command c) {
         paused_from_ = phase_;
         phase_ = Phase::kPaused;
         pause_reason_ = "paused by the operator";
+        paused_by_teacher_ = false;
       }
       break;
     case Command::kResume:
@@ -300,6 +301,7 @@ void TeachingLoop::handle(Command c) {
       if (phase_ == Phase::kPaused) {
         phase_ = paused_from_;
         pause_reason_.clear();
+        paused_by_teacher_ = false;
       }
       break;
     case Command::kEndEpisode:
@@ -327,6 +329,7 @@ void TeachingLoop::begin(bool evaluation) {
   episode_stopped_ = false;
   episode_held_ = episode_no_command_ = 0;
   pause_reason_.clear();
+  paused_by_teacher_ = false;
   refused_.clear();
   parts_.teacher->reset();
   parts_.environment->hold_action(hold_);
@@ -365,6 +368,7 @@ void TeachingLoop::finish_episode(bool terminated) {
   if (episode_sink_) episode_sink_(s);
   phase_ = Phase::kIdle;
   pause_reason_.clear();
+  paused_by_teacher_ = false;
 
   // Auto mode decides what comes next; a stopped episode does not count, and nothing starts
   // before the stop is released.
@@ -464,8 +468,7 @@ void TeachingLoop::tick(std::int64_t now) {
       command_ = zero_;
     }
   } else if (phase_ == Phase::kPaused) {
-    hold_command(pause_reason_.rfind("teacher lost", 0) == 0 ? HoldReason::kTeacherLost
-                                                             : HoldReason::kPaused);
+    hold_command(paused_by_teacher_ ? HoldReason::kTeacherLost : HoldReason::kPaused);
     step_environment(false, reward);
   } else if (phase_ == Phase::kTeaching || phase_ == Phase::kEvaluating) {
     std::int64_t frame = -1;
@@ -480,17 +483,32 @@ void TeachingLoop::tick(std::int64_t now) {
         rec = &engine_->deploy_step(state_.data());
       } else {
         bool gate = false;
-        if (parts_.teacher->act(observation_, expert_, gate)) {
+        bool acted = false, threw = false;
+        std::string failure;
+        try {
+          acted = parts_.teacher->act(observation_, expert_, gate);
+        } catch (const std::exception& e) {
+          // A teacher that throws (a simulated teacher's physics, a device driver) is a teacher
+          // lost, never a crash of the loop that commands the robot.
+          threw = true;
+          failure = e.what();
+        }
+        if (acted) {
           rec = &engine_->step(state_.data(), expert_.data(), gate, true);
         } else {
           // The teacher is gone: the agent never takes over. The episode pauses, the robot holds,
           // nothing is recorded.
           teacher_lost = true;
+          paused_by_teacher_ = true;
           paused_from_ = Phase::kTeaching;
           phase_ = Phase::kPaused;
-          const devices::DeviceStatus ts = parts_.teacher->status();
-          pause_reason_ =
-              "teacher lost: " + (ts.message.empty() ? parts_.teacher->name() : ts.message);
+          if (threw) {
+            pause_reason_ = "teacher failed: " + parts_.teacher->name() + ": " + failure;
+          } else {
+            const devices::DeviceStatus ts = parts_.teacher->status();
+            pause_reason_ =
+                "teacher lost: " + (ts.message.empty() ? parts_.teacher->name() : ts.message);
+          }
         }
       }
       if (teacher_lost) {

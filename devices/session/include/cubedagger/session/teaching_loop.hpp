@@ -280,6 +280,7 @@ class TeachingLoop {
   Vec expert_, command_, zero_, hold_;
   HoldReason hold_reason_ = HoldReason::kNone;
   std::string pause_reason_, refused_;
+  bool paused_by_teacher_ = false;  ///< the pause is a teacher lost or failed (held as such)
   bool stop_seen_ = false, episode_stopped_ = false, env_live_ = false;
   bool auto_after_release_ = false;
   std::int64_t episode_held_ = 0, episode_no_command_ = 0, session_held_ = 0,
