@@ -144,11 +144,13 @@ class ScoopSessionTest : public test::StudioWindowTest {
     window_->findChild<QAction*>("protectiveStop")->trigger();
     QTRY_VERIFY_WITH_TIMEOUT(snap()->protective_stop, 2000);
     QCOMPARE(snap()->hold, session::HoldReason::kStop);
-    QTest::qWait(700);
+    // Counted in the loop's ticks (60 Hz), not in wall time, so that a loaded machine whose loop
+    // misses deadlines gives the filter the same 0.7 s of robot time to catch up.
+    const std::int64_t stop_tick = snap()->tick;
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->tick > stop_tick + 42, 30000);
     const auto held = snap();
-    QTest::qWait(1000);
+    QTRY_VERIFY_WITH_TIMEOUT(snap()->tick > held->tick + 60, 30000);
     const auto later = snap();
-    QVERIFY(later->tick > held->tick + 20);
     for (int i = 0; i < 3; ++i)
       QVERIFY2(std::abs(torso(*later, i) - torso(*held, i)) < 0.005,
                qPrintable(QStringLiteral("torso %1 moved from %2 to %3 while stopped")
