@@ -12,6 +12,7 @@ add_library(cubedagger_cli_lib STATIC
   src/plot.cpp
   src/report.cpp
   src/claims.cpp
+  src/departure.cpp
   cmd_run.cpp
   cmd_eval.cpp
   cmd_sweep.cpp

@@ -6,7 +6,7 @@
 
 #include "commands.hpp"
 #include "cubedagger/cli/args.hpp"
-#include "cubedagger/cli/claims.hpp"
+#include "cubedagger/cli/departure.hpp"
 #include "cubedagger/cli/report.hpp"
 #include "cubedagger/cli/study.hpp"
 

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "cubedagger/cli/claims.hpp"
+#include "cubedagger/cli/departure.hpp"
 
 namespace cubedagger::cli {
 namespace {

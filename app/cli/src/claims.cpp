@@ -31,7 +31,9 @@ Claim make(std::string lines, std::string quote, std::string metric, std::string
   return c;
 }
 
-double metric_of(const RunData& r, const std::string& metric) {
+}  // namespace
+
+double run_metric(const RunData& r, const std::string& metric) {
   if (metric == "retention") return r.retention;
   if (metric == "retention_after_warmup") return r.retention_after_warmup;
   if (metric == "robustness") return r.robustness;
@@ -46,6 +48,8 @@ double metric_of(const RunData& r, const std::string& metric) {
   return kNaN;
 }
 
+namespace {
+
 // Paired values of `metric` for conditions a and b over the seeds both have, on one task or
 // pooled ("all": each seed's mean over the tasks; a seed missing on any task is left out).
 void paired_values(const StudyData& data, const std::string& metric, const std::string& a,
@@ -58,7 +62,7 @@ void paired_values(const StudyData& data, const std::string& metric, const std::
   std::map<std::uint64_t, bool> seeds;
   for (const auto& r : data.runs) {
     if (r.method != a && r.method != b) continue;
-    by_key[key(r.method, r.task)][r.seed] = metric_of(r, metric);
+    by_key[key(r.method, r.task)][r.seed] = run_metric(r, metric);
     seeds[r.seed] = true;
   }
   auto value = [&](const std::string& method, const std::string& task, std::uint64_t seed) {
@@ -86,40 +90,10 @@ void paired_values(const StudyData& data, const std::string& metric, const std::
   }
 }
 
-// z with P(Z > z) = q, by bisection on the upper tail (0 < q < 1).
-double normal_upper_quantile(double q);
-
-// What every table here says of paired values a - b: the means, the mean difference, its
-// bootstrap interval (resampled with `seed`) and the two-sided signed-rank p. NaN (p 1) without
-// pairs.
-struct Paired {
-  int n = 0;
-  double mean_a = kNaN, mean_b = kNaN, diff = kNaN, ci_lo = kNaN, ci_hi = kNaN;
-  double p_two_sided = 1;
-  std::vector<double> d;  ///< the differences
-};
-
-Paired summarize_pairs(const std::vector<double>& va, const std::vector<double>& vb,
-                       std::uint64_t seed);
-
 // Standard normal upper tail.
 double normal_sf(double z) { return 0.5 * std::erfc(z / std::sqrt(2.0)); }
 
-Paired summarize_pairs(const std::vector<double>& va, const std::vector<double>& vb,
-                       std::uint64_t seed) {
-  Paired out;
-  out.n = static_cast<int>(va.size());
-  if (out.n == 0) return out;
-  out.d.resize(va.size());
-  for (std::size_t i = 0; i < va.size(); ++i) out.d[i] = va[i] - vb[i];
-  out.mean_a = stat_of(va).mean;
-  out.mean_b = stat_of(vb).mean;
-  out.diff = stat_of(out.d).mean;
-  bootstrap_mean_ci(out.d, 0.95, kBootstrapResamples, seed, out.ci_lo, out.ci_hi);
-  out.p_two_sided = wilcoxon_signed_rank_p(out.d, 0);
-  return out;
-}
-
+// z with P(Z > z) = q, by bisection on the upper tail (0 < q < 1).
 double normal_upper_quantile(double q) {
   double lo = -40, hi = 40;
   for (int i = 0; i < 200; ++i) {
@@ -130,6 +104,24 @@ double normal_upper_quantile(double q) {
 }
 
 }  // namespace
+
+PairedSummary summarize_pairs(const std::vector<double>& va, const std::vector<double>& vb,
+                              std::uint64_t seed) {
+  PairedSummary out;
+  out.n = static_cast<int>(va.size());
+  if (out.n == 0) {
+    out.mean_a = out.mean_b = out.diff = out.ci_lo = out.ci_hi = kNaN;
+    return out;
+  }
+  out.d.resize(va.size());
+  for (std::size_t i = 0; i < va.size(); ++i) out.d[i] = va[i] - vb[i];
+  out.mean_a = stat_of(va).mean;
+  out.mean_b = stat_of(vb).mean;
+  out.diff = stat_of(out.d).mean;
+  bootstrap_mean_ci(out.d, 0.95, kBootstrapResamples, seed, out.ci_lo, out.ci_hi);
+  out.p_two_sided = wilcoxon_signed_rank_p(out.d, 0);
+  return out;
+}
 
 double equivalence_margin(const std::string& metric) {
   if (metric == "retention" || metric == "retention_after_warmup") return 0.05;
@@ -287,7 +279,7 @@ std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha) {
       std::vector<double> va, vb;
       paired_values(data, claim.metric, claim.a, claim.b, scope, va, vb);
       ++row_seed;
-      const Paired pr = summarize_pairs(va, vb, Rng::derive(0x636c61696dULL, row_seed));
+      const PairedSummary pr = summarize_pairs(va, vb, Rng::derive(0x636c61696dULL, row_seed));
       res.n = pr.n;
       res.mean_a = pr.mean_a;
       res.mean_b = pr.mean_b;
@@ -398,7 +390,7 @@ std::vector<ClaimCause> explain_claims(const StudyData& data,
       c.mediator = mediator;
       paired_values(data, mediator, r.claim.a, r.claim.b, r.scope, va, vb);
       ++row_seed;
-      const Paired pr = summarize_pairs(va, vb, Rng::derive(0x6361757365ULL, row_seed));
+      const PairedSummary pr = summarize_pairs(va, vb, Rng::derive(0x6361757365ULL, row_seed));
       c.n = pr.n;
       c.mean_a = pr.mean_a;
       c.mean_b = pr.mean_b;
@@ -464,127 +456,6 @@ std::string causes_markdown(const std::vector<ClaimCause>& causes) {
     o << std::setprecision(3) << c.mean_a << " | " << c.mean_b << " | " << c.diff << " [" << c.ci_lo
       << ", " << c.ci_hi << "] | " << std::defaultfloat << std::setprecision(2) << c.p_two_sided
       << " |\n";
-  }
-  return o.str();
-}
-
-std::vector<std::string> departure_metrics() {
-  return {"retention", "retention_after_warmup", "robustness", "clean", "diff", "expert_share"};
-}
-
-std::vector<DepartureEffect> compare_studies(const StudyData& departure, const StudyData& base) {
-  // value[study][method|task][seed]
-  using Values = std::map<std::string, std::map<std::uint64_t, double>>;
-  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
-  std::vector<std::string> tasks;
-  for (const auto& t : departure.tasks) {
-    if (std::find(base.tasks.begin(), base.tasks.end(), t) != base.tasks.end()) tasks.push_back(t);
-  }
-  std::vector<std::string> methods;
-  for (const auto& m : departure.methods) {
-    if (std::find(base.methods.begin(), base.methods.end(), m) != base.methods.end())
-      methods.push_back(m);
-  }
-  std::vector<std::string> scopes = tasks;
-  if (tasks.size() > 1) scopes.push_back("all");
-  std::vector<DepartureEffect> out;
-  std::uint64_t row_seed = 0;
-  for (const auto& method : methods) {
-    for (const auto& metric : departure_metrics()) {
-      Values dv, bv;
-      std::map<std::uint64_t, bool> seeds;
-      for (const auto& r : departure.runs) {
-        if (r.method == method) dv[key(r.method, r.task)][r.seed] = metric_of(r, metric);
-      }
-      for (const auto& r : base.runs) {
-        if (r.method != method) continue;
-        bv[key(r.method, r.task)][r.seed] = metric_of(r, metric);
-        seeds[r.seed] = true;
-      }
-      auto value = [&](const Values& v, const std::string& task, std::uint64_t seed) {
-        auto it = v.find(key(method, task));
-        if (it == v.end()) return kNaN;
-        auto jt = it->second.find(seed);
-        return jt == it->second.end() ? kNaN : jt->second;
-      };
-      for (const auto& scope : scopes) {
-        std::vector<double> a, b;
-        for (const auto& [seed, unused] : seeds) {
-          double x = 0, y = 0;
-          if (scope == "all") {
-            for (const auto& t : tasks) {
-              x += value(dv, t, seed) / double(tasks.size());
-              y += value(bv, t, seed) / double(tasks.size());
-            }
-          } else {
-            x = value(dv, scope, seed);
-            y = value(bv, scope, seed);
-          }
-          if (std::isfinite(x) && std::isfinite(y)) {
-            a.push_back(x);
-            b.push_back(y);
-          }
-        }
-        ++row_seed;
-        if (a.empty()) continue;
-        const Paired pr = summarize_pairs(a, b, Rng::derive(0x6465706172ULL, row_seed));
-        DepartureEffect e;
-        e.scope = scope;
-        e.method = method;
-        e.metric = metric;
-        e.n = pr.n;
-        e.base_mean = pr.mean_b;
-        e.departure_mean = pr.mean_a;
-        e.diff = pr.diff;
-        e.ci_lo = pr.ci_lo;
-        e.ci_hi = pr.ci_hi;
-        e.p_two_sided = pr.p_two_sided;
-        out.push_back(e);
-      }
-    }
-  }
-  std::vector<std::size_t> idx(out.size());
-  std::iota(idx.begin(), idx.end(), std::size_t{0});
-  std::sort(idx.begin(), idx.end(),
-            [&](std::size_t a, std::size_t b) { return out[a].p_two_sided < out[b].p_two_sided; });
-  const double m = static_cast<double>(idx.size());
-  double running = 0;
-  for (std::size_t r = 0; r < idx.size(); ++r) {
-    running = std::max(running, std::min(1.0, (m - double(r)) * out[idx[r]].p_two_sided));
-    out[idx[r]].p_adjusted = running;
-  }
-  return out;
-}
-
-Table departure_table(const std::vector<DepartureEffect>& effects) {
-  Table t({"scope", "method", "metric", "n", "paper_setting", "departure", "diff", "ci95_lo",
-           "ci95_hi", "p_two_sided", "p_holm"});
-  for (const auto& e : effects) {
-    t.add_row({e.scope, e.method, e.metric, std::to_string(e.n), fmt(e.base_mean),
-               fmt(e.departure_mean), fmt(e.diff), fmt(e.ci_lo), fmt(e.ci_hi), fmt(e.p_two_sided),
-               fmt(e.p_adjusted)});
-  }
-  return t;
-}
-
-std::string departure_markdown(const std::vector<DepartureEffect>& effects,
-                               const std::string& base_label, double alpha) {
-  std::ostringstream o;
-  o << "This study against " << base_label
-    << " (the paper's settings), paired by seed: diff = departure - paper's setting, its 95 % "
-       "percentile bootstrap interval ("
-    << kBootstrapResamples << " resamples), a two-sided Wilcoxon signed-rank p and Holm over all "
-    << effects.size() << " rows (family-wise alpha " << alpha
-    << "); 'changed' when the adjusted p is below alpha.\n\n"
-    << "| scope | condition | metric | n | paper's setting | departure | diff [95 % CI] | p | "
-       "p (Holm) | |\n"
-    << "|---|---|---|---:|---:|---:|---|---:|---:|---|\n";
-  for (const auto& e : effects) {
-    o << "| " << e.scope << " | " << e.method << " | " << e.metric << " | " << e.n << " | "
-      << std::fixed << std::setprecision(3) << e.base_mean << " | " << e.departure_mean << " | "
-      << e.diff << " [" << e.ci_lo << ", " << e.ci_hi << "] | " << std::defaultfloat
-      << std::setprecision(2) << e.p_two_sided << " | " << e.p_adjusted << " | "
-      << (e.p_adjusted < alpha ? "changed" : "") << " |\n";
   }
   return o.str();
 }

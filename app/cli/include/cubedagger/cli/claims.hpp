@@ -103,25 +103,22 @@ std::vector<ClaimCause> explain_claims(const StudyData& data,
 Table causes_table(const std::vector<ClaimCause>& causes);
 std::string causes_markdown(const std::vector<ClaimCause>& causes);
 
-/// One condition and metric of a departure study against the study with the paper's settings,
-/// paired by seed (the same initial states and policy seeds).
-struct DepartureEffect {
-  std::string scope;  ///< a task, or "all" (each seed's mean over the tasks)
-  std::string method, metric;
+/// A run's value of a metric: retention, retention_after_warmup, robustness, clean, diff,
+/// diff_late, expert_share, warmup_episodes, imitation_error, disturbance_cost,
+/// robustness_sampling_var (NaN for an unknown name).
+double run_metric(const RunData& r, const std::string& metric);
+
+/// What every table of the report says of paired values a - b: the means, the mean difference,
+/// its percentile bootstrap interval (kBootstrapResamples, resampled with `seed`) and the
+/// two-sided signed-rank p. NaN (p 1) without pairs.
+struct PairedSummary {
   int n = 0;
-  double base_mean = 0, departure_mean = 0, diff = 0, ci_lo = 0, ci_hi = 0;
-  double p_two_sided = 1;  ///< Wilcoxon signed-rank
-  double p_adjusted = 1;   ///< Holm over every row of the comparison
+  double mean_a = 0, mean_b = 0, diff = 0, ci_lo = 0, ci_hi = 0;
+  double p_two_sided = 1;
+  std::vector<double> d;  ///< the differences a - b
 };
-
-/// The metrics a departure is measured on.
-std::vector<std::string> departure_metrics();
-
-/// Every condition, task and metric that both studies have: departure - base.
-std::vector<DepartureEffect> compare_studies(const StudyData& departure, const StudyData& base);
-Table departure_table(const std::vector<DepartureEffect>& effects);
-std::string departure_markdown(const std::vector<DepartureEffect>& effects,
-                               const std::string& base_label, double alpha = kClaimsAlpha);
+PairedSummary summarize_pairs(const std::vector<double>& va, const std::vector<double>& vb,
+                              std::uint64_t seed);
 
 /// Test every claim on every task of the study and pooled.
 std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha = kClaimsAlpha);

@@ -1,0 +1,140 @@
+#include "cubedagger/cli/departure.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "cubedagger/random.hpp"
+
+namespace cubedagger::cli {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+std::vector<std::string> departure_metrics() {
+  return {"retention", "retention_after_warmup", "robustness", "clean", "diff", "expert_share"};
+}
+
+std::vector<DepartureEffect> compare_studies(const StudyData& departure, const StudyData& base) {
+  // value[study][method|task][seed]
+  using Values = std::map<std::string, std::map<std::uint64_t, double>>;
+  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
+  std::vector<std::string> tasks;
+  for (const auto& t : departure.tasks) {
+    if (std::find(base.tasks.begin(), base.tasks.end(), t) != base.tasks.end()) tasks.push_back(t);
+  }
+  std::vector<std::string> methods;
+  for (const auto& m : departure.methods) {
+    if (std::find(base.methods.begin(), base.methods.end(), m) != base.methods.end())
+      methods.push_back(m);
+  }
+  std::vector<std::string> scopes = tasks;
+  if (tasks.size() > 1) scopes.push_back("all");
+  std::vector<DepartureEffect> out;
+  std::uint64_t row_seed = 0;
+  for (const auto& method : methods) {
+    for (const auto& metric : departure_metrics()) {
+      Values dv, bv;
+      std::map<std::uint64_t, bool> seeds;
+      for (const auto& r : departure.runs) {
+        if (r.method == method) dv[key(r.method, r.task)][r.seed] = run_metric(r, metric);
+      }
+      for (const auto& r : base.runs) {
+        if (r.method != method) continue;
+        bv[key(r.method, r.task)][r.seed] = run_metric(r, metric);
+        seeds[r.seed] = true;
+      }
+      auto value = [&](const Values& v, const std::string& task, std::uint64_t seed) {
+        auto it = v.find(key(method, task));
+        if (it == v.end()) return kNaN;
+        auto jt = it->second.find(seed);
+        return jt == it->second.end() ? kNaN : jt->second;
+      };
+      for (const auto& scope : scopes) {
+        std::vector<double> a, b;
+        for (const auto& [seed, unused] : seeds) {
+          double x = 0, y = 0;
+          if (scope == "all") {
+            for (const auto& t : tasks) {
+              x += value(dv, t, seed) / double(tasks.size());
+              y += value(bv, t, seed) / double(tasks.size());
+            }
+          } else {
+            x = value(dv, scope, seed);
+            y = value(bv, scope, seed);
+          }
+          if (std::isfinite(x) && std::isfinite(y)) {
+            a.push_back(x);
+            b.push_back(y);
+          }
+        }
+        ++row_seed;
+        if (a.empty()) continue;
+        const PairedSummary pr = summarize_pairs(a, b, Rng::derive(0x6465706172ULL, row_seed));
+        DepartureEffect e;
+        e.scope = scope;
+        e.method = method;
+        e.metric = metric;
+        e.n = pr.n;
+        e.base_mean = pr.mean_b;
+        e.departure_mean = pr.mean_a;
+        e.diff = pr.diff;
+        e.ci_lo = pr.ci_lo;
+        e.ci_hi = pr.ci_hi;
+        e.p_two_sided = pr.p_two_sided;
+        out.push_back(e);
+      }
+    }
+  }
+  std::vector<std::size_t> idx(out.size());
+  std::iota(idx.begin(), idx.end(), std::size_t{0});
+  std::sort(idx.begin(), idx.end(),
+            [&](std::size_t a, std::size_t b) { return out[a].p_two_sided < out[b].p_two_sided; });
+  const double m = static_cast<double>(idx.size());
+  double running = 0;
+  for (std::size_t r = 0; r < idx.size(); ++r) {
+    running = std::max(running, std::min(1.0, (m - double(r)) * out[idx[r]].p_two_sided));
+    out[idx[r]].p_adjusted = running;
+  }
+  return out;
+}
+
+Table departure_table(const std::vector<DepartureEffect>& effects) {
+  Table t({"scope", "method", "metric", "n", "paper_setting", "departure", "diff", "ci95_lo",
+           "ci95_hi", "p_two_sided", "p_holm"});
+  for (const auto& e : effects) {
+    t.add_row({e.scope, e.method, e.metric, std::to_string(e.n), fmt(e.base_mean),
+               fmt(e.departure_mean), fmt(e.diff), fmt(e.ci_lo), fmt(e.ci_hi), fmt(e.p_two_sided),
+               fmt(e.p_adjusted)});
+  }
+  return t;
+}
+
+std::string departure_markdown(const std::vector<DepartureEffect>& effects,
+                               const std::string& base_label, double alpha) {
+  std::ostringstream o;
+  o << "This study against " << base_label
+    << " (the paper's settings), paired by seed: diff = departure - paper's setting, its 95 % "
+       "percentile bootstrap interval ("
+    << kBootstrapResamples << " resamples), a two-sided Wilcoxon signed-rank p and Holm over all "
+    << effects.size() << " rows (family-wise alpha " << alpha
+    << "); 'changed' when the adjusted p is below alpha.\n\n"
+    << "| scope | condition | metric | n | paper's setting | departure | diff [95 % CI] | p | "
+       "p (Holm) | |\n"
+    << "|---|---|---|---:|---:|---:|---|---:|---:|---|\n";
+  for (const auto& e : effects) {
+    o << "| " << e.scope << " | " << e.method << " | " << e.metric << " | " << e.n << " | "
+      << std::fixed << std::setprecision(3) << e.base_mean << " | " << e.departure_mean << " | "
+      << e.diff << " [" << e.ci_lo << ", " << e.ci_hi << "] | " << std::defaultfloat
+      << std::setprecision(2) << e.p_two_sided << " | " << e.p_adjusted << " | "
+      << (e.p_adjusted < alpha ? "changed" : "") << " |\n";
+  }
+  return o.str();
+}
+
+}  // namespace cubedagger::cli
