@@ -44,6 +44,17 @@ TEST(Wilcoxon, ZerosAreDroppedAndTiesUseTheNormalApproximation) {
   EXPECT_NEAR(wilcoxon_signed_rank_p({1, 2, std::nan(""), 3, 4, 5}, +1), 1.0 / 32, 1e-15);
 }
 
+TEST(Holm, StepDownAdjustmentKeepsTheOrderOfItsInput) {
+  const std::vector<double> adjusted = holm_adjust({0.01, 0.04, 0.03, 0.005});
+  ASSERT_EQ(adjusted.size(), 4u);
+  EXPECT_DOUBLE_EQ(adjusted[0], 0.03);                // 3 x 0.01
+  EXPECT_DOUBLE_EQ(adjusted[1], 0.06);                // max(0.06, 1 x 0.04): monotone
+  EXPECT_DOUBLE_EQ(adjusted[2], 0.06);                // 2 x 0.03
+  EXPECT_DOUBLE_EQ(adjusted[3], 0.02);                // 4 x 0.005
+  EXPECT_DOUBLE_EQ(holm_adjust({0.5, 0.9})[1], 1.0);  // capped at 1
+  EXPECT_TRUE(holm_adjust({}).empty());
+}
+
 TEST(Bootstrap, DeterministicIntervalAroundTheMean) {
   const std::vector<double> d{0.1, 0.4, -0.2, 0.3, 0.5, 0.0, 0.2, 0.35};
   double lo = 0, hi = 0, lo2 = 0, hi2 = 0;

@@ -123,6 +123,20 @@ PairedSummary summarize_pairs(const std::vector<double>& va, const std::vector<d
   return out;
 }
 
+std::vector<double> holm_adjust(const std::vector<double>& p) {
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p[a] < p[b]; });
+  std::vector<double> adjusted(p.size());
+  const double m = static_cast<double>(p.size());
+  double running = 0;
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    running = std::max(running, std::min(1.0, (m - double(r)) * p[order[r]]));
+    adjusted[order[r]] = running;
+  }
+  return adjusted;
+}
+
 double equivalence_margin(const std::string& metric) {
   if (metric == "retention" || metric == "retention_after_warmup") return 0.05;
   if (metric == "robustness" || metric == "clean") return 0.10;
@@ -305,17 +319,15 @@ std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha) {
   }
   // Holm over every row that has data.
   std::vector<std::size_t> idx;
+  std::vector<double> ps;
   for (std::size_t i = 0; i < out.size(); ++i) {
-    if (out[i].verdict != "no data") idx.push_back(i);
+    if (out[i].verdict == "no data") continue;
+    idx.push_back(i);
+    ps.push_back(out[i].p);
   }
-  std::sort(idx.begin(), idx.end(),
-            [&](std::size_t a, std::size_t b) { return out[a].p < out[b].p; });
+  const std::vector<double> adjusted = holm_adjust(ps);
+  for (std::size_t r = 0; r < idx.size(); ++r) out[idx[r]].p_adjusted = adjusted[r];
   const double m = static_cast<double>(idx.size());
-  double running = 0;
-  for (std::size_t r = 0; r < idx.size(); ++r) {
-    running = std::max(running, std::min(1.0, (m - double(r)) * out[idx[r]].p));
-    out[idx[r]].p_adjusted = running;
-  }
   for (std::size_t i : idx) {
     ClaimResult& res = out[i];
     const Claim& c = res.claim;

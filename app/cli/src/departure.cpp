@@ -91,16 +91,10 @@ std::vector<DepartureEffect> compare_studies(const StudyData& departure, const S
       }
     }
   }
-  std::vector<std::size_t> idx(out.size());
-  std::iota(idx.begin(), idx.end(), std::size_t{0});
-  std::sort(idx.begin(), idx.end(),
-            [&](std::size_t a, std::size_t b) { return out[a].p_two_sided < out[b].p_two_sided; });
-  const double m = static_cast<double>(idx.size());
-  double running = 0;
-  for (std::size_t r = 0; r < idx.size(); ++r) {
-    running = std::max(running, std::min(1.0, (m - double(r)) * out[idx[r]].p_two_sided));
-    out[idx[r]].p_adjusted = running;
-  }
+  std::vector<double> ps;
+  for (const auto& e : out) ps.push_back(e.p_two_sided);
+  const std::vector<double> adjusted = holm_adjust(ps);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].p_adjusted = adjusted[i];
   return out;
 }
 

@@ -52,6 +52,9 @@ double equivalence_margin(const std::string& metric);
 /// with tie and continuity corrections. 1 when no non-zero difference remains.
 double wilcoxon_signed_rank_p(const std::vector<double>& d, int alternative = 0);
 
+/// Holm's step-down adjustment of the p-values of one family (same order as `p`).
+std::vector<double> holm_adjust(const std::vector<double>& p);
+
 /// Percentile bootstrap interval of the mean of `d` (deterministic for a given seed).
 void bootstrap_mean_ci(const std::vector<double>& d, double level, int resamples,
                        std::uint64_t seed, double& lo, double& hi);
