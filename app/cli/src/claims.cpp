@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <set>
 #include <sstream>
 
 #include "cubedagger/random.hpp"
@@ -48,46 +49,58 @@ double run_metric(const RunData& r, const std::string& metric) {
   return kNaN;
 }
 
-namespace {
-
-// Paired values of `metric` for conditions a and b over the seeds both have, on one task or
-// pooled ("all": each seed's mean over the tasks; a seed missing on any task is left out).
-void paired_values(const StudyData& data, const std::string& metric, const std::string& a,
-                   const std::string& b, const std::string& scope, std::vector<double>& va,
-                   std::vector<double>& vb) {
-  va.clear();
-  vb.clear();
-  std::map<std::string, std::map<std::uint64_t, double>> by_key;  // method|task -> seed -> value
-  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
-  std::map<std::uint64_t, bool> seeds;
+std::map<std::uint64_t, double> seed_values(const StudyData& data, const std::string& metric,
+                                            const std::string& method, const std::string& scope,
+                                            const std::vector<std::string>& tasks) {
+  std::map<std::string, std::map<std::uint64_t, double>> by_task;  // task -> seed -> value
   for (const auto& r : data.runs) {
-    if (r.method != a && r.method != b) continue;
-    by_key[key(r.method, r.task)][r.seed] = run_metric(r, metric);
-    seeds[r.seed] = true;
+    if (r.method == method) by_task[r.task][r.seed] = run_metric(r, metric);
   }
-  auto value = [&](const std::string& method, const std::string& task, std::uint64_t seed) {
-    auto it = by_key.find(key(method, task));
-    if (it == by_key.end()) return kNaN;
+  auto value = [&](const std::string& task, std::uint64_t seed) {
+    auto it = by_task.find(task);
+    if (it == by_task.end()) return kNaN;
     auto jt = it->second.find(seed);
     return jt == it->second.end() ? kNaN : jt->second;
   };
-  auto scoped = [&](const std::string& method, std::uint64_t seed) {
-    if (scope != "all") return value(method, scope, seed);
-    double sum = 0;
-    for (const auto& t : data.tasks) {
-      const double v = value(method, t, seed);
-      if (!std::isfinite(v)) return kNaN;
-      sum += v;
-    }
-    return sum / double(data.tasks.size());
-  };
-  for (const auto& [seed, unused] : seeds) {
-    const double x = scoped(a, seed), y = scoped(b, seed);
-    if (std::isfinite(x) && std::isfinite(y)) {
-      va.push_back(x);
-      vb.push_back(y);
-    }
+  std::set<std::uint64_t> seeds;
+  for (const auto& [task, values] : by_task) {
+    for (const auto& [seed, v] : values) seeds.insert(seed);
   }
+  std::map<std::uint64_t, double> out;
+  for (const std::uint64_t seed : seeds) {
+    double v = 0;
+    if (scope == "all") {
+      for (const auto& t : tasks) v += value(t, seed);
+      v /= double(tasks.size());
+    } else {
+      v = value(scope, seed);
+    }
+    if (std::isfinite(v)) out[seed] = v;
+  }
+  return out;
+}
+
+void pair_up(const std::map<std::uint64_t, double>& a, const std::map<std::uint64_t, double>& b,
+             std::vector<double>& va, std::vector<double>& vb) {
+  va.clear();
+  vb.clear();
+  for (const auto& [seed, x] : a) {
+    auto it = b.find(seed);
+    if (it == b.end()) continue;
+    va.push_back(x);
+    vb.push_back(it->second);
+  }
+}
+
+namespace {
+
+// Paired values of `metric` for conditions a and b over the seeds both have, on one task or
+// pooled over the study's tasks.
+void paired_values(const StudyData& data, const std::string& metric, const std::string& a,
+                   const std::string& b, const std::string& scope, std::vector<double>& va,
+                   std::vector<double>& vb) {
+  pair_up(seed_values(data, metric, a, scope, data.tasks),
+          seed_values(data, metric, b, scope, data.tasks), va, vb);
 }
 
 // Standard normal upper tail.

@@ -1,29 +1,18 @@
 #include "cubedagger/cli/departure.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <iomanip>
-#include <limits>
-#include <map>
-#include <numeric>
 #include <sstream>
 
 #include "cubedagger/random.hpp"
 
 namespace cubedagger::cli {
 
-namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-}  // namespace
-
 std::vector<std::string> departure_metrics() {
   return {"retention", "retention_after_warmup", "robustness", "clean", "diff", "expert_share"};
 }
 
 std::vector<DepartureEffect> compare_studies(const StudyData& departure, const StudyData& base) {
-  // value[study][method|task][seed]
-  using Values = std::map<std::string, std::map<std::uint64_t, double>>;
-  auto key = [](const std::string& method, const std::string& task) { return method + "|" + task; };
   std::vector<std::string> tasks;
   for (const auto& t : departure.tasks) {
     if (std::find(base.tasks.begin(), base.tasks.end(), t) != base.tasks.end()) tasks.push_back(t);
@@ -39,40 +28,10 @@ std::vector<DepartureEffect> compare_studies(const StudyData& departure, const S
   std::uint64_t row_seed = 0;
   for (const auto& method : methods) {
     for (const auto& metric : departure_metrics()) {
-      Values dv, bv;
-      std::map<std::uint64_t, bool> seeds;
-      for (const auto& r : departure.runs) {
-        if (r.method == method) dv[key(r.method, r.task)][r.seed] = run_metric(r, metric);
-      }
-      for (const auto& r : base.runs) {
-        if (r.method != method) continue;
-        bv[key(r.method, r.task)][r.seed] = run_metric(r, metric);
-        seeds[r.seed] = true;
-      }
-      auto value = [&](const Values& v, const std::string& task, std::uint64_t seed) {
-        auto it = v.find(key(method, task));
-        if (it == v.end()) return kNaN;
-        auto jt = it->second.find(seed);
-        return jt == it->second.end() ? kNaN : jt->second;
-      };
       for (const auto& scope : scopes) {
         std::vector<double> a, b;
-        for (const auto& [seed, unused] : seeds) {
-          double x = 0, y = 0;
-          if (scope == "all") {
-            for (const auto& t : tasks) {
-              x += value(dv, t, seed) / double(tasks.size());
-              y += value(bv, t, seed) / double(tasks.size());
-            }
-          } else {
-            x = value(dv, scope, seed);
-            y = value(bv, scope, seed);
-          }
-          if (std::isfinite(x) && std::isfinite(y)) {
-            a.push_back(x);
-            b.push_back(y);
-          }
-        }
+        pair_up(seed_values(departure, metric, method, scope, tasks),
+                seed_values(base, metric, method, scope, tasks), a, b);
         ++row_seed;
         if (a.empty()) continue;
         const PairedSummary pr = summarize_pairs(a, b, Rng::derive(0x6465706172ULL, row_seed));

@@ -19,6 +19,7 @@
 // Retention 0.05, Robustness 0.10, Diff 0.01.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -110,6 +111,16 @@ std::string causes_markdown(const std::vector<ClaimCause>& causes);
 /// diff_late, expert_share, warmup_episodes, imitation_error, disturbance_cost,
 /// robustness_sampling_var (NaN for an unknown name).
 double run_metric(const RunData& r, const std::string& metric);
+
+/// The value of `metric` for `method` per seed (ascending): on one task, or pooled (`scope`
+/// "all": the seed's mean over `tasks`). Seeds without a finite value (one missing task is enough
+/// when pooled) are left out.
+std::map<std::uint64_t, double> seed_values(const StudyData& data, const std::string& metric,
+                                            const std::string& method, const std::string& scope,
+                                            const std::vector<std::string>& tasks);
+/// The values of the seeds that both `a` and `b` have, in ascending seed order.
+void pair_up(const std::map<std::uint64_t, double>& a, const std::map<std::uint64_t, double>& b,
+             std::vector<double>& va, std::vector<double>& vb);
 
 /// What every table of the report says of paired values a - b: the means, the mean difference,
 /// its percentile bootstrap interval (kBootstrapResamples, resampled with `seed`) and the
