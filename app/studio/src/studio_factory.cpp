@@ -44,12 +44,9 @@ namespace {
 // through the same input path as a SpaceMouse.
 class SimulatedHumanTeacher final : public session::Teacher {
  public:
-  SimulatedHumanTeacher(std::shared_ptr<Expert> expert, int action_dim, double period_s)
-      : human_(std::make_shared<devices::SimulatedHuman>(std::move(expert), action_dim, [&] {
-          devices::SimulatedHumanOptions o;
-          o.control_period_s = period_s;
-          return o;
-        }())) {}
+  SimulatedHumanTeacher(std::shared_ptr<Expert> expert, int action_dim,
+                        const devices::SimulatedHumanOptions& options)
+      : human_(std::make_shared<devices::SimulatedHuman>(std::move(expert), action_dim, options)) {}
   std::string name() const override { return human_->name(); }
   void start() override { human_->start(); }
   void stop() override { human_->stop(); }
@@ -297,13 +294,13 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     parts.teacher = std::make_unique<session::SimulatedExpertTeacher>(make_expert());
   } else if (teacher == "human") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    const double period = parts.environment->control_period_s();
-    // The reaction delay in control periods (the loop's nominal rate).
+    devices::SimulatedHumanOptions human;
+    human.control_period_s = parts.environment->control_period_s();
+    // The human's own reaction delay in control periods (the loop's nominal rate).
     std::shared_ptr<Expert> expert =
-        make_human_expert
-            ? make_human_expert(devices::SimulatedHumanOptions{}.delay_in_periods(period))
-            : make_expert();
-    parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim, period);
+        make_human_expert ? make_human_expert(human.delay_in_periods(human.control_period_s))
+                          : make_expert();
+    parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim, human);
 #endif
   } else if (teacher == "operator") {
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
