@@ -493,7 +493,8 @@ StudyData load_study(const fs::path& dir) {
                     : std::numeric_limits<double>::quiet_NaN();
           }
           const auto ev = read_eval(p / "eval.csv");
-          run.robustness_raw = stat_of(ev.disturbed).mean;
+          const Stat disturbed = stat_of(ev.disturbed);
+          run.robustness_raw = disturbed.mean;
           run.clean_raw = stat_of(ev.clean).mean;
           run.imitation_error = ev.clean_expert_diff.empty()
                                     ? std::numeric_limits<double>::quiet_NaN()
@@ -513,11 +514,11 @@ StudyData load_study(const fs::path& dir) {
                 normalise(run.clean_raw, b->second.zero_clean_mean, b->second.expert_clean_mean);
             run.disturbance_cost = (run.clean_raw - run.robustness_raw) /
                                    (b->second.expert_clean_mean - b->second.zero_clean_mean);
-            const Stat dist = stat_of(ev.disturbed);
             const double range = b->second.expert_disturbed_mean - b->second.zero_disturbed_mean;
             run.robustness_sampling_var =
-                dist.n > 1 ? dist.std * dist.std / (double(dist.n) * range * range)
-                           : std::numeric_limits<double>::quiet_NaN();
+                disturbed.n > 1
+                    ? disturbed.std * disturbed.std / (double(disturbed.n) * range * range)
+                    : std::numeric_limits<double>::quiet_NaN();
             run.retention_after_warmup =
                 normalise(run.retention_after_warmup_raw, b->second.zero_clean_mean,
                           b->second.expert_clean_mean);

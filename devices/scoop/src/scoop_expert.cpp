@@ -407,8 +407,7 @@ void AnticipatingScoopTeacher::reset() {
 
 void AnticipatingScoopTeacher::act(const VecF& observation, Vec& action) {
   model_->copy_state_from(robot_);
-  VecF unused;
-  for (const Vec& a : given_) model_->step(a, unused);
+  for (const Vec& a : given_) model_->step(a, model_observation_);
   inner_->act(observation, action);
   if (lookahead_ == 0) return;
   if (int(given_.size()) == lookahead_) given_.erase(given_.begin());

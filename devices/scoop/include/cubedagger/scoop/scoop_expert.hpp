@@ -151,6 +151,7 @@ class AnticipatingScoopTeacher final : public Expert {
   std::unique_ptr<Expert> inner_;
   int lookahead_;
   std::vector<Vec> given_;  ///< the last labels, oldest first (at most lookahead_)
+  VecF model_observation_;  ///< the model's observations while it replays them (not used)
 };
 
 }  // namespace cubedagger::scoop
