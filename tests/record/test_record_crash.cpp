@@ -102,6 +102,22 @@ bool has_first_commit(const std::string& path) {
   while (true) ::pause();
 }
 
+// One round: a recording child on `path`, SIGKILLed after `delay_us`, then reaped. `kill_ns` is
+// the moment of the kill (steady clock), `wstatus` the child's wait status.
+void record_then_kill(const std::string& path, Shared* shared, int delay_us, int round,
+                      std::int64_t* kill_ns, int* wstatus) {
+  fflush(nullptr);
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) record_forever(path, shared);
+  std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  *kill_ns = steady_ns();
+  ASSERT_EQ(::waitpid(pid, wstatus, 0), pid);
+  ASSERT_FALSE(shared->child_failed.load())
+      << "round " << round << ": the recorder failed: " << shared->message;
+}
+
 TEST(RecordCrash, SigkillAtRandomMomentsLosesAtMostTheLastSecond) {
   TempDir dir;
   const std::string path = dir.file("crash.cdsession");
@@ -117,17 +133,9 @@ TEST(RecordCrash, SigkillAtRandomMomentsLosesAtMostTheLastSecond) {
     // Every fifth kill lands within the first milliseconds (opening, schema creation, reopening
     // after the previous crash); the others anywhere in the next 1.2 s of recording.
     const int delay_us = kill % 5 == 0 ? int(rng() % 30000) : 100000 + int(rng() % 1100000);
-    fflush(nullptr);
-    pid_t pid = ::fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) record_forever(path, shared);
-    std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
-    ASSERT_EQ(::kill(pid, SIGKILL), 0);
-    const std::int64_t kill_ns = steady_ns();
+    std::int64_t kill_ns = 0;
     int wstatus = 0;
-    ASSERT_EQ(::waitpid(pid, &wstatus, 0), pid);
-    ASSERT_FALSE(shared->child_failed.load())
-        << "round " << kill << ": the recorder failed: " << shared->message;
+    ASSERT_NO_FATAL_FAILURE(record_then_kill(path, shared, delay_us, kill, &kill_ns, &wstatus));
     ASSERT_TRUE(WIFSIGNALED(wstatus)) << "round " << kill << ": the child exited by itself";
 
     if (!has_first_commit(path)) {
@@ -198,16 +206,10 @@ TEST(RecordCrash, SigkillWhileANewFileIsCreatedLeavesAFileThatOpens) {
     for (const char* extra : {"", "-wal", "-shm", "-journal", ".lock"})
       std::filesystem::remove(path + extra);
     auto* shared = new (mem) Shared();
-    fflush(nullptr);
-    pid_t pid = ::fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) record_forever(path, shared);
-    std::this_thread::sleep_for(std::chrono::microseconds(rng() % 6000));
-    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    std::int64_t kill_ns = 0;
     int wstatus = 0;
-    ASSERT_EQ(::waitpid(pid, &wstatus, 0), pid);
-    ASSERT_FALSE(shared->child_failed.load())
-        << "round " << kill << ": the recorder failed: " << shared->message;
+    ASSERT_NO_FATAL_FAILURE(
+        record_then_kill(path, shared, int(rng() % 6000), kill, &kill_ns, &wstatus));
     if (!has_first_commit(path)) {
       ++empty;
     } else {
