@@ -1,6 +1,7 @@
 // A lockstep studio session is a scoop-study trial: the studio's teaching loop, with the
-// factory's teacher, state builder and engine, taught by the scripted expert on the simulated
-// scooping robot for two episodes (training between them) and one agent-alone evaluation,
+// factory's teacher, state builder and engine, taught by the scripted expert or by the simulated
+// person on the simulated scooping robot for two episodes (training between them) and one
+// agent-alone evaluation,
 // reproduces `run_scoop_trial` with the same seed and settings exactly: the per-episode rows, the
 // test's score, the dataset's bytes and the policy's bytes.
 
@@ -21,13 +22,13 @@ constexpr int kSteps = 60;
 constexpr int kSeed = 3;
 
 // Small enough to train in seconds; the same in both.
-ui::SessionSettings studio_settings() {
+ui::SessionSettings studio_settings(const QString& teacher) {
   ui::SessionSettings s;
   s.task = QStringLiteral("scoop");
   s.method = QStringLiteral("C3");
   s.apply_task_defaults();
   s.apply_method_defaults();
-  s.teacher = QStringLiteral("expert");
+  s.teacher = teacher;
   s.hidden = QStringLiteral("32,16");
   s.heads = 4;
   s.epochs_per_episode = 2;
@@ -70,12 +71,20 @@ std::vector<float> dataset_bytes(const Dataset& d, int state_dim, int action_dim
 class LockstepTest : public QObject {
   Q_OBJECT
  private slots:
+  void aLockstepSessionIsAScoopStudyTrial_data() {
+    QTest::addColumn<QString>("teacher");
+    QTest::newRow("scripted expert") << QStringLiteral("expert");
+    // The person's delay, noise and lag run on the loop's step count: the same in both.
+    QTest::newRow("simulated person") << QStringLiteral("person");
+  }
+
   void aLockstepSessionIsAScoopStudyTrial() {
+    QFETCH(QString, teacher);
     // The study's trial.
     std::vector<float> study_data;
     std::vector<std::uint8_t> study_policy;
-    const cli::ScoopTrialResult trial =
-        cli::run_scoop_trial(study_options(), "C3", "expert", 0, {}, {}, [&](const Engine& e) {
+    const cli::ScoopTrialResult trial = cli::run_scoop_trial(
+        study_options(), "C3", teacher.toStdString(), 0, {}, {}, [&](const Engine& e) {
           study_data = dataset_bytes(e.dataset(), e.state_dim(), e.action_dim());
           study_policy = encode_policy(e.policy_file());
         });
@@ -85,7 +94,7 @@ class LockstepTest : public QObject {
     // The studio's session.
     studio::StudioFactory factory;
     factory.set_scene_fps(0);
-    std::unique_ptr<session::TeachingLoop> loop = factory.create(studio_settings(), nullptr);
+    std::unique_ptr<session::TeachingLoop> loop = factory.create(studio_settings(teacher), nullptr);
     loop->start();
     QVERIFY(loop->post(session::Command::kStartEpisode));
     QVERIFY2(loop->wait_finished(600), loop->snapshot()->environment_status.message.c_str());

@@ -295,9 +295,12 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
         return std::make_unique<scoop::AnticipatingScoopTeacher>(scoop::ScoopExpertKind::kField, *r,
                                                                  true, lookahead);
       };
-      make_person = [r] {
+      // Its noise streams come from the session's seed, as in a scoop-study trial.
+      make_person = [r, seed = std::uint64_t(settings.seed)] {
+        scoop::PersonOptions p;
+        p.seed = scoop::protocol_person_seed(seed, 0);
         return std::make_unique<PersonSessionTeacher>(
-            std::make_unique<scoop::PersonTeacher>(*r, scoop::PersonOptions{}));
+            std::make_unique<scoop::PersonTeacher>(*r, p));
       };
       scene_ = std::make_unique<Scene>();
       scene_->keep_alive = r->model();

@@ -32,7 +32,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr std::uint64_t kPersonStream = 0x7363'7065'7273'0000ULL;   // "scpers"
 constexpr std::uint64_t kPerturbStream = 0x7363'7065'7274'0000ULL;  // "scpert"
 constexpr double kPerturbCorrelation = 0.95;  // AR(1) coefficient per control step
 
@@ -299,7 +298,7 @@ ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& 
   std::unique_ptr<scoop::PersonTeacher> person;
   if (teacher == "person") {
     scoop::PersonOptions p;
-    p.seed = Rng::derive(Rng::derive(o.seed, kPersonStream), std::uint64_t(trial));
+    p.seed = scoop::protocol_person_seed(o.seed, trial);
     person = std::make_unique<scoop::PersonTeacher>(*se.robot, p);
   }
   const std::uint64_t engine_seed = scoop::protocol_engine_seed(o.seed, trial);
