@@ -3,6 +3,7 @@
 
 #include <QLockFile>
 #include <QProcess>
+#include <QSettings>
 #include <QtTest>
 
 class StudioCliTest : public QObject {
@@ -59,6 +60,31 @@ class StudioCliTest : public QObject {
     QVERIFY2(p.exitCode() == 0, qPrintable(p.readAllStandardOutput() + p.readAllStandardError()));
     QVERIFY2(QFileInfo(file).size() > 30 * 100,
              qPrintable(QString::number(QFileInfo(file).size())));
+  }
+
+  void aLockstepSessionStartsFromTheDefaultsNotTheSavedSettings() {
+    // The session dialog saved 7 steps per episode; an unattended run takes them, a lockstep
+    // run (a scoop-study trial: one command line, one session) does not.
+    QTemporaryDir dir;
+    const QString ini = dir.filePath("s.ini");
+    {
+      QSettings saved(ini, QSettings::IniFormat);
+      saved.setValue("session/task", "pendulum");
+      saved.setValue("session/episode_steps", 7);
+    }
+    auto steps_said = [&](const QStringList& extra) {
+      QProcess p;
+      p.start(exe(),
+              QStringList{"--offscreen", "--settings", ini, "--task", "pendulum", "--episodes", "1",
+                          "--rate", "0", "--heads", "2", "--hidden", "8"} +
+                  extra);
+      if (!p.waitForFinished(90000)) return QStringLiteral("timeout");
+      const QString out = QString::fromUtf8(p.readAllStandardOutput());
+      const QRegularExpressionMatch m = QRegularExpression("([0-9]+) steps per episode").match(out);
+      return m.hasMatch() ? m.captured(1) : out + p.readAllStandardError();
+    };
+    QCOMPARE(steps_said({}), QStringLiteral("7"));
+    QCOMPARE(steps_said({"--lockstep"}), QStringLiteral("200"));
   }
 
   void helpAndVersionNeedNoDisplay() {

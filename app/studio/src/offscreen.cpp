@@ -270,8 +270,16 @@ ui::SessionSettings with_command_line(ui::SessionSettings s, const StudioOptions
 
 int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
   // The command line wins over the saved settings; an unattended run is taught by the simulated
-  // expert unless asked otherwise.
-  ui::SessionSettings s = with_command_line(window.settings(), o);
+  // expert unless asked otherwise. A lockstep session is a scoop-study trial: it starts from the
+  // defaults, never from what the session dialog saved last, so that one command line always
+  // runs the same session.
+  ui::SessionSettings base = window.settings();
+  if (o.session.lockstep) {
+    base = ui::SessionSettings{};
+    base.apply_task_defaults();
+    base.apply_method_defaults();
+  }
+  ui::SessionSettings s = with_command_line(base, o);
   if (!o.overridden.contains("teacher")) s.teacher = QStringLiteral("expert");
   s.auto_episodes = o.measure_s > 0 ? 1000000 : o.episodes;
   s.auto_evaluate_every = o.evaluate_every;
@@ -287,9 +295,11 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
                  qPrintable(o.screenshot_dir));
     return 1;
   }
-  std::printf("CubeDAgger Studio unattended session: task %s, method %s, teacher %s, %s, %s\n",
+  const QString steps =
+      QStringLiteral("%1 steps per episode").arg(loop ? loop->episode_steps() : s.episode_steps);
+  std::printf("CubeDAgger Studio unattended session: task %s, method %s, teacher %s, %s, %s, %s\n",
               qPrintable(s.task), qPrintable(s.method), qPrintable(s.teacher),
-              qPrintable(s.learning_summary()),
+              qPrintable(s.learning_summary()), qPrintable(steps),
               o.measure_s > 0 ? qPrintable(QStringLiteral("measuring for %1 s").arg(o.measure_s))
                               : qPrintable(QStringLiteral("%1 episodes%2")
                                                .arg(o.episodes)
