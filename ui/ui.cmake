@@ -7,6 +7,7 @@ set(CUBEDAGGER_UI_HEADERS
   include/cubedagger/ui/weight_bars.hpp
   include/cubedagger/ui/dimension_strip.hpp
   include/cubedagger/ui/metrics_plot.hpp
+  include/cubedagger/ui/evaluations_view.hpp
   include/cubedagger/ui/device_panel.hpp
   include/cubedagger/ui/image_view.hpp
   include/cubedagger/ui/keyboard_input.hpp
@@ -22,6 +23,7 @@ add_library(cubedagger_ui STATIC
   src/weight_bars.cpp
   src/dimension_strip.cpp
   src/metrics_plot.cpp
+  src/evaluations_view.cpp
   src/device_panel.cpp
   src/image_view.cpp
   src/keyboard_input.cpp

@@ -51,7 +51,8 @@ if(TARGET cubedagger::input)
   target_sources(cubedagger_studio PRIVATE src/spacemouse_dialog.hpp src/spacemouse_dialog.cpp)
 endif()
 if(TARGET cubedagger::record)
-  target_sources(cubedagger_studio PRIVATE src/session_recording.hpp src/session_recording.cpp)
+  target_sources(cubedagger_studio PRIVATE src/session_recording.hpp src/session_recording.cpp
+    src/session_results.hpp src/session_results.cpp)
 endif()
 cubedagger_target_defaults(cubedagger_studio)
 

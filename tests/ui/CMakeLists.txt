@@ -94,3 +94,12 @@ if(TARGET cubedagger_scoop_study)
     TIMEOUT 600)
   target_link_libraries(test_ui_lockstep PRIVATE cubedagger_scoop_study)
 endif()
+# The panel of the agent-alone evaluations, and its results kept in the session file.
+if(TARGET cubedagger::record)
+  find_package(SQLite3 REQUIRED)
+  cubedagger_add_qt_test(test_ui_evaluations
+    SOURCES test_evaluations.cpp
+    ENV QT_QPA_PLATFORM=offscreen
+    TIMEOUT 300)
+  target_link_libraries(test_ui_evaluations PRIVATE cubedagger::record SQLite::SQLite3)
+endif()

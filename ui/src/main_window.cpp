@@ -15,6 +15,7 @@
 #include <QScrollArea>
 #include <QSplitter>
 #include <QStatusBar>
+#include <QTabWidget>
 #include <QToolBar>
 #include <QToolButton>
 #include <QVBoxLayout>
@@ -305,8 +306,18 @@ void MainWindow::build_layout() {
   auto* right = new QWidget(split);
   auto* rl = new QVBoxLayout(right);
   rl->setContentsMargins(4, 0, 0, 0);
-  metrics_ = new MetricsPlot(right);
-  rl->addWidget(metrics_, 1);
+  // The agent alone over the session and the per-episode metrics, one tab each (the tab chosen
+  // last is kept).
+  plot_tabs_ = new QTabWidget(right);
+  plot_tabs_->setObjectName("plotTabs");
+  evaluations_ = new EvaluationsView(plot_tabs_);
+  metrics_ = new MetricsPlot(plot_tabs_);
+  plot_tabs_->addTab(evaluations_, tr("Agent alone"));
+  plot_tabs_->addTab(metrics_, tr("Episodes"));
+  plot_tabs_->setCurrentIndex(store_.value("window/plots_tab", 0).toInt());
+  connect(plot_tabs_, &QTabWidget::currentChanged, this,
+          [this](int i) { store_.setValue("window/plots_tab", i); });
+  rl->addWidget(plot_tabs_, 1);
   devices_ = new DevicePanel(right);
   rl->addWidget(devices_, 0);
 
@@ -374,6 +385,7 @@ bool MainWindow::start_session(const SessionSettings& settings) {
   camera_view_->setVisible(loop_->camera() != nullptr);
   scene_view_->set_placeholder(tr("Waiting for the scene"));
   safety_->set_loop(loop_.get());
+  loop_->set_result_sink(evaluations_->begin_session(settings.task));
   loop_->start();
   QString prepared;
   try {
@@ -384,6 +396,7 @@ bool MainWindow::start_session(const SessionSettings& settings) {
     show_error(tr("The session could not start: %1").arg(why));
     return false;
   }
+  evaluations_->set_earlier(factory_.earlier_results());
   session_label_->setText(
       tr("<b>%1</b> &middot; %2 &middot; teacher: %3 &middot; %4")
           .arg(settings.task, settings.method, settings.teacher, settings.learning_summary(true)));

@@ -7,6 +7,7 @@
 #include "cubedagger/record/session_config.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/record/session_tools.hpp"
+#include "session_results.hpp"
 
 namespace cubedagger::studio {
 namespace {
@@ -186,6 +187,8 @@ void SessionRecording::on_episode_end(const session::EpisodeSummary& s) {
       if (s.held_by_reason[std::size_t(r)] > 0)
         holds[session::to_string(session::HoldReason(r))] = s.held_by_reason[std::size_t(r)];
     active_->set_meta(episode_holds_key(episode), record::json_dump(holds));
+    // The result the panel of the agent-alone evaluations shows (session_results.hpp).
+    active_->set_meta(episode_result_key(episode), episode_result_json(s));
   }
   ended_episode_ = open_episode_;
   open_episode_ = -1;  // the recorder switches at the next episode start, if asked to

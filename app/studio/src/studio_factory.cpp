@@ -33,6 +33,7 @@
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
 #include "cubedagger/record/session_tools.hpp"
 #include "session_recording.hpp"
+#include "session_results.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
 #include "cubedagger/devices/simulated_human.hpp"
@@ -511,6 +512,7 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
 }
 
 QString StudioFactory::prepare(session::TeachingLoop& loop) {
+  earlier_ = {};
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
   if (resume_path_.empty()) return {};
   // The dataset, the newest policy with its optimiser state and the episode counter come back
@@ -544,6 +546,7 @@ QString StudioFactory::prepare(session::TeachingLoop& loop) {
     throw std::runtime_error("resuming '" + path + "' did not finish within 120 s");
   const std::string error = done.get();
   if (!error.empty()) throw std::runtime_error(error);
+  earlier_ = earlier_results_of(path);
   std::string result = data.result.message;
   if (!resume_note_.empty()) result += (result.empty() ? "" : " ") + resume_note_;
   return QString::fromStdString(result);

@@ -37,6 +37,7 @@ class StudioFactory final : public ui::SessionFactory {
   bool open_spacemouse_settings(QWidget* parent) override;
   QString prepare(session::TeachingLoop& loop) override;
   QString session_stopped(const session::TeachingLoop& loop) override;
+  ui::EarlierResults earlier_results() const override { return earlier_; }
   bool can_record() const override;
   void set_recording(const QString& path) override;
   QString recording_path() const override;
@@ -48,7 +49,8 @@ class StudioFactory final : public ui::SessionFactory {
   std::unique_ptr<Scene> scene_;
   std::shared_ptr<SessionRecording> recording_;
   std::string resume_path_;
-  std::string resume_note_;  // said when the session resumes (what the file did not store)
+  std::string resume_note_;     // said when the session resumes (what the file did not store)
+  ui::EarlierResults earlier_;  // the resumed file's results, read by prepare()
   double scene_fps_ = 30;
   std::weak_ptr<devices::SpaceMouse> session_mouse_;  // the running session's SpaceMouse
   std::function<QString()> robot_home_;  // the running session's robot over the link, if any

@@ -170,6 +170,11 @@ void TeachingLoop::set_episode_sink(EpisodeSink sink) {
   episode_sink_ = std::move(sink);
 }
 
+void TeachingLoop::set_result_sink(EpisodeSink sink) {
+  if (running_.load()) throw std::logic_error("TeachingLoop: set the result sink before start()");
+  result_sink_ = std::move(sink);
+}
+
 void TeachingLoop::set_episode_start_sink(EpisodeStartSink sink) {
   if (running_.load())
     throw std::logic_error("TeachingLoop: set the episode start sink before start()");
@@ -382,6 +387,7 @@ void TeachingLoop::finish_episode(bool terminated) {
   list->push_back(s);
   episodes_ = std::move(list);
   if (episode_sink_) episode_sink_(s);
+  if (result_sink_) result_sink_(s);
   phase_ = Phase::kIdle;
   pause_reason_.clear();
   paused_by_teacher_ = false;

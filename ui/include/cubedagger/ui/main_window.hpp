@@ -14,12 +14,14 @@
 #include <vector>
 
 #include "cubedagger/session/teaching_loop.hpp"
+#include "cubedagger/ui/evaluations_view.hpp"
 #include "cubedagger/ui/history.hpp"
 #include "cubedagger/ui/session_settings.hpp"
 
 class QAction;
 class QLabel;
 class QScrollArea;
+class QTabWidget;
 class QVBoxLayout;
 
 namespace cubedagger::ui {
@@ -90,6 +92,9 @@ class SessionFactory {
     (void)loop;
     return {};
   }
+  /// The results the session file kept from before this run (a resumed session), read by
+  /// prepare(); empty for a new session.
+  virtual EarlierResults earlier_results() const { return {}; }
   /// Recording of the running session into a session file (see docs/sessions.md).
   virtual bool can_record() const { return false; }
   /// Record into `path` from the next episode on; empty: stop at the end of the running one.
@@ -131,6 +136,9 @@ class MainWindow : public QMainWindow {
   const StepHistory& history() const { return history_; }
   WeightBars* weight_bars() const { return weights_; }
   MetricsPlot* metrics() const { return metrics_; }
+  /// The agent-alone evaluations over the session (a tab beside the episode metrics).
+  EvaluationsView* evaluations() const { return evaluations_; }
+  QTabWidget* plot_tabs() const { return plot_tabs_; }
   DevicePanel* device_panel() const { return devices_; }
   const std::vector<DimensionStrip*>& strips() const { return strips_; }
   QString error_text() const;
@@ -215,6 +223,8 @@ class MainWindow : public QMainWindow {
 
   WeightBars* weights_ = nullptr;
   MetricsPlot* metrics_ = nullptr;
+  EvaluationsView* evaluations_ = nullptr;
+  QTabWidget* plot_tabs_ = nullptr;
   DevicePanel* devices_ = nullptr;
   ImageView* camera_view_ = nullptr;
   ImageView* scene_view_ = nullptr;

@@ -267,6 +267,10 @@ class TeachingLoop {
   /// Set the recorder hand-offs; only before start() (throws std::logic_error afterwards).
   void set_step_sink(StepSink sink);
   void set_episode_sink(EpisodeSink sink);
+  /// A second hand-off of each finished episode, called on the loop thread after the episode
+  /// sink, for whoever shows the results (the GUI posts them to its own thread and returns); only
+  /// before start().
+  void set_result_sink(EpisodeSink sink);
   void set_episode_start_sink(EpisodeStartSink sink);
   /// Where Snapshot::recording_status comes from; only before start().
   void set_recording_status_source(RecordingStatusSource source);
@@ -369,6 +373,7 @@ class TeachingLoop {
 
   StepSink step_sink_;  // fixed before start()
   EpisodeSink episode_sink_;
+  EpisodeSink result_sink_;
   EpisodeStartSink episode_start_sink_;
 };
 
