@@ -292,6 +292,13 @@ class EvaluationsTest : public test::StudioWindowTest {
     QCOMPARE(v.table()->item(1, 2)->text(), QStringLiteral("all 3 balls"));
     QCOMPARE(v.table()->item(1, 3)->text(), QStringLiteral("\u2013"));  // no teaching between
     QVERIFY2(v.summary_text().contains("all 3 balls"), qPrintable(v.summary_text()));
+    QVERIFY2(!v.summary_text().contains("best"), qPrintable(v.summary_text()));
+    alone.score = 1;
+    sink(alone);
+    QTRY_COMPARE(v.table()->rowCount(), 3);
+    QVERIFY2(v.summary_text().contains("after 1 teaching episode: <b>1 of 3 balls</b> (evaluation "
+                                       "3); best all 3 balls, after 1"),
+             qPrintable(v.summary_text()));
     // A result of an earlier session still queued is dropped.
     sink(alone);
     v.begin_session(QStringLiteral("scoop"));

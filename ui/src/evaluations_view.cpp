@@ -474,11 +474,13 @@ QString EvaluationsView::summary_text() const {
     return tr(
         "<b>Agent alone</b>: no evaluation yet (Evaluate agent, Ctrl+T; unattended "
         "--evaluate-every N)");
-  QString text = tr("<b>Agent alone</b> after %1 teaching episodes: <b>%2</b> (evaluation %3)")
-                     .arg(last->teaching)
+  const QString after = last->teaching == 1 ? tr("after 1 teaching episode")
+                                            : tr("after %1 teaching episodes").arg(last->teaching);
+  QString text = tr("<b>Agent alone</b> %1: <b>%2</b> (evaluation %3)")
+                     .arg(after)
                      .arg(score_text(last->result.score))
                      .arg(evaluation_count());
-  if (best != last)
+  if (best->result.score > last->result.score)
     text += tr("; best %1, after %2").arg(score_text(best->result.score)).arg(best->teaching);
   return text;
 }

@@ -63,7 +63,8 @@ session::EpisodeSummary parse_episode_result(const std::string& value, const std
   s.terminated = record::json_bool(member("terminated"), key + ".terminated");
   if (s.steps < 0) throw std::runtime_error(key + ".steps: negative (" + value + ")");
   if (!std::isfinite(s.score)) throw std::runtime_error(key + ".score: not a finite number");
-  if (!(s.expert_share >= 0 && s.expert_share <= 1) && !std::isnan(s.expert_share))
+  // A mean of weights in [0, 1], up to its rounding.
+  if (!(s.expert_share >= -1e-9 && s.expert_share <= 1 + 1e-9) && !std::isnan(s.expert_share))
     throw std::runtime_error(key + ".expert_share: outside [0, 1]");
   return s;
 }
