@@ -114,6 +114,10 @@ TEST(ScoopPerson, MotorNoiseGrowsWithTheDeflectionAndIsCorrelatedInTime) {
   PersonOptions quiet;
   quiet.seed = 9;
   quiet.motor_noise_ratio = 0;
+  // The internal model's filter takes the motor noise's intensity as its process noise, so two
+  // persons differing in it would estimate differently; the constant-velocity predictor keeps
+  // the estimate and the command equal, and the motor noise is the same for both predictors.
+  quiet.predictor = PersonPredictor::kConstantVelocity;
   PersonOptions noisy = quiet;
   noisy.motor_noise_ratio = 0.003;
   PersonOptions instant = noisy;  // no lag: the noise as it is drawn

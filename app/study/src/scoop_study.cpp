@@ -546,7 +546,11 @@ std::string options_json(const ScoopStudyOptions& o) {
                    {"neuromuscular_lag_s", p.neuromuscular_lag_s},
                    {"motor_noise_ratio", p.motor_noise_ratio},
                    {"sweep_speed_m_s", p.sweep_speed_m_s},
-                   {"motion_time_s", p.motion_time_s}};
+                   {"motion_time_s", p.motion_time_s},
+                   {"predictor", scoop::to_string(p.predictor)},
+                   {"disturbance_deviation", p.disturbance_deviation},
+                   {"disturbance_time_s", p.disturbance_time_s},
+                   {"press_speed_m_s", p.press_speed_m_s}};
   }
   j["teach_noise"] = o.teach_noise;
   j["seed"] = o.seed;

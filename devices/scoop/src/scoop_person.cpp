@@ -28,6 +28,17 @@ double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 }  // namespace
 
+const char* to_string(PersonPredictor p) {
+  return p == PersonPredictor::kInternalModel ? "internal-model" : "constant-velocity";
+}
+
+PersonPredictor person_predictor_from_string(const std::string& name) {
+  if (name == "internal-model") return PersonPredictor::kInternalModel;
+  if (name == "constant-velocity") return PersonPredictor::kConstantVelocity;
+  throw std::invalid_argument("person: unknown predictor '" + name +
+                              "' (internal-model or constant-velocity)");
+}
+
 void PersonOptions::validate() const {
   auto need = [](bool ok, const char* what) {
     if (!ok) throw std::invalid_argument(std::string("person: ") + what);
@@ -43,6 +54,12 @@ void PersonOptions::validate() const {
   need(non_negative(motor_noise_ratio), "motor_noise_ratio must be finite and >= 0");
   need(non_negative(sweep_speed_m_s), "sweep_speed_m_s must be finite and >= 0");
   need(positive(motion_time_s), "motion_time_s must be finite and > 0");
+  need(predictor == PersonPredictor::kInternalModel ||
+           predictor == PersonPredictor::kConstantVelocity,
+       "predictor must be internal-model or constant-velocity");
+  need(non_negative(disturbance_deviation), "disturbance_deviation must be finite and >= 0");
+  need(positive(disturbance_time_s), "disturbance_time_s must be finite and > 0");
+  need(non_negative(press_speed_m_s), "press_speed_m_s must be finite and >= 0");
 }
 
 int PersonOptions::delay_steps(double period_s) const {
@@ -105,6 +122,12 @@ ScoopPerson::ScoopPerson(const ScoopRobot& robot, const std::array<double, kPose
     r_[std::size_t(c)] = per_sample * scale * scale;
     q_[std::size_t(c)] = (angle ? ang * ang : lin * lin) / options_.motion_time_s;
   }
+  // The internal model's disturbance b: Gauss-Markov, stationary std v d sqrt(pi / 2).
+  disturbance_decay_ = std::exp(-period_s_ / options_.disturbance_time_s);
+  for (int i = 0; i < kPoseDim; ++i) {
+    const double sd = speed_[std::size_t(i)] * options_.disturbance_deviation * std::sqrt(kPi / 2);
+    disturbance_var_[std::size_t(i)] = sd * sd;
+  }
   commanded_ = Vec::Zero(kPoseDim);
   deflection_ = Vec::Zero(kPoseDim);
   goal_ = Vec::Zero(kPoseDim);
@@ -116,6 +139,9 @@ void ScoopPerson::reset() {
   present_ = Percept{};
   commanded_.setZero();
   deflection_.setZero();
+  own_.clear();
+  model_deflection_.fill(0.0);
+  model_lead_.fill(0.0);
 }
 
 void ScoopPerson::check_finite(const Percept& seen) {
@@ -134,7 +160,10 @@ const Vec& ScoopPerson::step() { return step(percept_of(robot_)); }
 const Vec& ScoopPerson::step(const Percept& seen) {
   check_finite(seen);
   perceive(seen);
-  if (!tracking_) return deflection_;  // nothing has come through the delay yet
+  if (!tracking_) {  // nothing has come through the delay yet; the puck is at rest
+    if (internal_model()) own_.push_back(Own{});
+    return deflection_;
+  }
   estimate_present();
   act();
   return deflection_;
@@ -158,6 +187,10 @@ void ScoopPerson::perceive(const Percept& seen) {
     const double value =
         c < kPoseDim ? z.pose[c] : z.balls[std::size_t((c - kPoseDim) / 3)][(c - kPoseDim) % 3];
     Track& k = tracks_[std::size_t(c)];
+    if (c < kPoseDim && internal_model()) {
+      filter_pose(c, value);
+      continue;
+    }
     if (!tracking_) {
       k = Track{};
       k.p = value;
@@ -168,16 +201,56 @@ void ScoopPerson::perceive(const Percept& seen) {
       k.update(value, r_[std::size_t(c)]);
     }
   }
+  // The oldest own step is now in the filter's past.
+  if (internal_model() && tracking_ && int(own_.size()) > delay_) own_.pop_front();
   tracking_ = true;
+}
+
+void ScoopPerson::filter_pose(int i, double z) {
+  // The OCM's estimator of pose axis i at the observation's time: the position driven by the
+  // person's own command through the internal model (p += Delta m) and by the disturbance b
+  // (p += dt b, b Gauss-Markov), the motor noise through the plant as process noise.
+  Track& k = tracks_[std::size_t(i)];
+  const auto a = std::size_t(i);
+  const double r = r_[a];
+  if (!tracking_) {
+    k = Track{};
+    k.p = z;
+    k.pp = r;
+    k.vv = disturbance_var_[a];
+    return;
+  }
+  const Own& own = own_.front();  // the step from the last observation to this one
+  const double dt = period_s_, phi = disturbance_decay_;
+  const double v = speed_[a], u = own.command[a];
+  const double q_p = v * v * options_.motor_noise_ratio * kPi * u * u * dt;
+  const double q_b = disturbance_var_[a] * (1 - phi * phi);
+  k.p += own.moved[a] + dt * k.v;
+  k.v *= phi;
+  const double pp = k.pp + 2 * dt * k.pv + dt * dt * k.vv + q_p;
+  const double pv = phi * (k.pv + dt * k.vv);
+  const double vv = phi * phi * k.vv + q_b;
+  k.pp = pp;
+  k.pv = pv;
+  k.vv = vv;
+  k.update(z, r);
 }
 
 void ScoopPerson::estimate_present() {
   // The tracks describe the robot delay_ steps ago; the internal model carries them over the
   // delay at the velocity it has seen.
   const double lead = delay_ * period_s_;
+  // The OCM's predictor: what the own commands of the delay moved, and b over the delay.
+  std::array<double, kPoseDim> own_moved{};
+  for (const Own& o : own_)
+    for (std::size_t i = 0; i < own_moved.size(); ++i) own_moved[i] += o.moved[i];
+  double b_lead = 0;
+  for (int s = 0; s < delay_; ++s) b_lead += period_s_ * std::pow(disturbance_decay_, s);
   for (int c = 0; c < kCoords; ++c) {
     const Track& k = tracks_[std::size_t(c)];
-    const double value = k.p + lead * k.v;
+    const double value = c < kPoseDim && internal_model()
+                             ? k.p + own_moved[std::size_t(c)] + b_lead * k.v
+                             : k.p + lead * k.v;
     if (c < kPoseDim)
       present_.pose[c] = value;
     else
@@ -204,6 +277,7 @@ void ScoopPerson::act() {
   if (decision == ReactiveScoopExpert::Decision::kSweep) {
     feedforward[0] = options_.sweep_speed_m_s * std::cos(present_.pose[5]) / speed_[0];
     feedforward[1] = options_.sweep_speed_m_s * std::sin(present_.pose[5]) / speed_[1];
+    feedforward[2] = -options_.press_speed_m_s / speed_[2];  // the net held on the floor
   }
   const double motor = std::sqrt(options_.motor_noise_ratio * kPi / period_s_);
   const double alpha = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
@@ -222,6 +296,36 @@ void ScoopPerson::act() {
     const double noisy = u_c + motor * std::abs(u_c) * rng_.normal();
     deflection_[i] = std::clamp(deflection_[i] + alpha * (noisy - deflection_[i]), -1.0, 1.0);
   }
+  if (internal_model()) predict_own(commanded_);
+}
+
+void ScoopPerson::predict_own(const Vec& commanded) {
+  // The internal model of one step: u_c through the neuromuscular lag, times the speed limit,
+  // moves the target (within the pose bounds, anchored at the estimated present); the robot's
+  // filter (three 90 Hz ticks, rate-limited) carries the pose toward it.
+  constexpr int kTicks = ScoopRobot::kTicksPerStep;
+  const double tick = period_s_ / kTicks;
+  const double lag = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
+  const double filter_tc = robot_.config().filter_time_constant_s;
+  const double follow = filter_tc > 0 ? 1.0 - std::exp(-tick / filter_tc) : 1.0;
+  Own own;
+  for (int i = 0; i < kPoseDim; ++i) {
+    const auto a = std::size_t(i);
+    double& d = model_deflection_[a];
+    d = std::clamp(d + lag * (commanded[i] - d), -1.0, 1.0);
+    const double here = present_.pose[i];
+    const double target = std::clamp(here + model_lead_[a] + d * speed_[a] * period_s_,
+                                     robot_.pose_lower()[a], robot_.pose_upper()[a]);
+    const double limit =
+        (i < 3 ? robot_.config().max_linear_speed_m_s : robot_.config().max_angular_speed_rad_s) *
+        tick;
+    double pose = here;
+    for (int t = 0; t < kTicks; ++t) pose += std::clamp(follow * (target - pose), -limit, limit);
+    own.moved[a] = pose - here;
+    own.command[a] = commanded[i];
+    model_lead_[a] = target - pose;
+  }
+  own_.push_back(own);
 }
 
 PersonTeacher::PersonTeacher(const ScoopRobot& robot, PersonOptions options)

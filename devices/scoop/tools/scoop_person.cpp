@@ -260,6 +260,10 @@ int main(int argc, char** argv) {
       .option("delay-ms", "MS", "the perceptual delay (diagnosis)", "200")
       .option("tolerance-m", "M", "the dead zone of position errors (diagnosis)", "0.02")
       .option("tolerance-rad", "RAD", "the dead zone of angle errors (diagnosis)", "0.0105");
+  // The model's registered variants (docs/person.md, changes 3 and 4), allowed with --criteria.
+  p.option("predictor", "KIND", "internal-model (change 3) or constant-velocity (as registered)",
+           "internal-model")
+      .option("press-speed", "M/S", "the sweep stroke's press (change 4; 0: none)", "0.51");
   return options::run_main(p, argc, argv, [&] {
     const int episodes = int(p.get_int("episodes", 1, 100000));
     const auto seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
@@ -279,6 +283,9 @@ int main(int argc, char** argv) {
     po.delay_ms = p.get_double("delay-ms", 0, 10000);
     po.tolerance_m = p.get_double("tolerance-m", 0, 1);
     po.tolerance_rad = p.get_double("tolerance-rad", 0, 3);
+    po.predictor = scoop::person_predictor_from_string(
+        p.get_choice("predictor", {"internal-model", "constant-velocity"}));
+    po.press_speed_m_s = p.get_double("press-speed", 0, 10);
     const bool defaults =
         po.tolerance_m == scoop::PersonOptions{}.tolerance_m &&
         po.tolerance_rad == scoop::PersonOptions{}.tolerance_rad &&
@@ -319,10 +326,13 @@ int main(int argc, char** argv) {
       }
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("\n%s (balls %s, actions %s, %d episodes of %d steps, seed %llu; %.0f s)\n",
-                  all ? "all criteria met" : "criteria NOT met", p.get("balls").c_str(),
-                  p.get("action").c_str(), episodes, cfg.episode_steps,
-                  static_cast<unsigned long long>(seed), wall);
+      std::printf(
+          "\n%s (balls %s, actions %s, %d episodes of %d steps, seed %llu; predictor %s, press "
+          "%.2f m/s; %.0f s)\n",
+          all ? "all criteria met" : "criteria NOT met", p.get("balls").c_str(),
+          p.get("action").c_str(), episodes, cfg.episode_steps,
+          static_cast<unsigned long long>(seed), scoop::to_string(po.predictor), po.press_speed_m_s,
+          wall);
       return all ? 0 : 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s\n", e.what());

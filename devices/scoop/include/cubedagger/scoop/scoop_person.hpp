@@ -18,6 +18,22 @@
 
 namespace cubedagger::scoop {
 
+/// How the person carries its estimate of the robot's pose over the perceptual delay
+/// (docs/person.md, change 3).
+enum class PersonPredictor {
+  /// The optimal-control model's: a Kalman filter driven by the person's own commanded
+  /// deflection through an internal model of the lag and the robot, corrected by the delayed
+  /// observations, and a predictor over the delay with the same internal model.
+  kInternalModel,
+  /// A constant-velocity Kalman filter per coordinate, extrapolated over the delay (as
+  /// registered first).
+  kConstantVelocity,
+};
+/// "internal-model" or "constant-velocity".
+const char* to_string(PersonPredictor p);
+/// The inverse of to_string; throws std::invalid_argument naming the accepted values.
+PersonPredictor person_predictor_from_string(const std::string& name);
+
 /// The model's parameters; each default and its source is in docs/person.md.
 struct PersonOptions {
   double delay_ms = 200.0;                ///< perceptual delay, rounded up to whole steps
@@ -35,6 +51,14 @@ struct PersonOptions {
   /// The estimator's process noise: the velocity changes by the speed limit about once in this
   /// time (s), q = v^2 / T_c.
   double motion_time_s = 1.0;
+  PersonPredictor predictor = PersonPredictor::kInternalModel;
+  /// The internal model's disturbance (the velocity the person did not command): first-order
+  /// Gauss-Markov with this time constant (s) and a standard deviation of the speed limit x
+  /// disturbance_deviation x sqrt(pi / 2) (the deflection whose mean absolute value this is).
+  double disturbance_deviation = 0.25;
+  double disturbance_time_s = 3.0;
+  /// While the plan sweeps, the stroke also presses the net down at this speed (m/s; 0: not).
+  double press_speed_m_s = 0.51;
   std::uint64_t seed = 0;  ///< of the observation and motor noise
   /// Throws std::invalid_argument naming the first bad field (negative, zero where a positive
   /// value is needed, or not finite).
@@ -88,10 +112,18 @@ class ScoopPerson {
     void update(double z, double r);
   };
   static constexpr int kCoords = kPoseDim + 3 * kBalls;
+  // What the internal model says one step of the person's own command did to the pose.
+  struct Own {
+    std::array<double, kPoseDim> moved{};    // displacement Delta m per pose axis
+    std::array<double, kPoseDim> command{};  // the commanded deflection u_c of that step
+  };
   static void check_finite(const Percept& seen);
+  bool internal_model() const { return options_.predictor == PersonPredictor::kInternalModel; }
   void perceive(const Percept& seen);
+  void filter_pose(int i, double z);
   void estimate_present();
   void act();
+  void predict_own(const Vec& commanded);
 
   const ScoopRobot& robot_;
   std::array<double, kPoseDim> speed_;
@@ -102,6 +134,12 @@ class ScoopPerson {
   std::deque<Percept> pending_;  ///< percepts on their way, oldest first
   std::array<Track, kCoords> tracks_{};
   std::array<double, kCoords> q_{}, r_{};  ///< process and observation noise per coordinate
+  // The internal model (kInternalModel): the own commands' effect, oldest first, from the step
+  // of the filter's last observation on; the model's deflection and target lead per pose axis.
+  std::deque<Own> own_;
+  std::array<double, kPoseDim> model_deflection_{}, model_lead_{};
+  std::array<double, kPoseDim> disturbance_var_{};  ///< of b, stationary
+  double disturbance_decay_ = 1.0;                  ///< of b per step
   bool tracking_ = false;
   Percept present_;
   Vec commanded_, deflection_, goal_;
