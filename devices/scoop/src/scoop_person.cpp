@@ -122,6 +122,7 @@ ScoopPerson::ScoopPerson(const ScoopRobot& robot, const std::array<double, kPose
     r_[std::size_t(c)] = per_sample * scale * scale;
     q_[std::size_t(c)] = (angle ? ang * ang : lin * lin) / options_.motion_time_s;
   }
+  servo_lag_s_ = robot.servo_lag_s();
   // The internal model's disturbance b: Gauss-Markov, stationary std v d sqrt(pi / 2).
   disturbance_decay_ = std::exp(-period_s_ / options_.disturbance_time_s);
   for (int i = 0; i < kPoseDim; ++i) {
@@ -142,6 +143,7 @@ void ScoopPerson::reset() {
   own_.clear();
   model_deflection_.fill(0.0);
   model_lead_.fill(0.0);
+  model_servo_.fill(0.0);
 }
 
 void ScoopPerson::check_finite(const Percept& seen) {
@@ -302,7 +304,8 @@ void ScoopPerson::act() {
 void ScoopPerson::predict_own(const Vec& commanded) {
   // The internal model of one step: u_c through the neuromuscular lag, times the speed limit,
   // moves the target (within the pose bounds, anchored at the estimated present); the robot's
-  // filter (three 90 Hz ticks, rate-limited) carries the pose toward it.
+  // filter (three 90 Hz ticks, rate-limited) carries the setpoint toward it, and the PD servo
+  // (a first-order lag of kv / kp) the pose toward the setpoint.
   constexpr int kTicks = ScoopRobot::kTicksPerStep;
   const double tick = period_s_ / kTicks;
   const double lag = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
@@ -314,16 +317,22 @@ void ScoopPerson::predict_own(const Vec& commanded) {
     double& d = model_deflection_[a];
     d = std::clamp(d + lag * (commanded[i] - d), -1.0, 1.0);
     const double here = present_.pose[i];
-    const double target = std::clamp(here + model_lead_[a] + d * speed_[a] * period_s_,
+    double setpoint = here + model_servo_[a];
+    const double target = std::clamp(setpoint + model_lead_[a] + d * speed_[a] * period_s_,
                                      robot_.pose_lower()[a], robot_.pose_upper()[a]);
     const double limit =
         (i < 3 ? robot_.config().max_linear_speed_m_s : robot_.config().max_angular_speed_rad_s) *
         tick;
+    const double servo = servo_lag_s_[a] > 0 ? 1.0 - std::exp(-tick / servo_lag_s_[a]) : 1.0;
     double pose = here;
-    for (int t = 0; t < kTicks; ++t) pose += std::clamp(follow * (target - pose), -limit, limit);
+    for (int t = 0; t < kTicks; ++t) {
+      setpoint += std::clamp(follow * (target - setpoint), -limit, limit);
+      pose += servo * (setpoint - pose);
+    }
     own.moved[a] = pose - here;
     own.command[a] = commanded[i];
-    model_lead_[a] = target - pose;
+    model_lead_[a] = target - setpoint;
+    model_servo_[a] = setpoint - pose;
   }
   own_.push_back(own);
 }

@@ -321,6 +321,19 @@ void ScoopRobot::update_scoring(double& reward) {
   }
 }
 
+std::array<double, kPoseDim> ScoopRobot::servo_lag_s() const {
+  // The actuators are "general" with force = gain ctrl + bias1 q + bias2 qdot: kp = gain,
+  // kv = -bias2 (resources/models/scoop.xml).
+  std::array<double, kPoseDim> lag{};
+  for (int i = 0; i < kPoseDim; ++i) {
+    const int a = actuator_[std::size_t(i)];
+    const double kp = model_->actuator_gainprm[a * mjNGAIN];
+    const double kv = -model_->actuator_biasprm[a * mjNBIAS + 2];
+    lag[std::size_t(i)] = kp > 0 && kv > 0 ? kv / kp : 0.0;
+  }
+  return lag;
+}
+
 PrivilegedObservation ScoopRobot::privileged() const {
   PrivilegedObservation o;
   o.torso_pose = torso_pose();

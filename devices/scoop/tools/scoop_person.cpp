@@ -153,6 +153,7 @@ void print_trace_row(int t, Decision expert, const scoop::ScoopPerson& person,
   for (int i : {0, 1, 2, 4, 5}) std::printf(",%.4f", person.goal()[i]);
   for (int i : {0, 1, 2, 4, 5}) std::printf(",%.3f", label[i]);
   for (int i : {0, 1, 2, 4, 5}) std::printf(",%.3f", person.deflection()[i]);
+  for (int i : {0, 1, 2, 4, 5}) std::printf(",%.4f", person.estimate().pose[i]);
   std::printf("\n");
 }
 
@@ -172,7 +173,8 @@ int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::Per
   if (trace >= 0)
     std::printf(
         "step,expert,person,score,x,y,z,pitch,yaw,goal_x,goal_y,goal_z,goal_pitch,goal_yaw,"
-        "label_x,label_y,label_z,label_pitch,label_yaw,u_x,u_y,u_z,u_pitch,u_yaw\n");
+        "label_x,label_y,label_z,label_pitch,label_yaw,u_x,u_y,u_z,u_pitch,u_yaw,est_x,est_y,est_z,"
+        "est_pitch,est_yaw\n");
   for (int e = trace >= 0 ? trace : 0; e < (trace >= 0 ? trace + 1 : episodes); ++e) {
     robot.reset(Rng::derive(Rng::derive(seed, kEpisodeStream), std::uint64_t(e)), obs);
     person.reset();

@@ -137,7 +137,10 @@ class ScoopPerson {
   // The internal model (kInternalModel): the own commands' effect, oldest first, from the step
   // of the filter's last observation on; the model's deflection and target lead per pose axis.
   std::deque<Own> own_;
-  std::array<double, kPoseDim> model_deflection_{}, model_lead_{};
+  std::array<double, kPoseDim> model_deflection_{};
+  std::array<double, kPoseDim> model_lead_{};       ///< the model's target minus its setpoint
+  std::array<double, kPoseDim> model_servo_{};      ///< the model's setpoint minus its pose
+  std::array<double, kPoseDim> servo_lag_s_{};      ///< of the robot's PD servo, kv / kp
   std::array<double, kPoseDim> disturbance_var_{};  ///< of b, stationary
   double disturbance_decay_ = 1.0;                  ///< of b per step
   bool tracking_ = false;

@@ -131,6 +131,10 @@ class ScoopRobot final : public Environment {
   Vec to_physical(const Vec& normalised) const;
   Vec to_normalised(const Vec& physical) const;
 
+  /// Per pose axis, how long the torso's joint-space PD servo lags a ramp of its setpoint,
+  /// kv / kp of the loaded model's actuator (s; 0 without damping).
+  std::array<double, kPoseDim> servo_lag_s() const;
+
   /// Measured torso pose (physical units).
   Vec torso_pose() const;
   /// How far the floor has pushed the net up its sprung slide (m; 0 in the air, and for a
