@@ -550,7 +550,8 @@ std::string options_json(const ScoopStudyOptions& o) {
                    {"predictor", scoop::to_string(p.predictor)},
                    {"disturbance_deviation", p.disturbance_deviation},
                    {"disturbance_time_s", p.disturbance_time_s},
-                   {"press_speed_m_s", p.press_speed_m_s}};
+                   {"press_speed_m_s", p.press_speed_m_s},
+                   {"carry_balls", p.carry_balls}};
   }
   j["teach_noise"] = o.teach_noise;
   j["seed"] = o.seed;

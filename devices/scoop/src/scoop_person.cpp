@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
+
 #include "cubedagger/scoop/scoop_expert.hpp"
 
 namespace cubedagger::scoop {
@@ -25,6 +27,15 @@ double dead_zone(double e, double tolerance) {
 }
 
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// A point given in the net's frame at `pose`, in the world (the inverse of in_net_frame).
+Eigen::Vector3d from_net_frame(const Vec& pose, const Eigen::Vector3d& in_net) {
+  const Eigen::Matrix3d r = (Eigen::AngleAxisd(pose[5], Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(pose[4], Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(pose[3], Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  return pose.head<3>() + r * in_net;
+}
 
 }  // namespace
 
@@ -257,6 +268,20 @@ void ScoopPerson::estimate_present() {
       present_.pose[c] = value;
     else
       present_.balls[std::size_t((c - kPoseDim) / 3)][(c - kPoseDim) % 3] = value;
+  }
+  if (internal_model() && options_.carry_balls) carry_balls();
+}
+
+void ScoopPerson::carry_balls() {
+  // A ball the filter places in the net at the observation's time goes where the net goes.
+  Vec then(kPoseDim);
+  for (int i = 0; i < kPoseDim; ++i) then[i] = tracks_[std::size_t(i)].p;
+  for (int b = 0; b < kBalls; ++b) {
+    Eigen::Vector3d ball;
+    for (int j = 0; j < 3; ++j) ball[j] = tracks_[std::size_t(kPoseDim + 3 * b + j)].p;
+    const Eigen::Vector3d in_net = ScoopRobot::in_net_frame(then, ball);
+    if (ScoopRobot::inside_net_box(in_net))
+      present_.balls[std::size_t(b)] = from_net_frame(present_.pose, in_net);
   }
 }
 

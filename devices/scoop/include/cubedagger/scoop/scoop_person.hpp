@@ -59,6 +59,9 @@ struct PersonOptions {
   double disturbance_time_s = 3.0;
   /// While the plan sweeps, the stroke also presses the net down at this speed (m/s; 0: not).
   double press_speed_m_s = 0.51;
+  /// In the internal model, a ball inside the net's box at the observation's time moves with
+  /// the net over the delay (the internal-model predictor only).
+  bool carry_balls = true;
   std::uint64_t seed = 0;  ///< of the observation and motor noise
   /// Throws std::invalid_argument naming the first bad field (negative, zero where a positive
   /// value is needed, or not finite).
@@ -122,6 +125,7 @@ class ScoopPerson {
   void perceive(const Percept& seen);
   void filter_pose(int i, double z);
   void estimate_present();
+  void carry_balls();
   void act();
   void predict_own(const Vec& commanded);
 
