@@ -41,6 +41,45 @@ struct Outcome {
   double deviation = 0;     // measured mean |executed - label| over steps and axes
 };
 
+// Adds to the person's label the deviation an agent's share of a^c would: AR(1) red noise of the
+// engine's T = 3 s or white noise, scaled to a mean |deviation| per axis; "none" adds nothing.
+class Copilot {
+ public:
+  Copilot(const Setting& s, double period_s)
+      : on_(s.copilot != "none"),
+        gamma_(s.copilot == "red"
+                   ? NoiseConfig{NoiseKind::kRed, period_s, kRedTimeConstant_s}.gamma()
+                   : 0.0),
+        sigma_(s.deviation * std::sqrt(kPi / 2)),  // E|N(0, sigma)| = sigma sqrt(2 / pi)
+        d_(Vec::Zero(scoop::kPoseDim)) {}
+  void reset(std::uint64_t seed, int episode) {
+    rng_ = Rng(Rng::derive(Rng::derive(seed, kCopilotStream), std::uint64_t(episode)));
+    first_ = true;
+  }
+  void apply(const Vec& label, Vec& executed) {
+    executed = label;
+    if (!on_) return;
+    for (int i = 0; i < scoop::kPoseDim; ++i) {
+      const double n = rng_.normal();
+      d_[i] = first_ ? n : gamma_ * d_[i] + std::sqrt(1 - gamma_ * gamma_) * n;
+      executed[i] = std::clamp(label[i] + sigma_ * d_[i], -1.0, 1.0);
+    }
+    first_ = false;
+    sum_ += (executed - label).cwiseAbs().sum();
+    n_ += scoop::kPoseDim;
+  }
+  double mean_deviation() const { return n_ > 0 ? sum_ / double(n_) : 0.0; }
+
+ private:
+  bool on_;
+  double gamma_, sigma_;
+  Vec d_;
+  Rng rng_{0};
+  bool first_ = true;
+  double sum_ = 0;
+  long long n_ = 0;
+};
+
 Outcome run(const Setting& s, scoop::ScoopConfig cfg, int episodes, std::uint64_t seed,
             scoop::PersonOptions po, bool expert_teaches) {
   scoop::ScoopRobot robot(cfg);
@@ -51,38 +90,24 @@ Outcome run(const Setting& s, scoop::ScoopConfig cfg, int episodes, std::uint64_
   else
     teacher = std::make_unique<scoop::PersonTeacher>(robot, po);
   Expert& person = *teacher;
-  NoiseConfig red{NoiseKind::kRed, robot.control_period_s(), kRedTimeConstant_s};
-  const double gamma = s.copilot == "red" ? red.gamma() : 0.0;
-  // E|N(0, sigma)| = sigma sqrt(2 / pi).
-  const double sigma = s.deviation * std::sqrt(kPi / 2);
+  Copilot copilot(s, robot.control_period_s());
   Outcome out;
-  double dev_sum = 0;
-  long long dev_n = 0;
   VecF obs;
-  Vec label(scoop::kPoseDim), executed(scoop::kPoseDim), d = Vec::Zero(scoop::kPoseDim);
+  Vec label(scoop::kPoseDim), executed(scoop::kPoseDim);
   for (int e = 0; e < episodes; ++e) {
     robot.reset(Rng::derive(Rng::derive(seed, kEpisodeStream), std::uint64_t(e)), obs);
     person.reset();
-    Rng co(Rng::derive(Rng::derive(seed, kCopilotStream), std::uint64_t(e)));
+    copilot.reset(seed, e);
     for (int t = 0; t < cfg.episode_steps; ++t) {
       person.act(obs, label);
-      executed = label;
-      if (s.copilot != "none") {
-        for (int i = 0; i < scoop::kPoseDim; ++i) {
-          const double n = co.normal();
-          d[i] = t == 0 ? n : gamma * d[i] + std::sqrt(1 - gamma * gamma) * n;
-          executed[i] = std::clamp(label[i] + sigma * d[i], -1.0, 1.0);
-        }
-        dev_sum += (executed - label).cwiseAbs().sum();
-        dev_n += scoop::kPoseDim;
-      }
+      copilot.apply(label, executed);
       robot.step(executed, obs);
     }
     out.scores.push_back(robot.score());
     const scoop::PrivilegedObservation o = robot.privileged();
     out.at_end.push_back(int(std::count(o.in_net.begin(), o.in_net.end(), true)));
   }
-  out.deviation = dev_n > 0 ? dev_sum / double(dev_n) : 0.0;
+  out.deviation = copilot.mean_deviation();
   return out;
 }
 
@@ -131,7 +156,7 @@ void print(const Row& r) {
               r.criterion.c_str(), r.pass ? "pass" : "FAIL", at_end.c_str());
 }
 
-// The person in full control and, on every state it reaches, the field expert's rate label on
+// The person in full control (or with --copilot, beside it) and, on every state it reaches, the field expert's rate label on
 // the true state (docs/person.md, "Where the person and the expert part"): per expert decision and
 // pose axis, the mean label, the mean deflection and how often they differ by more than 0.5.
 // With --trace E, every step of episode E (from 0) as CSV instead.
@@ -158,14 +183,15 @@ void print_trace_row(int t, Decision expert, const scoop::ScoopPerson& person,
 }
 
 int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::PersonOptions po,
-            int trace) {
+            int trace, const Setting& setting) {
   scoop::ScoopRobot robot(cfg);
+  Copilot copilot(setting, robot.control_period_s());
   po.seed = Rng::derive(seed, kPersonStream);
   scoop::PersonTeacher person(robot, po);
   auto expert = scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, robot, true);
   std::array<Tally, 5> tally{};
   VecF obs;
-  Vec label(scoop::kPoseDim), u(scoop::kPoseDim);
+  Vec label(scoop::kPoseDim), u(scoop::kPoseDim), executed(scoop::kPoseDim);
   std::string scores;
   std::array<double, scoop::kPoseDim> est_sq{};  // squared error of the estimated present pose
   double ball_sq = 0;                            // and of the balls' positions
@@ -179,11 +205,13 @@ int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::Per
     robot.reset(Rng::derive(Rng::derive(seed, kEpisodeStream), std::uint64_t(e)), obs);
     person.reset();
     expert->reset();
+    copilot.reset(seed, e);
     for (int t = 0; t < cfg.episode_steps; ++t) {
       Decision d{};
       scoop::ReactiveScoopExpert::field_target(robot.privileged(), robot, &d);
       expert->act(obs, label);
       person.act(obs, u);
+      copilot.apply(u, executed);
       if (trace >= 0) print_trace_row(t, d, person.person(), robot, label);
       Tally& k = tally[std::size_t(d)];
       ++k.n;
@@ -194,7 +222,7 @@ int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::Per
         k.far[std::size_t(i)] += std::abs(label[i] - u[i]) > 0.5 ? 1 : 0;
       }
       if (t <= person.person().delay_steps()) {  // nothing seen yet, nothing estimated
-        robot.step(u, obs);
+        robot.step(executed, obs);
         continue;
       }
       const scoop::Percept truth = scoop::percept_of(robot);
@@ -204,7 +232,7 @@ int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::Per
       for (int b = 0; b < scoop::kBalls; ++b)
         ball_sq += (seen.balls[std::size_t(b)] - truth.balls[std::size_t(b)]).squaredNorm() / 3;
       ++est_n;
-      robot.step(u, obs);
+      robot.step(executed, obs);
     }
     scores += std::to_string(robot.score());
   }
@@ -304,7 +332,9 @@ int main(int argc, char** argv) {
     if (p.flag_set("compare") || trace >= 0) {
       if (p.flag_set("criteria"))
         throw options::UsageError("--compare and --criteria are separate runs: give one");
-      return compare(cfg, episodes, seed, po, trace);
+      return compare(
+          cfg, episodes, seed, po, trace,
+          {p.get_choice("copilot", {"none", "red", "white"}), p.get_double("deviation", 0, 10)});
     }
     const bool expert_teaches = p.get_choice("teacher", {"person", "expert"}) == "expert";
     if (expert_teaches && p.flag_set("criteria"))
