@@ -551,7 +551,8 @@ std::string options_json(const ScoopStudyOptions& o) {
                    {"disturbance_deviation", p.disturbance_deviation},
                    {"disturbance_time_s", p.disturbance_time_s},
                    {"press_speed_m_s", p.press_speed_m_s},
-                   {"carry_balls", p.carry_balls}};
+                   {"carry_balls", p.carry_balls},
+                   {"cancel_disturbance", p.cancel_disturbance}};
   }
   j["teach_noise"] = o.teach_noise;
   j["seed"] = o.seed;

@@ -306,6 +306,13 @@ void ScoopPerson::act() {
     feedforward[1] = options_.sweep_speed_m_s * std::sin(present_.pose[5]) / speed_[1];
     feedforward[2] = -options_.press_speed_m_s / speed_[2];  // the net held on the floor
   }
+  // The OCM's gain on the disturbance state: the estimated velocity the person did not command,
+  // carried to the present, taken back out of the command.
+  if (internal_model() && options_.cancel_disturbance) {
+    const double decay = std::pow(disturbance_decay_, delay_);
+    for (int i = 0; i < kPoseDim; ++i)
+      feedforward[i] -= decay * tracks_[std::size_t(i)].v / speed_[std::size_t(i)];
+  }
   const double motor = std::sqrt(options_.motor_noise_ratio * kPi / period_s_);
   const double alpha = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
   for (int i = 0; i < kPoseDim; ++i) {

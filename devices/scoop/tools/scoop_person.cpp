@@ -294,7 +294,9 @@ int main(int argc, char** argv) {
   p.option("predictor", "KIND", "internal-model (change 3) or constant-velocity (as registered)",
            "internal-model")
       .option("press-speed", "M/S", "the sweep stroke's press (change 4; 0: none)", "0.51")
-      .option("carry", "0|1", "a ball in the net moves with it over the delay (change 6)", "1");
+      .option("carry", "0|1", "a ball in the net moves with it over the delay (change 6)", "1")
+      .option("cancel", "0|1", "the control law cancels the estimated disturbance (change 7)",
+              "1");
   return options::run_main(p, argc, argv, [&] {
     const int episodes = int(p.get_int("episodes", 1, 100000));
     const auto seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
@@ -318,6 +320,7 @@ int main(int argc, char** argv) {
         p.get_choice("predictor", {"internal-model", "constant-velocity"}));
     po.press_speed_m_s = p.get_double("press-speed", 0, 10);
     po.carry_balls = p.get_int("carry", 0, 1) == 1;
+    po.cancel_disturbance = p.get_int("cancel", 0, 1) == 1;
     const bool defaults =
         po.tolerance_m == scoop::PersonOptions{}.tolerance_m &&
         po.tolerance_rad == scoop::PersonOptions{}.tolerance_rad &&
@@ -362,11 +365,11 @@ int main(int argc, char** argv) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::printf(
           "\n%s (balls %s, actions %s, %d episodes of %d steps, seed %llu; predictor %s, press "
-          "%.2f m/s, carry %d; %.0f s)\n",
+          "%.2f m/s, carry %d, cancel %d; %.0f s)\n",
           all ? "all criteria met" : "criteria NOT met", p.get("balls").c_str(),
           p.get("action").c_str(), episodes, cfg.episode_steps,
           static_cast<unsigned long long>(seed), scoop::to_string(po.predictor), po.press_speed_m_s,
-          po.carry_balls ? 1 : 0, wall);
+          po.carry_balls ? 1 : 0, po.cancel_disturbance ? 1 : 0, wall);
       return all ? 0 : 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s\n", e.what());

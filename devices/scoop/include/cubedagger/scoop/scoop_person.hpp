@@ -62,6 +62,9 @@ struct PersonOptions {
   /// In the internal model, a ball inside the net's box at the observation's time moves with
   /// the net over the delay (the internal-model predictor only).
   bool carry_balls = true;
+  /// The control law takes the estimated disturbance (the velocity the person did not command)
+  /// back out of its command (the internal-model predictor only).
+  bool cancel_disturbance = true;
   std::uint64_t seed = 0;  ///< of the observation and motor noise
   /// Throws std::invalid_argument naming the first bad field (negative, zero where a positive
   /// value is needed, or not finite).
