@@ -296,7 +296,7 @@ int main(int argc, char** argv) {
       .option("press-speed", "M/S", "the sweep stroke's press (change 4; 0: none)", "0.51")
       .option("carry", "0|1", "a ball in the net moves with it over the delay (change 6)", "1")
       .option("cancel", "0|1", "the control law cancels the estimated disturbance (change 7)",
-              "1");
+              "0");
   return options::run_main(p, argc, argv, [&] {
     const int episodes = int(p.get_int("episodes", 1, 100000));
     const auto seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));

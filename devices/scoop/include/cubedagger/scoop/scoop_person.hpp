@@ -64,7 +64,7 @@ struct PersonOptions {
   bool carry_balls = true;
   /// The control law takes the estimated disturbance (the velocity the person did not command)
   /// back out of its command (the internal-model predictor only).
-  bool cancel_disturbance = true;
+  bool cancel_disturbance = false;
   std::uint64_t seed = 0;  ///< of the observation and motor noise
   /// Throws std::invalid_argument naming the first bad field (negative, zero where a positive
   /// value is needed, or not finite).
