@@ -40,14 +40,23 @@ Eigen::Vector3d from_net_frame(const Vec& pose, const Eigen::Vector3d& in_net) {
 }  // namespace
 
 const char* to_string(PersonPredictor p) {
-  return p == PersonPredictor::kInternalModel ? "internal-model" : "constant-velocity";
+  switch (p) {
+    case PersonPredictor::kInternalModel:
+      return "internal-model";
+    case PersonPredictor::kConstantVelocity:
+      return "constant-velocity";
+    case PersonPredictor::kOptimalControl:
+      return "optimal-control";
+  }
+  return "unknown";
 }
 
 PersonPredictor person_predictor_from_string(const std::string& name) {
   if (name == "internal-model") return PersonPredictor::kInternalModel;
   if (name == "constant-velocity") return PersonPredictor::kConstantVelocity;
+  if (name == "optimal-control") return PersonPredictor::kOptimalControl;
   throw std::invalid_argument("person: unknown predictor '" + name +
-                              "' (internal-model or constant-velocity)");
+                              "' (internal-model, constant-velocity or optimal-control)");
 }
 
 void PersonOptions::validate() const {
@@ -66,8 +75,9 @@ void PersonOptions::validate() const {
   need(non_negative(sweep_speed_m_s), "sweep_speed_m_s must be finite and >= 0");
   need(positive(motion_time_s), "motion_time_s must be finite and > 0");
   need(predictor == PersonPredictor::kInternalModel ||
-           predictor == PersonPredictor::kConstantVelocity,
-       "predictor must be internal-model or constant-velocity");
+           predictor == PersonPredictor::kConstantVelocity ||
+           predictor == PersonPredictor::kOptimalControl,
+       "predictor must be internal-model, constant-velocity or optimal-control");
   need(non_negative(disturbance_deviation), "disturbance_deviation must be finite and >= 0");
   need(positive(disturbance_time_s), "disturbance_time_s must be finite and > 0");
   need(non_negative(press_speed_m_s), "press_speed_m_s must be finite and >= 0");
@@ -134,6 +144,7 @@ ScoopPerson::ScoopPerson(const ScoopRobot& robot, const std::array<double, kPose
     q_[std::size_t(c)] = (angle ? ang * ang : lin * lin) / options_.motion_time_s;
   }
   servo_lag_s_ = robot.servo_lag_s();
+  build_chain_steps();
   // The internal model's disturbance b: Gauss-Markov, stationary std v d sqrt(pi / 2).
   disturbance_decay_ = std::exp(-period_s_ / options_.disturbance_time_s);
   for (int i = 0; i < kPoseDim; ++i) {
@@ -200,6 +211,10 @@ void ScoopPerson::perceive(const Percept& seen) {
     const double value =
         c < kPoseDim ? z.pose[c] : z.balls[std::size_t((c - kPoseDim) / 3)][(c - kPoseDim) % 3];
     Track& k = tracks_[std::size_t(c)];
+    if (c < kPoseDim && optimal_control()) {
+      filter_chain(c, value);
+      continue;
+    }
     if (c < kPoseDim && internal_model()) {
       filter_pose(c, value);
       continue;
@@ -261,9 +276,14 @@ void ScoopPerson::estimate_present() {
   for (int s = 0; s < delay_; ++s) b_lead += period_s_ * std::pow(disturbance_decay_, s);
   for (int c = 0; c < kCoords; ++c) {
     const Track& k = tracks_[std::size_t(c)];
-    const double value = c < kPoseDim && internal_model()
-                             ? k.p + own_moved[std::size_t(c)] + b_lead * k.v
-                             : k.p + lead * k.v;
+    double value = c < kPoseDim && internal_model() ? k.p + own_moved[std::size_t(c)] + b_lead * k.v
+                                                    : k.p + lead * k.v;
+    if (c < kPoseDim && optimal_control()) {
+      // The OCM's predictor: the chain's mean run over the delay with the own known deflections.
+      Chain5 x = chain_[std::size_t(c)].x;
+      for (const Own& o : own_) advance_chain(c, o.deflection[std::size_t(c)], x);
+      value = x[0];
+    }
     if (c < kPoseDim)
       present_.pose[c] = value;
     else
@@ -275,7 +295,7 @@ void ScoopPerson::estimate_present() {
 void ScoopPerson::carry_balls() {
   // A ball the filter places in the net at the observation's time goes where the net goes.
   Vec then(kPoseDim);
-  for (int i = 0; i < kPoseDim; ++i) then[i] = tracks_[std::size_t(i)].p;
+  for (int i = 0; i < kPoseDim; ++i) then[i] = pose_then(i);
   for (int b = 0; b < kBalls; ++b) {
     Eigen::Vector3d ball;
     for (int j = 0; j < 3; ++j) ball[j] = tracks_[std::size_t(kPoseDim + 3 * b + j)].p;
@@ -309,9 +329,8 @@ void ScoopPerson::act() {
   // The OCM's gain on the disturbance state: the estimated velocity the person did not command,
   // carried to the present, taken back out of the command.
   if (internal_model() && options_.cancel_disturbance) {
-    const double decay = std::pow(disturbance_decay_, delay_);
     for (int i = 0; i < kPoseDim; ++i)
-      feedforward[i] -= decay * tracks_[std::size_t(i)].v / speed_[std::size_t(i)];
+      feedforward[i] -= disturbance_now(i) / speed_[std::size_t(i)];
   }
   const double motor = std::sqrt(options_.motor_noise_ratio * kPi / period_s_);
   const double alpha = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
@@ -363,10 +382,99 @@ void ScoopPerson::predict_own(const Vec& commanded) {
     }
     own.moved[a] = pose - here;
     own.command[a] = commanded[i];
+    own.deflection[a] = d;
     model_lead_[a] = target - setpoint;
     model_servo_[a] = setpoint - pose;
   }
   own_.push_back(own);
+}
+
+double ScoopPerson::pose_then(int i) const {
+  return optimal_control() ? chain_[std::size_t(i)].x[0] : tracks_[std::size_t(i)].p;
+}
+
+double ScoopPerson::disturbance_now(int i) const {
+  // b at the observation's time, carried over the delay (Gauss-Markov: it decays).
+  const double b = optimal_control() ? chain_[std::size_t(i)].x[4] : tracks_[std::size_t(i)].v;
+  return std::pow(disturbance_decay_, delay_) * b;
+}
+
+// The chain's step as the Kalman filter sees it (the bounds and the rate limit left out): the
+// target moves by dt (v m + b) beyond the known deflection's share, then three 90 Hz ticks of
+// the robot's filter (setpoint) and the servo (pose). State [pose, setpoint, target, m, b].
+void ScoopPerson::build_chain_steps() {
+  const int ticks = ScoopRobot::kTicksPerStep;
+  const double tick = period_s_ / ticks;
+  const double tc = robot_.config().filter_time_constant_s;
+  const double follow = tc > 0 ? 1.0 - std::exp(-tick / tc) : 1.0;
+  for (int i = 0; i < kPoseDim; ++i) {
+    const auto a = std::size_t(i);
+    const double servo = servo_lag_s_[a] > 0 ? 1.0 - std::exp(-tick / servo_lag_s_[a]) : 1.0;
+    Cov5 target = Cov5::Identity();
+    target(2, 3) = period_s_ * speed_[a];
+    target(2, 4) = period_s_;
+    Cov5 tick_step = Cov5::Identity();
+    tick_step(1, 1) = 1 - follow;  // setpoint toward the target
+    tick_step(1, 2) = follow;
+    Cov5 servo_step = Cov5::Identity();
+    servo_step(0, 0) = 1 - servo;  // pose toward the new setpoint
+    servo_step(0, 1) = servo;
+    Cov5 step = target;
+    for (int t = 0; t < ticks; ++t) step = servo_step * tick_step * step;
+    chain_step_[a] = step;
+  }
+}
+
+void ScoopPerson::advance_chain(int i, double known_deflection, Chain5& x) const {
+  const auto a = std::size_t(i);
+  const int ticks = ScoopRobot::kTicksPerStep;
+  const double tick = period_s_ / ticks;
+  const double tc = robot_.config().filter_time_constant_s;
+  const double follow = tc > 0 ? 1.0 - std::exp(-tick / tc) : 1.0;
+  const double servo = servo_lag_s_[a] > 0 ? 1.0 - std::exp(-tick / servo_lag_s_[a]) : 1.0;
+  const double limit =
+      (i < 3 ? robot_.config().max_linear_speed_m_s : robot_.config().max_angular_speed_rad_s) *
+      tick;
+  // The motor noise's share after the lag and the disturbance, at their means, decay first.
+  x[3] *= 1.0 - (1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s));
+  x[4] *= disturbance_decay_;
+  x[2] = std::clamp(x[2] + period_s_ * (speed_[a] * (known_deflection + x[3]) + x[4]),
+                    robot_.pose_lower()[a], robot_.pose_upper()[a]);
+  for (int t = 0; t < ticks; ++t) {
+    x[1] += std::clamp(follow * (x[2] - x[1]), -limit, limit);
+    x[0] += servo * (x[1] - x[0]);
+  }
+}
+
+void ScoopPerson::filter_chain(int i, double z) {
+  // The OCM's Kalman filter of pose axis i at the observation's time.
+  const auto a = std::size_t(i);
+  Chain& k = chain_[a];
+  const double r = r_[a];
+  if (!tracking_) {
+    k = Chain{};
+    k.x << z, z, z, 0, 0;
+    k.p.diagonal() << r, r, r, 0, disturbance_var_[a];
+    return;
+  }
+  const Own& own = own_.front();  // the step from the last observation to this one
+  const double lag = std::exp(-period_s_ / options_.neuromuscular_lag_s);
+  const double u = own.command[a];
+  // Decay of m and b, with their noises: the motor noise n of intensity rho_u pi u_c^2 through
+  // the lag's (1 - lag), and b's Gauss-Markov innovation.
+  Cov5 decay = Cov5::Identity();
+  decay(3, 3) = lag;
+  decay(4, 4) = disturbance_decay_;
+  Cov5 p = decay * k.p * decay.transpose();
+  p(3, 3) += (1 - lag) * (1 - lag) * options_.motor_noise_ratio * kPi * u * u / period_s_;
+  p(4, 4) += disturbance_var_[a] * (1 - disturbance_decay_ * disturbance_decay_);
+  p = chain_step_[a] * p * chain_step_[a].transpose();
+  advance_chain(i, own.deflection[a], k.x);
+  // The observation of the pose.
+  const double s = p(0, 0) + r;
+  const Chain5 gain = p.col(0) / s;
+  k.x += gain * (z - k.x[0]);
+  k.p = p - gain * p.row(0);
 }
 
 PersonTeacher::PersonTeacher(const ScoopRobot& robot, PersonOptions options)

@@ -156,10 +156,10 @@ void print(const Row& r) {
               r.criterion.c_str(), r.pass ? "pass" : "FAIL", at_end.c_str());
 }
 
-// The person in full control (or with --copilot, beside it) and, on every state it reaches, the field expert's rate label on
-// the true state (docs/person.md, "Where the person and the expert part"): per expert decision and
-// pose axis, the mean label, the mean deflection and how often they differ by more than 0.5.
-// With --trace E, every step of episode E (from 0) as CSV instead.
+// The person in full control (or with --copilot, beside it) and, on every state it reaches, the
+// field expert's rate label on the true state (docs/person.md, "Where the person and the expert
+// part"): per expert decision and pose axis, the mean label, the mean deflection and how often they
+// differ by more than 0.5. With --trace E, every step of episode E (from 0) as CSV instead.
 using Decision = scoop::ReactiveScoopExpert::Decision;
 constexpr const char* kDecisionNames[] = {"sweep", "lower", "raise", "travel", "done"};
 constexpr const char* kAxisNames[] = {"x", "y", "z", "roll", "pitch", "yaw"};
@@ -291,12 +291,13 @@ int main(int argc, char** argv) {
       .option("tolerance-m", "M", "the dead zone of position errors (diagnosis)", "0.02")
       .option("tolerance-rad", "RAD", "the dead zone of angle errors (diagnosis)", "0.0105");
   // The model's registered variants (docs/person.md, changes 3 and 4), allowed with --criteria.
-  p.option("predictor", "KIND", "internal-model (change 3) or constant-velocity (as registered)",
+  p.option("predictor", "KIND",
+           "internal-model (changes 3, 5), optimal-control (change 8) or constant-velocity (as "
+           "registered)",
            "internal-model")
       .option("press-speed", "M/S", "the sweep stroke's press (change 4; 0: none)", "0.51")
       .option("carry", "0|1", "a ball in the net moves with it over the delay (change 6)", "1")
-      .option("cancel", "0|1", "the control law cancels the estimated disturbance (change 7)",
-              "0");
+      .option("cancel", "0|1", "the control law cancels the estimated disturbance (change 7)", "0");
   return options::run_main(p, argc, argv, [&] {
     const int episodes = int(p.get_int("episodes", 1, 100000));
     const auto seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
@@ -317,7 +318,7 @@ int main(int argc, char** argv) {
     po.tolerance_m = p.get_double("tolerance-m", 0, 1);
     po.tolerance_rad = p.get_double("tolerance-rad", 0, 3);
     po.predictor = scoop::person_predictor_from_string(
-        p.get_choice("predictor", {"internal-model", "constant-velocity"}));
+        p.get_choice("predictor", {"internal-model", "constant-velocity", "optimal-control"}));
     po.press_speed_m_s = p.get_double("press-speed", 0, 10);
     po.carry_balls = p.get_int("carry", 0, 1) == 1;
     po.cancel_disturbance = p.get_int("cancel", 0, 1) == 1;

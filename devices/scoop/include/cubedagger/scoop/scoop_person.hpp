@@ -11,6 +11,8 @@
 #include <deque>
 #include <string>
 
+#include <Eigen/Core>
+
 #include "cubedagger/environment.hpp"
 #include "cubedagger/random.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
@@ -28,8 +30,11 @@ enum class PersonPredictor {
   /// A constant-velocity Kalman filter per coordinate, extrapolated over the delay (as
   /// registered first).
   kConstantVelocity,
+  /// The optimal-control model's estimator with the robot's chain, the motor noise after the
+  /// lag and the disturbance in its state, and its predictor (docs/person.md, change 8).
+  kOptimalControl,
 };
-/// "internal-model" or "constant-velocity".
+/// "internal-model", "constant-velocity" or "optimal-control".
 const char* to_string(PersonPredictor p);
 /// The inverse of to_string; throws std::invalid_argument naming the accepted values.
 PersonPredictor person_predictor_from_string(const std::string& name);
@@ -120,11 +125,29 @@ class ScoopPerson {
   static constexpr int kCoords = kPoseDim + 3 * kBalls;
   // What the internal model says one step of the person's own command did to the pose.
   struct Own {
-    std::array<double, kPoseDim> moved{};    // displacement Delta m per pose axis
-    std::array<double, kPoseDim> command{};  // the commanded deflection u_c of that step
+    std::array<double, kPoseDim> moved{};       // displacement Delta m per pose axis
+    std::array<double, kPoseDim> command{};     // the commanded deflection u_c of that step
+    std::array<double, kPoseDim> deflection{};  // u_c through the lag, as the model knows it
+  };
+  // The optimal-control estimator's state of one pose axis at the observation's time: pose,
+  // setpoint, target, the motor noise's share of the deflection, the disturbance b.
+  using Chain5 = Eigen::Matrix<double, 5, 1>;
+  using Cov5 = Eigen::Matrix<double, 5, 5>;
+  struct Chain {
+    Chain5 x = Chain5::Zero();
+    Cov5 p = Cov5::Zero();
   };
   static void check_finite(const Percept& seen);
-  bool internal_model() const { return options_.predictor == PersonPredictor::kInternalModel; }
+  // Both predictors that use the own commands (the own_ buffer).
+  bool internal_model() const { return options_.predictor != PersonPredictor::kConstantVelocity; }
+  bool optimal_control() const { return options_.predictor == PersonPredictor::kOptimalControl; }
+  void filter_chain(int i, double z);
+  void build_chain_steps();
+  // One step of the chain's mean for axis i with the known deflection: the target's rate, its
+  // bounds, the robot's filter and servo.
+  void advance_chain(int i, double known_deflection, Chain5& x) const;
+  double pose_then(int i) const;
+  double disturbance_now(int i) const;
   void perceive(const Percept& seen);
   void filter_pose(int i, double z);
   void estimate_present();
@@ -150,6 +173,8 @@ class ScoopPerson {
   std::array<double, kPoseDim> servo_lag_s_{};      ///< of the robot's PD servo, kv / kp
   std::array<double, kPoseDim> disturbance_var_{};  ///< of b, stationary
   double disturbance_decay_ = 1.0;                  ///< of b per step
+  std::array<Chain, kPoseDim> chain_{};             ///< kOptimalControl
+  std::array<Cov5, kPoseDim> chain_step_{};         ///< the chain's linear step per axis
   bool tracking_ = false;
   Percept present_;
   Vec commanded_, deflection_, goal_;
