@@ -1,5 +1,5 @@
 // The simulated person (docs/person.md): its delay, its correction of what someone else did, its
-// signal-dependent motor noise, its range, and a lost percept.
+// signal-dependent motor noise, its range, a lost percept, and its internal model's prediction.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -324,4 +324,121 @@ TEST(ScoopPerson, WithoutNoiseOrDelayItsPlanIsTheFieldExpertsOnTheSameState) {
   EXPECT_GE(same_decision, steps * 95 / 100);
   std::printf("goal within 5 mm on %d of %d steps, same decision on %d\n", close, steps,
               same_decision);
+}
+
+namespace {
+
+// The person alone at the robot for `steps` steps: the RMS error of its estimate of the present
+// pose (x, y, z, m) and of where the balls the robot holds lie in the net's frame (m).
+struct EstimateError {
+  double pose = 0, held_balls = 0;
+  int held_steps = 0;
+  int judged_out = 0;  ///< of those, the steps the person judged the ball out of the net
+};
+EstimateError estimate_error(const PersonOptions& o, int steps) {
+  ScoopRobot robot(config());
+  PersonTeacher person(robot, o);
+  VecF obs;
+  Vec u;
+  robot.reset(4, obs);
+  person.reset();
+  double pose_sq = 0, ball_sq = 0;
+  int n = 0;
+  EstimateError out;
+  for (int t = 0; t < steps; ++t) {
+    person.act(obs, u);
+    if (t > person.person().delay_steps()) {
+      const Percept truth = percept_of(robot);
+      const Percept& seen = person.person().estimate();
+      pose_sq += (seen.pose.head<3>() - truth.pose.head<3>()).squaredNorm() / 3;
+      ++n;
+      // Where the plan looks: each ball in the net's frame, for the balls the net holds.
+      const PrivilegedObservation p = robot.privileged();
+      for (int b = 0; b < kBalls; ++b) {
+        if (!p.in_net[std::size_t(b)]) continue;
+        const Eigen::Vector3d mine =
+            ScoopRobot::in_net_frame(seen.pose, seen.balls[std::size_t(b)]);
+        ball_sq += (mine - p.ball_in_net_frame[std::size_t(b)]).squaredNorm() / 3;
+        out.judged_out += ScoopRobot::inside_net_box(mine) ? 0 : 1;
+        ++out.held_steps;
+      }
+    }
+    robot.step(u, obs);
+  }
+  out.pose = std::sqrt(pose_sq / n);
+  out.held_balls = out.held_steps > 0 ? std::sqrt(ball_sq / out.held_steps) : 0.0;
+  return out;
+}
+
+PersonOptions almost_noiseless() {
+  PersonOptions o;
+  o.seed = 21;
+  o.observation_noise_ratio = 1e-4;
+  o.motor_noise_ratio = 0;
+  return o;
+}
+
+}  // namespace
+
+TEST(ScoopPerson, TheInternalModelPredictsThePresentPoseOverTheDelay) {
+  // With almost no noise, the present predicted from 200 ms old percepts and the person's own
+  // commands through the internal model (the lag, the robot's filter and servo, the bounds) is
+  // within a few millimetres of the robot's (docs/person.md, changes 3 and 5: 3.5 cm without
+  // the servo in the model); both optimal-control predictors do it.
+  for (PersonPredictor kind : {PersonPredictor::kInternalModel, PersonPredictor::kOptimalControl}) {
+    PersonOptions o = almost_noiseless();
+    o.predictor = kind;
+    const EstimateError e = estimate_error(o, 600);
+    EXPECT_LT(e.pose, 0.01) << to_string(kind);
+  }
+}
+
+TEST(ScoopPerson, ABallInTheNetIsPredictedToMoveWithTheNet) {
+  // Change 6: a ball the person sees in the net goes where the net goes over the delay; without
+  // it the ball's constant-velocity prediction lags the carried ball, and the plan, judging
+  // which balls are in the net, takes a held ball for one outside (the mechanism that kept the
+  // person's plan flipping between lowering and raising).
+  PersonOptions carried = almost_noiseless();
+  PersonOptions left = carried;
+  left.carry_balls = false;
+  const EstimateError with = estimate_error(carried, 600), without = estimate_error(left, 600);
+  ASSERT_GT(with.held_steps, 30) << "no ball was held: the comparison says nothing";
+  ASSERT_GT(without.held_steps, 30);
+  const double out_with = double(with.judged_out) / with.held_steps;
+  const double out_without = double(without.judged_out) / without.held_steps;
+  std::printf(
+      "held ball judged out of the net: %.3f carried, %.3f constant velocity; RMS error "
+      "in the net's frame %.4f, %.4f m\n",
+      out_with, out_without, with.held_balls, without.held_balls);
+  EXPECT_LT(out_with, 0.5 * out_without);
+}
+
+TEST(ScoopRobot, TheServoLagIsTheActuatorsDampingOverItsStiffness) {
+  // resources/models/scoop.xml: kp 3000, kv 200 on x, y, z; 150, 7 on the angles.
+  ScoopRobot robot(config());
+  const std::array<double, kPoseDim> lag = robot.servo_lag_s();
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(lag[std::size_t(i)], 200.0 / 3000.0, 1e-12);
+  for (int i = 3; i < kPoseDim; ++i) EXPECT_NEAR(lag[std::size_t(i)], 7.0 / 150.0, 1e-12);
+}
+
+TEST(ScoopPerson, NamesItsPredictorsAndRefusesBadModelOptions) {
+  for (PersonPredictor kind : {PersonPredictor::kInternalModel, PersonPredictor::kConstantVelocity,
+                               PersonPredictor::kOptimalControl})
+    EXPECT_EQ(person_predictor_from_string(to_string(kind)), kind);
+  try {
+    person_predictor_from_string("kalman");
+    ADD_FAILURE() << "an unknown predictor was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("internal-model"), std::string::npos) << e.what();
+  }
+  ScoopRobot robot(config());
+  PersonOptions o;
+  o.disturbance_time_s = 0;
+  EXPECT_THROW(ScoopPerson(robot, speed_limits(robot), o), std::invalid_argument);
+  o = {};
+  o.disturbance_deviation = -0.1;
+  EXPECT_THROW(ScoopPerson(robot, speed_limits(robot), o), std::invalid_argument);
+  o = {};
+  o.press_speed_m_s = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(ScoopPerson(robot, speed_limits(robot), o), std::invalid_argument);
 }
