@@ -97,3 +97,12 @@ if(TARGET cubedagger)
     add_dependencies(test_cli_faults cubedagger-studio)
   endif()
 endif()
+
+# Session format 3: camera frames, the replay's seeks, and format-2 files (a fixed copy of the
+# previous release's file in data/) that still open and resume.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+cubedagger_add_test(test_session_frames
+  SOURCES test_session_frames.cpp
+  LIBS cubedagger::record SQLite::SQLite3 opencv_core opencv_imgproc
+  LABELS record
+  ENV "CUBEDAGGER_FORMAT2_SESSION=${CMAKE_CURRENT_SOURCE_DIR}/data/format2-two-episodes.cdsession")

@@ -86,9 +86,13 @@ bool Recorder::push(const StepRecord& rec, double reward, bool in_dataset) noexc
   return true;
 }
 
-void Recorder::add_event(std::shared_ptr<const Event> ev) {
+void Recorder::add_event(std::shared_ptr<Event> ev) {
   {
     std::lock_guard<std::mutex> lk(events_mutex_);
+    // Events come from the control thread and the frame encoder: keep their order of sequence
+    // numbers (a frame read head_ before a step arrived may be queued after that step's event).
+    ev->seq = std::max(ev->seq, last_seq_);
+    last_seq_ = ev->seq;
     events_.push_back(std::move(ev));
     ++events_added_;
   }
@@ -144,6 +148,27 @@ void Recorder::set_meta(const std::string& key, const std::string& value) {
   add_event(std::move(ev));
 }
 
+bool Recorder::put_frame(FrameRow frame) {
+  if (stopped_.load() || stop_.load()) {
+    frames_dropped_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  {
+    std::lock_guard<std::mutex> lk(events_mutex_);
+    if (frames_pending_ >= config_.max_pending_frames) {
+      frames_dropped_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    ++frames_pending_;
+  }
+  auto ev = std::make_shared<Event>();
+  ev->kind = Event::Kind::kFrame;
+  ev->seq = head_.load(std::memory_order_acquire);
+  ev->frame = std::move(frame);
+  add_event(std::move(ev));
+  return true;
+}
+
 bool Recorder::write_pending() {
   const std::uint64_t t = tail_.load(std::memory_order_relaxed);
   std::uint64_t h = head_.load(std::memory_order_acquire);
@@ -178,6 +203,9 @@ bool Recorder::write_pending() {
         case Event::Kind::kMeta:
           store_->set_meta(ev.meta_key, ev.meta_value);
           break;
+        case Event::Kind::kFrame:
+          store_->put_frame(ev.frame);
+          break;
       }
     };
     for (std::uint64_t seq = t; seq < h; ++seq) {
@@ -207,8 +235,14 @@ bool Recorder::write_pending() {
   tail_.store(h, std::memory_order_release);
   {
     std::lock_guard<std::mutex> lk(events_mutex_);
-    for (std::size_t i = 0; i < evs.size(); ++i) events_.pop_front();
+    std::uint64_t frames = 0;
+    for (std::size_t i = 0; i < evs.size(); ++i) {
+      if (events_.front()->kind == Event::Kind::kFrame) ++frames;
+      events_.pop_front();
+    }
     events_applied_ += evs.size();
+    frames_pending_ -= std::size_t(frames);
+    frames_written_.fetch_add(frames, std::memory_order_relaxed);
   }
   {
     std::lock_guard<std::mutex> lk(status_mutex_);
@@ -330,6 +364,8 @@ RecorderStatus Recorder::status() const {
   s.dropped = dropped_.load(std::memory_order_relaxed);
   s.rejected = rejected_.load(std::memory_order_relaxed);
   s.not_recorded = not_recorded_.load(std::memory_order_relaxed);
+  s.frames_written = frames_written_.load(std::memory_order_relaxed);
+  s.frames_dropped = frames_dropped_.load(std::memory_order_relaxed);
   if (s.not_recorded > 0)
     s.message.append(" ")
         .append(std::to_string(s.not_recorded))

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <string_view>
 
 #include "cubedagger/serialization.hpp"
 
@@ -63,6 +64,25 @@ CREATE TABLE policies(
   bytes BLOB NOT NULL,
   crc INTEGER NOT NULL DEFAULT 0);
 )sql";
+
+// Format 3: the camera frames, apart from the steps so that reading steps never pages through
+// images. Its primary key is the index a seek uses.
+constexpr const char* kFramesTable = R"sql(
+CREATE TABLE IF NOT EXISTS frames(
+  episode INTEGER NOT NULL,
+  step INTEGER NOT NULL,
+  camera_frame INTEGER NOT NULL,
+  width INTEGER NOT NULL,
+  height INTEGER NOT NULL,
+  jpeg BLOB NOT NULL,
+  crc INTEGER NOT NULL DEFAULT 0,
+  PRIMARY KEY(episode, step));
+)sql";
+
+constexpr const char* kStepSelect =
+    "SELECT step, time_s, wall_time_ns, has_expert, in_dataset, source, mixing_beta, gate, "
+    "policy_version, camera_frame, policy_fault, reward, state, expert_action, means, scales, "
+    "noise, candidates, weights, rho, p, agent_action, executed, timings FROM steps ";
 
 constexpr const char* kInsertStep =
     "INSERT OR REPLACE INTO steps(episode, step, time_s, wall_time_ns, has_expert, in_dataset, "
@@ -302,7 +322,8 @@ SessionError make_session_error(int rc, const std::string& path, const std::stri
   throw make_session_error(primary | (err << 16), path_, what, detail);
 }
 
-SessionStore::SessionStore(const std::string& path, OpenMode mode) : path_(path), mode_(mode) {
+SessionStore::SessionStore(const std::string& path, OpenMode mode, OpenCheck check)
+    : path_(path), mode_(mode), check_(check) {
   try {
     open_and_validate();
   } catch (...) {
@@ -362,6 +383,13 @@ void SessionStore::open_and_validate() {
     {
       sqlite3_extended_result_codes(db_, 1);
       sqlite3_busy_timeout(db_, 5000);
+      // interrupt(): every statement from then on fails, not only the one running.
+      sqlite3_progress_handler(
+          db_, 10000,
+          [](void* self) -> int {
+            return static_cast<const SessionStore*>(self)->interrupted_.load() ? 1 : 0;
+          },
+          this);
       try {
         empty_database = !check_existing();
       } catch (const SessionError& e) {
@@ -411,7 +439,7 @@ void SessionStore::open_and_validate() {
                                "' is empty (the recording stopped before its first commit). "
                                "There is nothing to read.");
       if (mode == OpenMode::kReadOnly) return;
-      if (!empty_database && version_ < kSessionSchemaVersion) refuse_older_format();
+      if (!empty_database && version_ < kOldestWritableSchemaVersion) refuse_older_format();
       sqlite3_close_v2(db_);
       db_ = nullptr;
     }
@@ -444,7 +472,7 @@ void SessionStore::open_and_validate() {
   if (sqlite3_db_readonly(db_, "main") == 1)
     throw make_session_error(SQLITE_READONLY, path, "cannot record to session file", "");
   if (!empty_database && !validated) empty_database = !check_existing();
-  if (!empty_database && version_ < kSessionSchemaVersion) refuse_older_format();
+  if (!empty_database && version_ < kOldestWritableSchemaVersion) refuse_older_format();
   if (empty_database) version_ = kSessionSchemaVersion;
   prepare_for_writing(empty_database);
 }
@@ -470,7 +498,8 @@ void SessionStore::refuse_older_format() const {
       SessionErrorKind::kOlderVersion,
       "session file '" + path_ + "' is in session format " + std::to_string(version_) +
           ", which has no checksums; this build (" CUBEDAGGER_VERSION
-          ") reads it (inspect, replay, export) but records only in format " +
+          ") reads it (inspect, replay, export) but records only in formats " +
+          std::to_string(kOldestWritableSchemaVersion) + " to " +
           std::to_string(kSessionSchemaVersion) +
           ". Record to a new session file; to carry its data over, export it and import the "
           "export ('cubedagger export FILE OUT.hdf5', then 'cubedagger import OUT.hdf5 NEW'). The "
@@ -588,6 +617,9 @@ bool SessionStore::check_existing() {
     throw SessionError(SessionErrorKind::kCorrupt,
                        "session file '" + path_ +
                            "' has no schema version; it is damaged. It was left untouched.");
+  // A read-only open that defers the whole-file check leaves damage to the reads that reach it
+  // (SQLite reports a malformed page as SQLITE_CORRUPT) and to verify().
+  if (mode_ == OpenMode::kReadOnly && check_ == OpenCheck::kDeferred) return true;
   std::string check = integrity_check(true);
   if (check != "ok")
     throw SessionError(SessionErrorKind::kCorrupt,
@@ -613,6 +645,7 @@ void SessionStore::prepare_for_writing(bool create) {
         chain_of(sqlite3_column_int64(open_episodes, 0)).dirty = true;
       if (rc != SQLITE_DONE) fail(rc, "cannot read session file");
     }
+    if (version_ < kSessionSchemaVersion) upgrade_schema();
     rc = sqlite3_exec(db_,
                       "UPDATE episodes SET ended=1, outcome='interrupted', end_unix_s=coalesce("
                       "(SELECT max(wall_time_ns) FROM steps WHERE steps.episode=episodes.episode)"
@@ -631,6 +664,23 @@ void SessionStore::prepare_for_writing(bool create) {
       "action_dim, heads) VALUES (?,?,?,?,?,?)");
 }
 
+void SessionStore::upgrade_schema() {
+  // Format 2 -> 3 adds the frames table; no stored row changes, so every checksum stays valid.
+  // Inside the caller's transaction: a crash leaves the file in format 2, whole.
+  int rc = sqlite3_exec(db_, kFramesTable, nullptr, nullptr, nullptr);
+  if (rc == SQLITE_OK)
+    rc = sqlite3_exec(db_, ("PRAGMA user_version=" + std::to_string(kSessionSchemaVersion)).c_str(),
+                      nullptr, nullptr, nullptr);
+  if (rc != SQLITE_OK) {
+    rollback();
+    fail(rc, "cannot upgrade session file to format " + std::to_string(kSessionSchemaVersion));
+  }
+  set_meta("upgraded_from_format", std::to_string(version_));
+  set_meta("schema_version", std::to_string(kSessionSchemaVersion));
+  version_ = kSessionSchemaVersion;
+  counts_dirty_ = true;  // frames_rows
+}
+
 void SessionStore::create_schema() {
   char* err = nullptr;
   int rc = sqlite3_exec(db_, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;", nullptr,
@@ -639,6 +689,7 @@ void SessionStore::create_schema() {
   if (rc != SQLITE_OK) fail(rc, "cannot create session file");
   begin_transaction();
   rc = sqlite3_exec(db_, kSchema, nullptr, nullptr, nullptr);
+  if (rc == SQLITE_OK) rc = sqlite3_exec(db_, kFramesTable, nullptr, nullptr, nullptr);
   if (rc != SQLITE_OK) {
     rollback();
     fail(rc, "cannot create session file");
@@ -670,7 +721,8 @@ void SessionStore::commit() {
     c.dirty = false;
   }
   if (counts_dirty_) {
-    for (const char* table : {"episodes", "policies"}) {
+    for (const char* table : {"episodes", "policies", "frames"}) {
+      if (std::string_view(table) == "frames" && !has_frames()) continue;
       Stmt st(prepare((std::string("SELECT count(*) FROM ") + table).c_str()));
       const int rc = sqlite3_step(st);
       if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
@@ -690,6 +742,11 @@ void SessionStore::rollback() noexcept {
   if (db_ && !sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
   chains_.clear();
   counts_dirty_ = true;
+}
+
+void SessionStore::interrupt() const noexcept {
+  interrupted_.store(true);
+  if (db_) sqlite3_interrupt(db_);
 }
 
 bool SessionStore::in_transaction() const { return db_ && !sqlite3_get_autocommit(db_); }
@@ -999,6 +1056,70 @@ std::int64_t SessionStore::next_episode() const {
   return sqlite3_column_int64(st, 0);
 }
 
+namespace {
+
+// Reads the columns of kStepSelect into `row` (sized for the episode), checking every blob's size.
+void read_step_columns(sqlite3_stmt* st, std::int64_t episode, const EpisodeInfo& info,
+                       const std::string& path, StepRow& row) {
+  const int S = info.state_dim, A = info.action_dim, K = info.heads;
+  StepRecord& r = row.record;
+  auto corrupt = [&](const char* column, int got, std::size_t want) {
+    throw SessionError(SessionErrorKind::kCorrupt,
+                       "session file '" + path + "': step " + std::to_string(r.step) +
+                           " of episode " + std::to_string(episode) + " has " +
+                           std::to_string(got) + " bytes in '" + column + "', expected " +
+                           std::to_string(want) +
+                           ". The file is damaged or was not written by "
+                           "CubeDAgger Studio.");
+  };
+  r.episode = episode;
+  r.step = sqlite3_column_int64(st, 0);
+  r.time_s = sqlite3_column_double(st, 1);
+  row.wall_time_ns = sqlite3_column_int64(st, 2);
+  r.has_expert = sqlite3_column_int(st, 3) != 0;
+  row.in_dataset = sqlite3_column_int(st, 4) != 0;
+  int source = sqlite3_column_int(st, 5);
+  if (source < 0 || source > 3) corrupt("source", source, 0);
+  r.source = static_cast<ActionSource>(source);
+  r.mixing_beta = sqlite3_column_double(st, 6);
+  r.gate = sqlite3_column_int(st, 7) != 0;
+  r.policy_version = sqlite3_column_int64(st, 8);
+  r.camera_frame = sqlite3_column_int64(st, 9);
+  r.policy_fault = sqlite3_column_int(st, 10) != 0;
+  row.reward = sqlite3_column_double(st, 11);
+  auto take = [&](int col, const char* name, auto* out, std::size_t count, bool may_be_empty) {
+    using T = std::remove_pointer_t<decltype(out)>;
+    const void* blob = sqlite3_column_blob(st, col);
+    int bytes = sqlite3_column_bytes(st, col);
+    if (bytes == 0 && may_be_empty) {
+      for (std::size_t i = 0; i < count; ++i) out[i] = T(0);
+      return;
+    }
+    if (std::size_t(bytes) != count * sizeof(T)) corrupt(name, bytes, count * sizeof(T));
+    read_array(blob, std::size_t(bytes), out);
+  };
+  const std::size_t KA = std::size_t(K) * std::size_t(A);
+  take(12, "state", r.state.data(), std::size_t(S), false);
+  take(13, "expert_action", r.expert_action.data(), std::size_t(A), true);
+  take(14, "means", r.means.data(), KA, true);
+  take(15, "scales", r.scales.data(), KA, true);
+  take(16, "noise", r.noise.data(), KA, true);
+  take(17, "candidates", r.candidates.data(), KA, true);
+  take(18, "weights", r.weights.data(), std::size_t(K + 1), true);
+  take(19, "rho", r.rho.data(), std::size_t(A), true);
+  take(20, "p", r.p.data(), std::size_t(A), true);
+  take(21, "agent_action", r.agent_action.data(), std::size_t(A), true);
+  take(22, "executed", r.executed.data(), std::size_t(A), false);
+  double timings[4] = {0, 0, 0, 0};
+  take(23, "timings", timings, 4, true);
+  r.timings.policy_us = timings[0];
+  r.timings.noise_us = timings[1];
+  r.timings.decision_us = timings[2];
+  r.timings.total_us = timings[3];
+}
+
+}  // namespace
+
 void SessionStore::for_each_step(std::int64_t episode,
                                  const std::function<void(const StepRow&)>& fn) const {
   auto info = this->episode(episode);
@@ -1006,75 +1127,106 @@ void SessionStore::for_each_step(std::int64_t episode,
     throw SessionError(SessionErrorKind::kMismatch,
                        "session file '" + path_ + "' has no episode " + std::to_string(episode) +
                            ". Run 'cubedagger inspect' to list its episodes.");
-  const int S = info->state_dim, A = info->action_dim, K = info->heads;
-  Stmt st(prepare(
-      "SELECT step, time_s, wall_time_ns, has_expert, in_dataset, source, mixing_beta, gate, "
-      "policy_version, camera_frame, policy_fault, reward, state, expert_action, means, scales, "
-      "noise, "
-      "candidates, weights, rho, p, agent_action, executed, timings FROM steps WHERE episode = ? "
-      "ORDER BY step"));
+  Stmt st(prepare((std::string(kStepSelect) + "WHERE episode = ? ORDER BY step").c_str()));
   sqlite3_bind_int64(st, 1, episode);
   StepRow row;
-  row.record.resize(K, A, S);
-  auto corrupt = [&](std::int64_t step, const char* column, int got, std::size_t want) {
-    throw SessionError(SessionErrorKind::kCorrupt,
-                       "session file '" + path_ + "': step " + std::to_string(step) +
-                           " of episode " + std::to_string(episode) + " has " +
-                           std::to_string(got) + " bytes in '" + column + "', expected " +
-                           std::to_string(want) +
-                           ". The file is damaged or was not written by "
-                           "CubeDAgger Studio.");
-  };
+  row.record.resize(info->heads, info->action_dim, info->state_dim);
   int rc;
   while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-    StepRecord& r = row.record;
-    r.episode = episode;
-    r.step = sqlite3_column_int64(st, 0);
-    r.time_s = sqlite3_column_double(st, 1);
-    row.wall_time_ns = sqlite3_column_int64(st, 2);
-    r.has_expert = sqlite3_column_int(st, 3) != 0;
-    row.in_dataset = sqlite3_column_int(st, 4) != 0;
-    int source = sqlite3_column_int(st, 5);
-    if (source < 0 || source > 3) corrupt(r.step, "source", source, 0);
-    r.source = static_cast<ActionSource>(source);
-    r.mixing_beta = sqlite3_column_double(st, 6);
-    r.gate = sqlite3_column_int(st, 7) != 0;
-    r.policy_version = sqlite3_column_int64(st, 8);
-    r.camera_frame = sqlite3_column_int64(st, 9);
-    r.policy_fault = sqlite3_column_int(st, 10) != 0;
-    row.reward = sqlite3_column_double(st, 11);
-    auto take = [&](int col, const char* name, auto* out, std::size_t count, bool may_be_empty) {
-      using T = std::remove_pointer_t<decltype(out)>;
-      const void* blob = sqlite3_column_blob(st, col);
-      int bytes = sqlite3_column_bytes(st, col);
-      if (bytes == 0 && may_be_empty) {
-        for (std::size_t i = 0; i < count; ++i) out[i] = T(0);
-        return;
-      }
-      if (std::size_t(bytes) != count * sizeof(T)) corrupt(r.step, name, bytes, count * sizeof(T));
-      read_array(blob, std::size_t(bytes), out);
-    };
-    const std::size_t KA = std::size_t(K) * std::size_t(A);
-    take(12, "state", r.state.data(), std::size_t(S), false);
-    take(13, "expert_action", r.expert_action.data(), std::size_t(A), true);
-    take(14, "means", r.means.data(), KA, true);
-    take(15, "scales", r.scales.data(), KA, true);
-    take(16, "noise", r.noise.data(), KA, true);
-    take(17, "candidates", r.candidates.data(), KA, true);
-    take(18, "weights", r.weights.data(), std::size_t(K + 1), true);
-    take(19, "rho", r.rho.data(), std::size_t(A), true);
-    take(20, "p", r.p.data(), std::size_t(A), true);
-    take(21, "agent_action", r.agent_action.data(), std::size_t(A), true);
-    take(22, "executed", r.executed.data(), std::size_t(A), false);
-    double timings[4] = {0, 0, 0, 0};
-    take(23, "timings", timings, 4, true);
-    r.timings.policy_us = timings[0];
-    r.timings.noise_us = timings[1];
-    r.timings.decision_us = timings[2];
-    r.timings.total_us = timings[3];
+    read_step_columns(st, episode, *info, path_, row);
     fn(row);
   }
   if (rc != SQLITE_DONE) fail(rc, "cannot read session file");
+}
+
+std::optional<StepRow> SessionStore::step(const EpisodeInfo& info, std::int64_t step) const {
+  Stmt st(prepare((std::string(kStepSelect) + "WHERE episode = ? AND step = ?").c_str()));
+  sqlite3_bind_int64(st, 1, info.episode);
+  sqlite3_bind_int64(st, 2, step);
+  const int rc = sqlite3_step(st);
+  if (rc == SQLITE_DONE) return std::nullopt;
+  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
+  StepRow row;
+  row.record.resize(info.heads, info.action_dim, info.state_dim);
+  read_step_columns(st, info.episode, info, path_, row);
+  return row;
+}
+
+std::vector<StepKey> SessionStore::step_keys() const {
+  Stmt st(prepare("SELECT episode, step FROM steps ORDER BY episode, step"));
+  std::vector<StepKey> out;
+  int rc;
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+    out.push_back({sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1)});
+  if (rc != SQLITE_DONE) fail(rc, "cannot read session file");
+  return out;
+}
+
+void SessionStore::put_frame(const FrameRow& f) {
+  if (!insert_step_)
+    throw SessionError(SessionErrorKind::kReadOnly,
+                       "session file '" + path_ + "' was opened read-only; it cannot be written.");
+  RowHash h;
+  h.integer(f.episode);
+  h.integer(f.step);
+  h.integer(f.camera_frame);
+  h.integer(f.width);
+  h.integer(f.height);
+  h.blob(f.jpeg.data(), f.jpeg.size());
+  Stmt st(
+      prepare("INSERT OR REPLACE INTO frames(episode, step, camera_frame, width, height, jpeg, "
+              "crc) VALUES (?,?,?,?,?,?,?)"));
+  sqlite3_bind_int64(st, 1, f.episode);
+  sqlite3_bind_int64(st, 2, f.step);
+  sqlite3_bind_int64(st, 3, f.camera_frame);
+  sqlite3_bind_int(st, 4, f.width);
+  sqlite3_bind_int(st, 5, f.height);
+  sqlite3_bind_blob64(st, 6, f.jpeg.empty() ? static_cast<const void*>("") : f.jpeg.data(),
+                      f.jpeg.size(), SQLITE_STATIC);
+  sqlite3_bind_int64(st, 7, h.value());
+  const int rc = sqlite3_step(st);
+  if (rc != SQLITE_DONE) fail(rc, "cannot write to session file");
+  counts_dirty_ = true;
+}
+
+std::optional<FrameRow> SessionStore::frame_at_or_before(const StepKey& key) const {
+  if (!has_frames()) return std::nullopt;
+  Stmt st(
+      prepare("SELECT step, camera_frame, width, height, jpeg FROM frames WHERE episode = ? AND "
+              "step <= ? ORDER BY step DESC LIMIT 1"));
+  sqlite3_bind_int64(st, 1, key.episode);
+  sqlite3_bind_int64(st, 2, key.step);
+  const int rc = sqlite3_step(st);
+  if (rc == SQLITE_DONE) return std::nullopt;
+  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
+  FrameRow f;
+  f.episode = key.episode;
+  f.step = sqlite3_column_int64(st, 0);
+  f.camera_frame = sqlite3_column_int64(st, 1);
+  f.width = sqlite3_column_int(st, 2);
+  f.height = sqlite3_column_int(st, 3);
+  const auto* b = static_cast<const std::uint8_t*>(sqlite3_column_blob(st, 4));
+  f.jpeg.assign(b, b + sqlite3_column_bytes(st, 4));
+  return f;
+}
+
+std::int64_t SessionStore::frame_count() const {
+  if (!has_frames()) return 0;
+  Stmt st(prepare("SELECT count(*) FROM frames"));
+  const int rc = sqlite3_step(st);
+  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
+  return sqlite3_column_int64(st, 0);
+}
+
+std::vector<StepKey> SessionStore::frame_keys() const {
+  std::vector<StepKey> out;
+  if (!has_frames()) return out;
+  Stmt st(prepare("SELECT episode, step FROM frames ORDER BY episode, step"));
+  int rc;
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+    out.push_back({sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1)});
+  if (rc != SQLITE_DONE) fail(rc, "cannot read session file");
+  return out;
 }
 
 std::vector<StepRow> SessionStore::steps(std::int64_t episode) const {
@@ -1127,8 +1279,16 @@ std::string SessionStore::verify() const {
   };
   const std::string structure = integrity_check(false);
   if (structure != "ok") problem("integrity_check: " + structure);
+  // The header's format against the one the meta table recorded (which has a checksum): a
+  // changed header would otherwise read a format-3 file as format 2 or 1, without its frames'
+  // (or any) checksums.
+  const std::string recorded_version = meta("schema_version");
+  if (recorded_version != std::to_string(version_))
+    problem("the file's header says session format " + std::to_string(version_) +
+            ", its meta table " + (recorded_version.empty() ? "none" : recorded_version) +
+            " (the header was changed)");
   if (version_ < 2) {
-    std::string out = structure == "ok" ? std::string("ok") : problems.front();
+    std::string out = problems.empty() ? std::string("ok") : problems.front();
     return out + " (session format " + std::to_string(version_) +
            " has no checksums: only SQLite's structure was checked)";
   }
@@ -1155,7 +1315,8 @@ std::string SessionStore::verify() const {
   checked("SELECT key, value, crc FROM meta", 2, [&](sqlite3_stmt* st, auto got, auto want) {
     if (got != want) problem("meta '" + column_text(st, 0) + "' fails its checksum");
   });
-  for (const char* table : {"episodes", "policies"}) {
+  for (const char* table : {"episodes", "policies", "frames"}) {
+    if (std::string_view(table) == "frames" && !has_frames()) continue;
     const std::string stored = meta(std::string(table) + "_rows");
     Stmt st(prepare((std::string("SELECT count(*) FROM ") + table).c_str()));
     if (sqlite3_step(st) != SQLITE_ROW) continue;
@@ -1208,6 +1369,14 @@ std::string SessionStore::verify() const {
               problem("policy snapshot " + std::to_string(sqlite3_column_int64(st, 0)) +
                       " fails its checksum");
           });
+  if (has_frames())
+    checked("SELECT episode, step, camera_frame, width, height, jpeg, crc FROM frames", 6,
+            [&](sqlite3_stmt* st, auto got, auto want) {
+              if (got != want)
+                problem("the frame of step " + std::to_string(sqlite3_column_int64(st, 1)) +
+                        " of episode " + std::to_string(sqlite3_column_int64(st, 0)) +
+                        " fails its checksum");
+            });
   if (problems.empty()) return "ok";
   std::string out;
   for (const std::string& p : problems) out += (out.empty() ? "" : "; ") + p;

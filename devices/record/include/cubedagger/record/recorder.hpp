@@ -39,6 +39,9 @@ struct RecorderConfig {
   /// How long a full disk is retried before the recording stops (read-only or I/O errors stop it
   /// at the first failure: waiting does not mend them).
   double give_up_after_s = 10.0;
+  /// Camera frames (put_frame) waiting for the writer at most; more are dropped and counted
+  /// (a slow disk then loses frames, never steps).
+  std::size_t max_pending_frames = 64;
   /// Test hook: called by the writer before every transaction; a SessionError it throws is
   /// handled exactly like one from the disk (fault injection for I/O errors).
   std::function<void()> before_commit;
@@ -56,9 +59,11 @@ struct RecorderStatus {
   std::uint64_t rejected = 0;  ///< steps whose sizes differ from the recorder's configuration
   std::uint64_t not_recorded = 0;  ///< steps lost because the recording had stopped
   std::uint64_t pending() const { return pushed - written - (stopped ? lost_at_stop : 0); }
-  std::uint64_t lost_at_stop = 0;  ///< steps waiting in memory when the recording stopped
-  std::uint64_t commits = 0;       ///< transactions committed
-  std::uint64_t failures = 0;      ///< failed write attempts
+  std::uint64_t lost_at_stop = 0;    ///< steps waiting in memory when the recording stopped
+  std::uint64_t frames_written = 0;  ///< camera frames committed
+  std::uint64_t frames_dropped = 0;  ///< camera frames lost (too many waiting for the writer)
+  std::uint64_t commits = 0;         ///< transactions committed
+  std::uint64_t failures = 0;        ///< failed write attempts
   double last_commit_unix_s = 0;
   double max_commit_ms = 0;  ///< slowest transaction so far
 };
@@ -96,6 +101,12 @@ class Recorder {
   void set_meta(const std::string& key, const std::string& value);
 
   // --- any thread -----------------------------------------------------------------------------
+  /// A kept camera frame (encoded by the caller, off the control thread), committed with the
+  /// steps handed over before it. Returns false when it was dropped: config().max_pending_frames
+  /// are already waiting, or the recording stopped.
+  bool put_frame(FrameRow frame);
+
+  // --- any thread -----------------------------------------------------------------------------
   /// Wait until everything handed over before this call is committed, or `timeout_s` passed.
   /// Returns true when it was committed.
   bool flush(double timeout_s = 5.0);
@@ -112,19 +123,20 @@ class Recorder {
     std::int64_t wall_time_ns = 0;
   };
   struct Event {
-    enum class Kind : std::uint8_t { kBegin, kEnd, kPolicy, kMeta } kind;
+    enum class Kind : std::uint8_t { kBegin, kEnd, kPolicy, kMeta, kFrame } kind;
     std::uint64_t seq;  // applied once the writer has consumed `seq` ring slots
     EpisodeInfo info;   // kBegin; kEnd uses episode/outcome/score/end_unix_s
     std::vector<std::uint8_t> policy_bytes;
     std::int64_t policy_episodes = 0;
     std::int64_t policy_version = 0;
     std::string meta_key, meta_value;  // kMeta
+    FrameRow frame;                    // kFrame
   };
 
   void writer_main();
   bool write_pending();   // one transaction; false on failure
   void stop_recording();  // writer thread: give up for good (status_ says why)
-  void add_event(std::shared_ptr<const Event> ev);
+  void add_event(std::shared_ptr<Event> ev);
   bool sizes_match(const StepRecord& rec) const noexcept;
 
   std::string path_;
@@ -143,6 +155,10 @@ class Recorder {
   std::deque<std::shared_ptr<const Event>> events_;  // guarded by events_mutex_
   std::uint64_t events_added_ = 0;                   // guarded by events_mutex_
   std::uint64_t events_applied_ = 0;                 // guarded by events_mutex_
+  std::uint64_t last_seq_ = 0;                       // guarded by events_mutex_
+  std::size_t frames_pending_ = 0;                   // guarded by events_mutex_
+  std::atomic<std::uint64_t> frames_written_{0};
+  std::atomic<std::uint64_t> frames_dropped_{0};
 
   mutable std::mutex status_mutex_;
   RecorderStatus status_;  // guarded by status_mutex_ (counters filled in by status())

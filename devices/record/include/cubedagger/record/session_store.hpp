@@ -13,6 +13,7 @@
 // SessionError whose message names the file, the problem and the fix, and is left byte for byte
 // as it was.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -31,8 +32,13 @@ namespace cubedagger::record {
 
 /// Schema version of the session files this build writes (PRAGMA user_version and meta table).
 /// Format 2 added a checksum to every step, episode, policy and meta row, each episode's count and
-/// chain of steps, and the row counts (see verify()). Format 1 files are read, never written.
-inline constexpr int kSessionSchemaVersion = 2;
+/// chain of steps, and the row counts (see verify()). Format 3 added the table of camera frames
+/// (a downscaled JPEG every N steps, FrameRow). Format 1 files are read, never written; a format-2
+/// file opened for recording is upgraded to format 3 in place (the frames table is added, no
+/// stored row changes), so that a session recorded before goes on being resumed.
+inline constexpr int kSessionSchemaVersion = 3;
+/// The oldest format this build records into (upgrading it to kSessionSchemaVersion first).
+inline constexpr int kOldestWritableSchemaVersion = 2;
 /// The value of meta.format that marks a CubeDAgger session.
 inline constexpr const char* kSessionFormat = "cubedagger-session";
 
@@ -89,6 +95,24 @@ struct StepRow {
   std::int64_t wall_time_ns = 0;  ///< system clock (Unix epoch) when the step was recorded
 };
 
+/// The camera frame kept with a step (format 3): the newest camera frame when the step was
+/// recorded, downscaled and JPEG-encoded (frame_codec.hpp).
+struct FrameRow {
+  std::int64_t episode = 0;
+  std::int64_t step = 0;
+  std::int64_t camera_frame = -1;  ///< the camera's index of the frame (StepRecord::camera_frame)
+  int width = 0, height = 0;       ///< pixels of the stored JPEG
+  std::vector<std::uint8_t> jpeg;
+};
+
+/// A step's place in the session: its episode and its index there.
+struct StepKey {
+  std::int64_t episode = 0;
+  std::int64_t step = 0;
+  friend bool operator==(const StepKey&, const StepKey&) = default;
+  friend auto operator<=>(const StepKey&, const StepKey&) = default;
+};
+
 /// A stored policy snapshot (encode_policy bytes, which carry the optimiser state).
 struct PolicySnapshot {
   std::int64_t id = 0;
@@ -104,10 +128,19 @@ enum class OpenMode : std::uint8_t {
                    ///< one writer at a time (a lock on "<file>.lock", kInUse for the second)
 };
 
+/// What opening checks besides the header, the format and the session marker.
+enum class OpenCheck : std::uint8_t {
+  kWholeFile = 0,  ///< PRAGMA quick_check, which reads the whole file (about 1 s for 333 MB)
+  /// Read-only opens only: no whole-file check, so that a large session opens at once (the
+  /// replay). A damaged page is then reported by the read that reaches it (kCorrupt) and by
+  /// verify(), which the replay runs in the background.
+  kDeferred = 1,
+};
+
 class SessionStore {
  public:
   /// Open (and validate) a session file. Throws SessionError (see the header comment).
-  SessionStore(const std::string& path, OpenMode mode);
+  SessionStore(const std::string& path, OpenMode mode, OpenCheck check = OpenCheck::kWholeFile);
   ~SessionStore();
   SessionStore(const SessionStore&) = delete;
   SessionStore& operator=(const SessionStore&) = delete;
@@ -130,6 +163,8 @@ class SessionStore {
   void put_policy(std::int64_t episodes, std::int64_t policy_version, double unix_s,
                   const std::vector<std::uint8_t>& bytes);
   void set_meta(const std::string& key, const std::string& value);
+  /// One camera frame (insert or replace; format 3 files only, which every writable file is).
+  void put_frame(const FrameRow& frame);
   /// Write the WAL back into the database file.
   void checkpoint() noexcept;
   /// At a clean close: checkpoint and switch the file back to a single self-contained database
@@ -147,6 +182,18 @@ class SessionStore {
   /// Steps of one episode in order. `fn` receives each row (reused between calls).
   void for_each_step(std::int64_t episode, const std::function<void(const StepRow&)>& fn) const;
   std::vector<StepRow> steps(std::int64_t episode) const;
+  /// One step, by its key (a primary-key lookup: O(log n)); nullopt when it is not stored.
+  std::optional<StepRow> step(const EpisodeInfo& episode, std::int64_t step) const;
+  /// Every stored step's key in order (episode, then step): 16 bytes a step, read from the
+  /// primary-key index without touching the rows.
+  std::vector<StepKey> step_keys() const;
+  /// The newest frame of `key`'s episode at or before its step (nullopt: none; a file before
+  /// format 3 has no frames). One index lookup.
+  std::optional<FrameRow> frame_at_or_before(const StepKey& key) const;
+  /// Frames stored (0 before format 3).
+  std::int64_t frame_count() const;
+  /// The steps that kept a frame, in order (from the frames' primary-key index).
+  std::vector<StepKey> frame_keys() const;
   /// The newest policy snapshot, if any.
   std::optional<PolicySnapshot> latest_policy() const;
   std::int64_t policy_count() const;
@@ -159,6 +206,9 @@ class SessionStore {
   std::string verify() const;
   /// The file's session format (PRAGMA user_version).
   int schema_version() const { return version_; }
+  /// Any thread: make the query this store runs now (verify(), a read) fail with an I/O error
+  /// soon (sqlite3_interrupt), e.g. to end a background check early.
+  void interrupt() const noexcept;
 
  private:
   void open_and_validate();
@@ -168,6 +218,8 @@ class SessionStore {
   bool check_existing();  ///< false for an empty database; throws when the file is refused
   void prepare_for_writing(bool create);
   void create_schema();
+  void upgrade_schema();  // format 2 -> 3, inside prepare_for_writing's transaction
+  bool has_frames() const { return version_ >= 3; }
   sqlite3_stmt* prepare(const char* sql) const;
   [[noreturn]] void fail(int rc, const std::string& what) const;
   // Per episode written through this connection: its steps' count and CRC chain.
@@ -181,6 +233,8 @@ class SessionStore {
 
   std::string path_;
   OpenMode mode_;
+  OpenCheck check_ = OpenCheck::kWholeFile;
+  mutable std::atomic<bool> interrupted_{false};  // interrupt(): read by the progress handler
   sqlite3* db_ = nullptr;
   sqlite3_stmt* insert_step_ = nullptr;
   sqlite3_stmt* insert_episode_stub_ = nullptr;
