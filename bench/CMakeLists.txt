@@ -5,6 +5,6 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_core.cpp)
   cubedagger_target_defaults(bench_core)
 endif()
 foreach(extra bench_consensus.cmake bench_sim.cmake bench_devices.cmake bench_record.cmake
-    bench_teacher.cmake bench_ui.cmake)
+    bench_teacher.cmake bench_ui.cmake bench_replay.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${extra} OPTIONAL)
 endforeach()

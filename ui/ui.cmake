@@ -38,4 +38,11 @@ target_include_directories(cubedagger_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 target_link_libraries(cubedagger_ui PUBLIC cubedagger::session Qt6::Widgets
   PRIVATE opencv_imgproc cubedagger::link)
+# The replay window reads session files: with the recording library only.
+if(TARGET cubedagger::record)
+  target_sources(cubedagger_ui PRIVATE include/cubedagger/ui/replay_window.hpp
+    src/replay_window.cpp)
+  target_link_libraries(cubedagger_ui PUBLIC cubedagger::record)
+  target_compile_definitions(cubedagger_ui PUBLIC CUBEDAGGER_UI_HAS_REPLAY=1)
+endif()
 cubedagger_target_defaults(cubedagger_ui)

@@ -9,6 +9,7 @@ add_library(cubedagger_studio STATIC
   src/studio_factory.cpp
   src/offscreen.hpp
   src/offscreen.cpp
+  src/replay_command.cpp
   src/scene_painter.hpp
 )
 add_library(cubedagger::studio ALIAS cubedagger_studio)
@@ -52,7 +53,8 @@ if(TARGET cubedagger::input)
 endif()
 if(TARGET cubedagger::record)
   target_sources(cubedagger_studio PRIVATE src/session_recording.hpp src/session_recording.cpp
-    src/session_results.hpp src/session_results.cpp)
+    src/session_results.hpp src/session_results.cpp
+    src/frame_tap.hpp src/frame_tap.cpp)
 endif()
 cubedagger_target_defaults(cubedagger_studio)
 

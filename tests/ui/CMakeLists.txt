@@ -103,3 +103,10 @@ if(TARGET cubedagger::record)
     TIMEOUT 300)
   target_link_libraries(test_ui_evaluations PRIVATE cubedagger::record SQLite::SQLite3)
 endif()
+# The replay window, and the studio's --record-frames and --replay.
+if(TARGET cubedagger::record)
+  cubedagger_add_qt_test(test_ui_replay
+    SOURCES test_replay.cpp
+    ENV QT_QPA_PLATFORM=offscreen "CUBEDAGGER_STUDIO_EXE=$<TARGET_FILE:cubedagger-studio>"
+    TIMEOUT 300)
+endif()

@@ -29,6 +29,9 @@
 #include "cubedagger/ui/image_view.hpp"
 #include "cubedagger/ui/keyboard_input.hpp"
 #include "cubedagger/ui/metrics_plot.hpp"
+#ifdef CUBEDAGGER_UI_HAS_REPLAY
+#include "cubedagger/ui/replay_window.hpp"
+#endif
 #include "cubedagger/ui/safety_controls.hpp"
 #include "cubedagger/ui/session_dialog.hpp"
 #include "cubedagger/ui/theme.hpp"
@@ -187,6 +190,11 @@ void MainWindow::build_actions() {
       make(tr("Load dataset..."), "loadDataset", QKeySequence(), &MainWindow::load_dataset);
   resume_act_ = make(tr("Resume recorded session..."), "resumeSession", QKeySequence(),
                      &MainWindow::resume_session);
+  auto* replay = make(tr("Replay recorded session..."), "replaySession", QKeySequence(),
+                      &MainWindow::replay_session);
+  replay->setToolTip(
+      tr("Scrub through a recorded session: its camera frames, weights, p_i, "
+         "actions and scores (the session running here goes on)"));
   record_act_ = new QAction(tr("Record"), this);
   record_act_->setObjectName("recordSession");
   record_act_->setCheckable(true);
@@ -216,7 +224,7 @@ void MainWindow::build_actions() {
                                   "has one)")
                              : done);
   });
-  file->addActions({new_act_, resume_act_, record_act_});
+  file->addActions({new_act_, resume_act_, replay, record_act_});
   file->addSeparator();
   file->addActions({start_act_, pause_act_, end_act_, eval_act_, stop_act_, release_act_, home});
   file->addSeparator();
@@ -453,6 +461,32 @@ void MainWindow::resume_session() {
   if (path.isEmpty()) return;
   if (!confirm_discard(tr("Resuming a recorded session"))) return;
   if (resume_from(path)) store_.setValue("files/session", QFileInfo(path).absolutePath());
+}
+
+void MainWindow::replay_session() {
+  const QString path = open_file_name(tr("Replay recorded session"), file_dir("session"),
+                                      tr("CubeDAgger session (*.cdsession);;All files (*)"));
+  if (path.isEmpty()) return;
+  if (open_replay(path)) store_.setValue("files/session", QFileInfo(path).absolutePath());
+}
+
+bool MainWindow::open_replay(const QString& path) {
+#ifdef CUBEDAGGER_UI_HAS_REPLAY
+  auto* w = new ReplayWindow(this);
+  w->setWindowFlag(Qt::Window);
+  w->setAttribute(Qt::WA_DeleteOnClose);
+  if (!w->open(path)) {
+    show_error(tr("The session cannot be replayed: %1").arg(w->error_text()));
+    delete w;
+    return false;
+  }
+  w->show();
+  return true;
+#else
+  (void)path;
+  show_error(tr("This build cannot replay sessions (SQLite was not found at build time)"));
+  return false;
+#endif
 }
 
 bool MainWindow::resume_from(const QString& path) {

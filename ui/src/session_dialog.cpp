@@ -134,6 +134,12 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
          "encoder's time, plus twice the encoder's time, measured on the first 30 frames (the "
          "device panel shows the value in use)"));
   rf->addRow(tr("Camera frame age bound"), frame_age_);
+  record_frames_ = ispin(real, 0, 1000000, "recordFrames");
+  record_frames_->setSpecialValueText(tr("none"));
+  record_frames_->setToolTip(
+      tr("A recorded session keeps the camera's frame every this many "
+         "steps (160 px JPEG, for File > Replay session)"));
+  rf->addRow(tr("Keep a frame every N steps"), record_frames_);
   layout->addWidget(real);
 
   auto* params = new QGroupBox(tr("Parameters (the paper's defaults unless marked)"), this);
@@ -299,6 +305,7 @@ void SessionDialog::set_settings(const SessionSettings& s) {
   camera_->setText(s.camera);
   encoder_->setText(s.encoder);
   frame_age_->setValue(s.frame_age_bound_ms);
+  record_frames_->setValue(s.record_frames);
   heads_->setValue(s.heads);
   hidden_->setText(s.hidden);
   lr_->setValue(s.learning_rate);
@@ -332,6 +339,7 @@ SessionSettings SessionDialog::settings() const {
   s.encoder =
       encoder_->text().trimmed().isEmpty() ? QStringLiteral("builtin") : encoder_->text().trimmed();
   s.frame_age_bound_ms = frame_age_->value();
+  s.record_frames = record_frames_->value();
   s.heads = heads_->value();
   s.hidden = hidden_->text();
   s.learning_rate = lr_->value();

@@ -138,6 +138,7 @@ void SessionSettings::validate() const {
   if (encoder.trimmed().isEmpty())
     throw std::invalid_argument("encoder: give 'builtin' or the path of an ONNX file");
   range("camera frame age bound (ms; 0: automatic)", frame_age_bound_ms, 0, 60000);
+  range("camera frame kept every N steps (0: none)", record_frames, 0, 1000000);
 }
 
 std::pair<QString, int> SessionSettings::robot_address() const {
@@ -224,6 +225,7 @@ void SessionSettings::save(QSettings& s) const {
   s.setValue("camera", camera);
   s.setValue("encoder", encoder);
   s.setValue("frame_age_bound_ms", frame_age_bound_ms);
+  s.setValue("record_frames", record_frames);
   s.endGroup();
 }
 
@@ -265,6 +267,7 @@ SessionSettings SessionSettings::load(QSettings& s) {
   d.camera = s.value("camera", d.camera).toString();
   d.encoder = s.value("encoder", d.encoder).toString();
   d.frame_age_bound_ms = s.value("frame_age_bound_ms", d.frame_age_bound_ms).toDouble();
+  d.record_frames = s.value("record_frames", d.record_frames).toInt();
   s.endGroup();
   // A stored value the program no longer accepts falls back to the defaults instead of
   // refusing to start.

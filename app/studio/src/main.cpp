@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
   const bool unattended = options.offscreen || options.unattended || options.measure_s > 0 ||
                           QApplication::platformName() == "offscreen";
 
+  if (!options.replay_file.isEmpty()) return cubedagger::studio::run_replay(options, unattended);
+
   std::unique_ptr<QSettings> store =
       options.settings_file.isEmpty()
           ? std::make_unique<QSettings>()

@@ -112,6 +112,11 @@ void add_options(QCommandLineParser& parser) {
   value("camera", "camera: device index (0), /dev/videoN, a video file or a stream URL", "SOURCE");
   value("encoder", "image encoder: builtin or the path of an ONNX file", "SPEC");
   value("record", "record every step into the session file FILE (see docs/sessions.md)", "FILE");
+  value("record-frames",
+        "with --record: keep the camera's frame every N steps, 160 px JPEG (default 1; 0 = none)",
+        "N");
+  value("replay", "open the recorded session FILE in the replay window", "FILE");
+  value("seek", "with --replay: start at step N of the session's timeline (0 = its first)", "N");
   value("settings", "read and write settings in FILE instead of the user's", "FILE");
   parser.addHelpOption();
   parser.addVersionOption();
@@ -222,6 +227,11 @@ StudioOptions parse_options(const QStringList& args) {
   text("camera", o.session.camera, "camera");
   text("encoder", o.session.encoder, "encoder");
   text("record", o.session.record_path, "record_path");
+  num("record-frames", o.session.record_frames, 0, 1e6, "record_frames");
+  text("replay", o.replay_file, nullptr);
+  num("seek", o.replay_seek, 0, 9e15, nullptr);
+  if (parser.isSet("seek") && o.replay_file.isEmpty())
+    throw std::invalid_argument("--seek is for the replay: give --replay FILE as well");
   text("settings", o.settings_file, nullptr);
   return o;
 }
@@ -250,6 +260,7 @@ ui::SessionSettings with_command_line(ui::SessionSettings s, const StudioOptions
     if (f == "epochs_per_episode") s.epochs_per_episode = o.session.epochs_per_episode;
     if (f == "seed") s.seed = o.session.seed;
     if (f == "record_path") s.record_path = o.session.record_path;
+    if (f == "record_frames") s.record_frames = o.session.record_frames;
     if (f == "robot") s.robot = o.session.robot;
     if (f == "robot_key") s.robot_key = o.session.robot_key;
     if (f == "robot_pose") s.robot_pose = o.session.robot_pose;

@@ -4,6 +4,7 @@
 
 #include <QString>
 #include <QStringList>
+#include <cstdint>
 #include <optional>
 
 #include "cubedagger/ui/main_window.hpp"
@@ -28,7 +29,9 @@ struct StudioOptions {
   /// Unattended runs end (exit code 1) this long after a pause that needs an operator began (a
   /// lost teacher, a protective stop): nobody is there to resume or release it.
   double pause_wait_s = 10;
-  QString settings_file;  ///< an INI file instead of the user's settings
+  QString settings_file;         ///< an INI file instead of the user's settings
+  QString replay_file;           ///< open this session file in the replay window (--replay)
+  std::int64_t replay_seek = 0;  ///< the replay's first timeline position (--seek)
 };
 
 /// Parse argv (after QApplication took its own). Throws std::invalid_argument naming the bad
@@ -46,5 +49,11 @@ ui::SessionSettings with_command_line(ui::SessionSettings saved, const StudioOpt
 /// Unattended run in an existing window: starts the session, runs it to its end (or for
 /// --measure seconds), writes screenshots, prints the summary to stdout. Returns the exit code.
 int run_unattended(ui::MainWindow& window, const StudioOptions& options);
+
+/// --replay FILE: the replay window alone (no session, no devices). A file that cannot be
+/// replayed is named with the problem and the fix on stderr (and in a message box when someone
+/// is there to read it); exit code 1. Unattended (--offscreen) it opens, seeks to the last step,
+/// prints what it read and ends.
+int run_replay(const StudioOptions& options, bool unattended);
 
 }  // namespace cubedagger::studio

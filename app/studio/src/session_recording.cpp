@@ -7,6 +7,7 @@
 #include "cubedagger/record/session_config.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/record/session_tools.hpp"
+#include "frame_tap.hpp"
 #include "session_results.hpp"
 
 namespace cubedagger::studio {
@@ -70,16 +71,23 @@ void refuse_used_file(const std::string& path) {
                                 "a new file");
 }
 
-SessionRecording::SessionRecording(std::string task, EngineConfig config, std::string action)
-    : task_(std::move(task)), config_(std::move(config)), action_(std::move(action)) {}
+SessionRecording::SessionRecording(std::string task, EngineConfig config, std::string action,
+                                   record::FrameOptions frames)
+    : task_(std::move(task)),
+      config_(std::move(config)),
+      action_(std::move(action)),
+      frames_(frames) {}
 
 SessionRecording::~SessionRecording() = default;
 
 void SessionRecording::install(session::TeachingLoop& loop) {
   const session::TeachingLoop* l = &loop;
+  if (frames_.every_steps > 0 && loop.camera())
+    frame_tap_ = std::make_unique<FrameTap>(loop.camera(), frames_);
+  FrameTap* tap = frame_tap_.get();
   loop.set_episode_start_sink(
       [this, l](std::int64_t e, bool evaluation) { on_episode_start(*l, e, evaluation); });
-  loop.set_step_sink([this, l](const StepRecord& rec, const Vec&, double reward) {
+  loop.set_step_sink([this, l, tap](const StepRecord& rec, const Vec&, double reward) {
     std::int64_t episode = step_episode_;
     if (ended_episode_ >= 0) {
       if (rec.step != 0) episode = ended_episode_;
@@ -89,7 +97,8 @@ void SessionRecording::install(session::TeachingLoop& loop) {
     step_ = rec;  // same sizes every step: no allocation
     step_.episode = episode;
     // While the protective stop holds, nothing enters the dataset (the engine records nothing).
-    active_->push(step_, reward, rec.has_expert && !l->stopped());
+    if (active_->push(step_, reward, rec.has_expert && !l->stopped()) && tap)
+      tap->step_recorded(episode, rec.step);
   });
   loop.set_episode_sink([this](const session::EpisodeSummary& s) { on_episode_end(s); });
 }
@@ -153,6 +162,11 @@ void SessionRecording::on_episode_start(const session::TeachingLoop& loop, std::
       base_episode_ = e;
       saved_version_ = -1;
       changed_ = false;
+      if (frame_tap_) frame_tap_->set_recorder(active_);
+      // How often this session keeps a camera frame (none without a camera), for the replay.
+      record::FrameOptions kept = frames_;
+      if (!frame_tap_) kept.every_steps = 0;
+      if (active_) active_->set_meta(record::kFrameOptionsKey, record::frame_options_json(kept));
     }
   }
   if (!active_) return;
@@ -204,6 +218,7 @@ std::string SessionRecording::finish(const session::TeachingLoop& loop) {
     open_episode_ = -1;
   }
   save_policy_if_new(loop.engine());  // the policy after the last epoch
+  if (frame_tap_) frame_tap_->set_recorder(nullptr);
   const bool complete = rec->close(5.0);
   const record::RecorderStatus st = rec->status();
   active_.reset();

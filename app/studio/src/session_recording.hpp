@@ -12,10 +12,13 @@
 #include <vector>
 
 #include "cubedagger/engine.hpp"
+#include "cubedagger/record/frame_codec.hpp"
 #include "cubedagger/record/recorder.hpp"
 #include "cubedagger/session/teaching_loop.hpp"
 
 namespace cubedagger::studio {
+
+class FrameTap;
 
 /// What a recorded session file says about itself, for resuming it.
 struct RecordedSession {
@@ -47,8 +50,10 @@ inline std::string episode_holds_key(std::int64_t episode) {
 class SessionRecording {
  public:
   /// `config` is the session engine's configuration (with its sizes); `action` the scooping
-  /// robot's action space, stored with each episode's parameters (empty: none, other tasks).
-  SessionRecording(std::string task, EngineConfig config, std::string action = {});
+  /// robot's action space, stored with each episode's parameters (empty: none, other tasks);
+  /// `frames` how often a camera frame is kept (a session with a camera only; frame_tap.hpp).
+  SessionRecording(std::string task, EngineConfig config, std::string action = {},
+                   record::FrameOptions frames = {});
   ~SessionRecording();
 
   /// Install the loop's hand-offs (before the loop starts).
@@ -85,6 +90,8 @@ class SessionRecording {
   std::string task_;
   EngineConfig config_;
   std::string action_;
+  record::FrameOptions frames_;
+  std::unique_ptr<FrameTap> frame_tap_;  // with a camera and frames_.every_steps > 0
 
   mutable std::mutex mutex_;
   Target requested_;  // guarded by mutex_: what the GUI asked for

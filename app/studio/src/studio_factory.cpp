@@ -496,8 +496,10 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
 #endif
   auto result = std::make_unique<session::TeachingLoop>(std::move(parts), engine, loop);
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  record::FrameOptions frames;
+  frames.every_steps = settings.record_frames;
   recording_ = std::make_shared<SessionRecording>(task, result->engine().config(),
-                                                  task == "scoop" ? action : std::string());
+                                                  task == "scoop" ? action : std::string(), frames);
   recording_->install(*result);
   if (!path.empty()) recording_->switch_to(path, settings.resume);
   resume_path_ = settings.resume ? path : std::string();

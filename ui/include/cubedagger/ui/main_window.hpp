@@ -162,6 +162,9 @@ class MainWindow : public QMainWindow {
   bool record_to(const QString& path);
   /// Start a session that continues the recorded session in `path`.
   bool resume_from(const QString& path);
+  /// Open the recorded session in `path` in a replay window of its own (the session here goes
+  /// on). Errors go to the banner.
+  bool open_replay(const QString& path);
   void set_display_rate(double hz);
   void set_question_handler(QuestionHandler handler) { ask_ = std::move(handler); }
   /// Whether the running session may be thrown away (asks when it holds unsaved work).
@@ -181,6 +184,7 @@ class MainWindow : public QMainWindow {
   void save_dataset();
   void load_dataset();
   void resume_session();
+  void replay_session();
   void toggle_recording(bool on);
   /// Read the newest snapshot and redraw (the display timer calls it).
   void refresh();

@@ -42,6 +42,7 @@ class SessionDialog : public QDialog {
   QLabel* robot_profile_text_;  // what the profile file says, or why it cannot be used
   QDoubleSpinBox *lr_, *delta_, *sigma_, *noise_t_, *eps_, *rate_, *nll_beta_;
   QDoubleSpinBox* frame_age_ = nullptr;  // ms, 0: automatic
+  QSpinBox* record_frames_ = nullptr;    // steps, 0: no frames kept
   QLabel *action_note_, *nll_beta_note_, *epochs_note_, *sigma_note_;
   QLabel* error_;
 };

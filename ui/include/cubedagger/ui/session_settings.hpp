@@ -75,6 +75,9 @@ struct SessionSettings {
   double frame_age_bound_ms = 0;
   QString record_path;  ///< record every step into this session file (empty: do not)
   bool resume = false;  ///< record_path holds a session to continue (dataset, policy, episodes)
+  /// A recorded session with a camera keeps its newest frame every this many steps, scaled to
+  /// 160 px and JPEG-encoded, for the replay (0: none). docs/sessions.md gives the cost.
+  int record_frames = 1;
 
   /// The learning preset of the task (cubedagger/presets.hpp): the protocol's on the scooping
   /// robot (scoop-protocol), the paper's simulation study elsewhere (simulation-study).
