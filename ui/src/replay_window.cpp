@@ -185,6 +185,7 @@ void ReplayWindow::build() {
   auto* split = new QSplitter(Qt::Horizontal, this);
   frame_ = new ImageView(tr("Camera frame"), split);
   frame_->setObjectName("replayFrame");
+  frame_->installEventFilter(this);  // a resized view scales the frame again (smoothly)
   frame_->set_placeholder(tr("no session open"));
   auto* right = new QWidget(split);
   auto* rl = new QVBoxLayout(right);
@@ -224,11 +225,11 @@ void ReplayWindow::build() {
     controls->addWidget(b);
     return b;
   };
-  prev_ep_ = button(tr("\u23ee Episode"), tr("The previous episode's start (Page Up)"), "prevEp");
+  prev_ep_ = button(tr("|\u25c0 Episode"), tr("The previous episode's start (Page Up)"), "prevEp");
   back_ = button(tr("\u25c0 Step"), tr("One step back (Left; Shift: 10)"), "stepBack");
   play_ = button(tr("\u25b6 Play"), tr("Play or pause (Space)"), "play");
   forward_ = button(tr("Step \u25b6"), tr("One step on (Right; Shift: 10)"), "stepForward");
-  next_ep_ = button(tr("Episode \u23ed"), tr("The next episode's start (Page Down)"), "nextEp");
+  next_ep_ = button(tr("Episode \u25b6|"), tr("The next episode's start (Page Down)"), "nextEp");
   controls->addWidget(new QLabel(tr("Speed"), this));
   speed_box_ = new QComboBox(this);
   speed_box_->setObjectName("speed");
@@ -324,7 +325,7 @@ bool ReplayWindow::open(const QString& path) {
                                    .arg(replay_->frame_count())
                                    .arg(std::max(1, replay_->frame_options().every_steps))
                              : tr("no camera frames");
-  title_->setText(tr("%1: %2 %3, %4 episodes (%5 agent-alone evaluations), %6 steps at %7 Hz, "
+  title_->setText(tr("%1: %2 %3, %4 episodes (agent-alone evaluations: %5), %6 steps at %7 Hz, "
                      "%8")
                       .arg(info.fileName(),
                            QString::fromStdString(episodes.empty() ? "" : episodes.front().task),
@@ -390,14 +391,21 @@ bool ReplayWindow::seek(std::int64_t position) {
   return true;
 }
 
+bool ReplayWindow::eventFilter(QObject* watched, QEvent* e) {
+  if (watched == frame_ && e->type() == QEvent::Resize && !frame_image_.isNull())
+    frame_->set_image(frame_image_, frame_->caption());
+  return QWidget::eventFilter(watched, e);
+}
+
 void ReplayWindow::show_step() {
   const StepRecord& r = shown_.row.record;
   timeline_->set_position(position_);
   where_->setText(position_text());
+  frame_image_ = QImage();
   if (shown_.has_frame) {
     const cv::Mat& m = shown_.image;
-    const QImage image(m.data, m.cols, m.rows, int(m.step), QImage::Format_BGR888);
-    frame_->set_image(image.copy(), frame_text());
+    frame_image_ = QImage(m.data, m.cols, m.rows, int(m.step), QImage::Format_BGR888).copy();
+    frame_->set_image(frame_image_, frame_text());
   } else {
     frame_->set_placeholder(frame_text());
   }
@@ -493,7 +501,7 @@ void ReplayWindow::step_by(std::int64_t steps) {
 void ReplayWindow::set_playing(bool on) {
   if (on && (!replay_ || position_ >= replay_->size() - 1)) on = replay_ && seek(0);
   playing_ = on;
-  play_->setText(on ? tr("\u23f8 Pause") : tr("\u25b6 Play"));
+  play_->setText(on ? tr("\u25ae\u25ae Pause") : tr("\u25b6 Play"));
   if (on) {
     play_origin_ = double(position_);
     play_clock_->start();

@@ -137,8 +137,14 @@ devices::DeviceStatus SessionRecording::device_status(double flush_timeout_s) co
   if (!recorder) return {devices::Health::kDisconnected, "not recording"};
   if (flush_timeout_s > 0) recorder->flush(flush_timeout_s);
   const record::RecorderStatus st = recorder->status();
-  if (st.ok)
-    return {devices::Health::kOk, std::to_string(st.written) + " steps in " + recorder->path()};
+  if (st.ok) {
+    std::string frames;
+    if (frame_tap_)
+      frames = ", " + std::to_string(st.frames_written) + " camera frames (" +
+               std::to_string(frame_tap_->skipped() + st.frames_dropped) + " skipped)";
+    return {devices::Health::kOk,
+            std::to_string(st.written) + " steps" + frames + " in " + recorder->path()};
+  }
   const bool lost = st.stopped || st.dropped > 0 || st.rejected > 0 || st.not_recorded > 0;
   return {lost ? devices::Health::kFailed : devices::Health::kConnecting, st.message};
 }

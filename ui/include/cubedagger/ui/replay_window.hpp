@@ -8,6 +8,7 @@
 // reads one step and one frame through the file's indexes (record::SessionReplay); nothing else
 // is loaded.
 
+#include <QImage>
 #include <QString>
 #include <QWidget>
 #include <cstdint>
@@ -101,6 +102,7 @@ class ReplayWindow : public QWidget {
 
  protected:
   void keyPressEvent(QKeyEvent* e) override;
+  bool eventFilter(QObject* watched, QEvent* e) override;
 
  private:
   void build();
@@ -113,6 +115,7 @@ class ReplayWindow : public QWidget {
 
   std::unique_ptr<record::SessionReplay> replay_;
   record::SessionReplay::Step shown_;
+  QImage frame_image_;  // the shown frame as decoded (the view scales it to its size)
   std::int64_t position_ = 0;
   bool playing_ = false;
   double speed_ = 1, rate_hz_ = 30;
