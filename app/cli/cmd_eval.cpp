@@ -8,17 +8,19 @@
 #include <iostream>
 #include <sstream>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "cubedagger/record/json.hpp"
 #include "cubedagger/serialization.hpp"
 #include "cubedagger/sim/tasks.hpp"
-#include "cubedagger/study/args.hpp"
 #include "cubedagger/study/progress.hpp"
 #include "cubedagger/study/run_loop.hpp"
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 
 namespace fs = std::filesystem;
 

@@ -4,13 +4,15 @@
 #include <filesystem>
 #include <iostream>
 
+#include "args.hpp"
 #include "commands.hpp"
-#include "cubedagger/study/args.hpp"
 #include "cubedagger/study/departure.hpp"
 #include "cubedagger/study/report.hpp"
 #include "cubedagger/study/study.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 
 namespace fs = std::filesystem;
 

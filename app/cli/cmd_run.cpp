@@ -4,17 +4,19 @@
 #include <filesystem>
 #include <iostream>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/rules.hpp"
 #include "cubedagger/sim/tasks.hpp"
-#include "cubedagger/study/args.hpp"
 #include "cubedagger/study/interrupt.hpp"
 #include "cubedagger/study/progress.hpp"
 #include "cubedagger/study/run_loop.hpp"
 #include "cubedagger/study/study.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 
 namespace fs = std::filesystem;
 

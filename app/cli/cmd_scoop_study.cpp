@@ -2,12 +2,14 @@
 
 #include <cstdio>
 
+#include "args.hpp"
 #include "commands.hpp"
-#include "cubedagger/study/args.hpp"
 #include "cubedagger/study/scoop_study.hpp"
 #include "cubedagger/study/table.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 
 int cmd_scoop_study(const Args& args) {
   return guarded("scoop-study", [&] {

@@ -4,13 +4,15 @@
 #include <cstdio>
 #include <iostream>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "cubedagger/record/robomimic.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/record/session_tools.hpp"
-#include "cubedagger/study/args.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 
 int cmd_inspect(const Args& args) {
   return guarded("inspect", [&] {

@@ -15,8 +15,8 @@
 #include <map>
 #include <thread>
 
+#include "args.hpp"
 #include "commands.hpp"
-#include "cubedagger/study/args.hpp"
 #include "cubedagger/study/progress.hpp"
 #include "cubedagger/study/report.hpp"
 #include "cubedagger/study/run_loop.hpp"
@@ -25,6 +25,8 @@
 extern char** environ;
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 
 namespace fs = std::filesystem;
 

@@ -7,7 +7,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 
 cubedagger_add_test(test_cli_args
   SOURCES test_cli_args.cpp
-  LIBS cubedagger::study
+  LIBS cubedagger_cli_commands
   LABELS app)
 
 cubedagger_add_test(test_cli_claims

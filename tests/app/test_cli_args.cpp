@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "cubedagger/study/args.hpp"
+#include "args.hpp"
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 namespace {
 
 namespace fs = std::filesystem;

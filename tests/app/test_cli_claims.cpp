@@ -15,7 +15,7 @@
 #include "cubedagger/study/claims.hpp"
 #include "cubedagger/study/departure.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 namespace {
 
 TEST(Wilcoxon, ExactNullDistribution) {
@@ -297,4 +297,4 @@ TEST(Claims, MissingConditionsGiveNoData) {
 }
 
 }  // namespace
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

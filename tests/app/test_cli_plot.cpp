@@ -9,7 +9,7 @@
 #include "cubedagger/study/plot.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli::plot {
+namespace cubedagger::study::plot {
 namespace {
 
 namespace fs = std::filesystem;
@@ -98,4 +98,4 @@ TEST(CliPlot, VerticalTextRunsUpwards) {
 }
 
 }  // namespace
-}  // namespace cubedagger::cli::plot
+}  // namespace cubedagger::study::plot

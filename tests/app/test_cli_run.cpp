@@ -15,6 +15,8 @@
 #include "cubedagger/study/table.hpp"
 
 namespace cubedagger::cli {
+
+using namespace study;  // the study library the commands call
 namespace {
 
 namespace fs = std::filesystem;

@@ -17,7 +17,7 @@
 #include "cubedagger/study/run_loop.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 namespace {
 
 namespace fs = std::filesystem;
@@ -269,4 +269,4 @@ TEST_F(RunRecord, RefusesWhatCannotBeRecordedOrResumed) {
 }
 
 }  // namespace
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -8,7 +8,7 @@
 
 #include "cubedagger/study/stats.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 namespace {
 
 TEST(StudyStats, NormalQuantileMatchesPublishedValues) {
@@ -58,4 +58,4 @@ TEST(StudyStats, HolmMatchesRsPAdjust) {
 }
 
 }  // namespace
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -15,7 +15,7 @@
 #include "cubedagger/study/scoop_study.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 namespace {
 
 namespace fs = std::filesystem;
@@ -488,4 +488,4 @@ TEST(ScoopStudy, InDistributionControlsReplaceTheFeaturesOfTheControlTestsOnly) 
 }
 
 }  // namespace
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

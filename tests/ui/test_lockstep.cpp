@@ -40,8 +40,8 @@ ui::SessionSettings studio_settings(const QString& teacher) {
   return s;
 }
 
-cli::ScoopStudyOptions study_options() {
-  cli::ScoopStudyOptions o;
+study::ScoopStudyOptions study_options() {
+  study::ScoopStudyOptions o;
   o.apply_preset(LearningPreset::kScoopProtocol);
   o.conditions = {"C3"};
   o.hidden = {32, 16};
@@ -83,7 +83,7 @@ class LockstepTest : public QObject {
     // The study's trial.
     std::vector<float> study_data;
     std::vector<std::uint8_t> study_policy;
-    const cli::ScoopTrialResult trial = cli::run_scoop_trial(
+    const study::ScoopTrialResult trial = study::run_scoop_trial(
         study_options(), "C3", teacher.toStdString(), 0, {}, {}, [&](const Engine& e) {
           study_data = dataset_bytes(e.dataset(), e.state_dim(), e.action_dim());
           study_policy = encode_policy(e.policy_file());
@@ -110,7 +110,7 @@ class LockstepTest : public QObject {
     QCOMPARE(int(episodes.size()), 3);
     for (int e = 0; e < 2; ++e) {
       const session::EpisodeSummary& mine = episodes[std::size_t(e)];
-      const cli::ScoopEpisode& theirs = trial.episodes[std::size_t(e)];
+      const study::ScoopEpisode& theirs = trial.episodes[std::size_t(e)];
       QVERIFY(!mine.evaluation);
       QCOMPARE(int(mine.steps), theirs.steps);
       QCOMPARE(mine.score, double(theirs.score));

@@ -41,16 +41,16 @@ class PresetsTest : public QObject {
     QCOMPARE(s.action, QStringLiteral("rate"));
     EngineConfig mine = s.engine_config();
     // scoop-study's protocol: its defaults with the README's four options.
-    cli::ScoopStudyOptions o;
+    study::ScoopStudyOptions o;
     o.action = scoop::ScoopActionMode::kRate;
     o.nll_beta = 1;
     o.epochs_per_episode = 10;
     o.sigma_bar = 1;
-    const EngineConfig theirs = cli::scoop_engine_config(o, "C3", 902, mine.seed);
-    cli::ScoopStudyOptions p;
+    const EngineConfig theirs = study::scoop_engine_config(o, "C3", 902, mine.seed);
+    study::ScoopStudyOptions p;
     p.apply_preset(LearningPreset::kScoopProtocol);
     QVERIFY(p.action == scoop::ScoopActionMode::kRate);
-    const EngineConfig preset = cli::scoop_engine_config(p, "C3", 902, mine.seed);
+    const EngineConfig preset = study::scoop_engine_config(p, "C3", 902, mine.seed);
     // What the teaching loop sets for itself: the sizes of its parts, the robot's period and
     // background training.
     mine.policy.state_dim = theirs.policy.state_dim;
@@ -87,7 +87,7 @@ class PresetsTest : public QObject {
     const ui::SessionSettings s = studio("pendulum", "C3");
     EngineConfig mine = s.engine_config();
     auto env = sim::make_task("pendulum");
-    const EngineConfig theirs = cli::simulation_engine_config(*env, "C3", mine.seed);
+    const EngineConfig theirs = study::simulation_engine_config(*env, "C3", mine.seed);
     mine.policy.state_dim = theirs.policy.state_dim;
     mine.policy.action_dim = theirs.policy.action_dim;
     mine.control_period_s = theirs.control_period_s;

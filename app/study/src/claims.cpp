@@ -10,7 +10,7 @@
 
 #include "cubedagger/random.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 namespace {
 
@@ -417,4 +417,4 @@ std::string claims_markdown(const std::vector<ClaimResult>& results) {
   return o.str();
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -6,7 +6,7 @@
 
 #include "cubedagger/random.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 std::vector<std::string> departure_metrics() {
   return {"retention", "retention_after_warmup", "robustness", "clean", "diff", "expert_share"};
@@ -90,4 +90,4 @@ std::string departure_markdown(const std::vector<DepartureEffect>& effects,
   return o.str();
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

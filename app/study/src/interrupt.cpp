@@ -4,7 +4,7 @@
 
 #include <atomic>
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 namespace {
 
 volatile sig_atomic_t g_signal = 0;
@@ -49,4 +49,4 @@ std::string interrupt_signal_name() {
 
 void reset_interrupt() { g_signal = 0; }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -14,7 +14,7 @@
 
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli::plot {
+namespace cubedagger::study::plot {
 
 namespace fs = std::filesystem;
 
@@ -434,4 +434,4 @@ std::vector<Point> Axes::map(const std::vector<double>& xs, const std::vector<do
   return out;
 }
 
-}  // namespace cubedagger::cli::plot
+}  // namespace cubedagger::study::plot

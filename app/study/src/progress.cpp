@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 std::string format_duration(double seconds) {
   char buf[32];
@@ -83,4 +83,4 @@ void ProgressBar::draw(bool final_line) {
   }
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

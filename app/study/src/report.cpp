@@ -8,7 +8,7 @@
 #include "cubedagger/study/claims.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 namespace fs = std::filesystem;
 using plot::Axes;
@@ -276,4 +276,4 @@ std::vector<fs::path> write_report(const StudyData& data, const fs::path& study_
   return written;
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -24,7 +24,7 @@
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -602,4 +602,4 @@ void write_run_dir(const fs::path& out, const RunOptions& options, const RunResu
   }
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -9,7 +9,7 @@
 #include "cubedagger/study/scoop_study.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 namespace fs = std::filesystem;
 
@@ -188,4 +188,4 @@ void write_scoop_report(const fs::path& dir) {
   fig.save(dir / "scoop_study");
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

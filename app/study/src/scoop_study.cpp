@@ -25,7 +25,7 @@
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -666,4 +666,4 @@ int run_scoop_study(const ScoopStudyOptions& o) {
   return 0;
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -8,7 +8,7 @@
 
 #include "cubedagger/random.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -125,4 +125,4 @@ void bootstrap_mean_ci(const std::vector<double>& d, double level, int resamples
   hi = at(1.0 - tail);
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

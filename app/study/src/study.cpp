@@ -13,10 +13,13 @@
 
 #include "cubedagger/core_info.hpp"
 #include "cubedagger/names.hpp"
+#include "cubedagger/options.hpp"
 #include "cubedagger/record/json.hpp"
-#include "cubedagger/study/args.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
+
+using options::parse_int;
+using options::UsageError;
 
 namespace generated {
 const char* build_commit();
@@ -67,7 +70,7 @@ std::string fingerprint_json(const BuildFingerprint& f, const std::string& comma
 
 namespace fs = std::filesystem;
 
-void add_departure_options(ArgParser& p, bool training) {
+void add_departure_options(options::ArgParser& p, bool training) {
   p.option("deploy", "HOW",
            "the trained policy acting alone: mean (the ensemble mean) or consensus (the Lp\n"
            "      consensus of its K candidates); default: the method's own (mean for EV1, EV2,\n"
@@ -96,7 +99,7 @@ void add_departure_options(ArgParser& p, bool training) {
            to_string(DisturbanceMode::kReplace));
 }
 
-Departures departures_from(const ArgParser& p, bool training) {
+Departures departures_from(const options::ArgParser& p, bool training) {
   Departures d;
   try {
     if (p.given("deploy")) {
@@ -652,4 +655,4 @@ std::string summary_markdown(const StudyData& data) {
   return o.str();
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

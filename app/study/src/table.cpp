@@ -8,9 +8,11 @@
 #include <stdexcept>
 
 #include "cubedagger/file_io.hpp"
-#include "cubedagger/study/args.hpp"
+#include "cubedagger/options.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
+
+using options::parse_double;
 
 namespace fs = std::filesystem;
 
@@ -140,4 +142,4 @@ std::string read_text(const fs::path& file) {
   return o.str();
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -27,7 +27,7 @@
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 enum class Relation { kGreater, kLess, kEquivalent };
 
@@ -127,4 +127,4 @@ std::vector<ClaimResult> evaluate_claims(const StudyData& data, double alpha = k
 Table claims_table(const std::vector<ClaimResult>& results);
 std::string claims_markdown(const std::vector<ClaimResult>& results);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

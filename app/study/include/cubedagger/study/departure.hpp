@@ -10,7 +10,7 @@
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 /// One condition and metric of a departure study against the study with the paper's settings,
 /// paired by seed (the same initial states and policy seeds).
@@ -32,4 +32,4 @@ Table departure_table(const std::vector<DepartureEffect>& effects);
 std::string departure_markdown(const std::vector<DepartureEffect>& effects,
                                const std::string& base_label, double alpha = kClaimsAlpha);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 /// Install the handlers (idempotent).
 void install_interrupt_handler();
@@ -27,4 +27,4 @@ class Interrupted : public std::runtime_error {
 /// Exit code of an interrupted command (128 + SIGINT, as shells report it).
 inline constexpr int kInterruptedExitCode = 130;
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

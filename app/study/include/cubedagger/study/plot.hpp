@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace cubedagger::cli::plot {
+namespace cubedagger::study::plot {
 
 struct Color {
   std::uint8_t r = 0, g = 0, b = 0;
@@ -120,4 +120,4 @@ class Axes {
 /// Colour of a condition: the paper's five get fixed colours, others a fallback palette.
 Color condition_color(const std::string& method, int index);
 
-}  // namespace cubedagger::cli::plot
+}  // namespace cubedagger::study::plot

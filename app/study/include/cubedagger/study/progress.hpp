@@ -5,7 +5,7 @@
 #include <chrono>
 #include <string>
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 class ProgressBar {
  public:
@@ -33,4 +33,4 @@ class ProgressBar {
 /// "1h02m", "3m05s", "12.3s".
 std::string format_duration(double seconds);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

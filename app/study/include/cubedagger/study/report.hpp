@@ -10,7 +10,7 @@
 #include "cubedagger/study/plot.hpp"
 #include "cubedagger/study/study.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 plot::Figure learning_figure(const StudyData& data);
 plot::Figure evaluation_figure(const StudyData& data);
@@ -21,4 +21,4 @@ std::vector<std::filesystem::path> write_report(const StudyData& data,
                                                 const std::filesystem::path& study_dir,
                                                 const std::filesystem::path& figures_dir);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

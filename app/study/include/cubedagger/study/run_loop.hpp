@@ -16,7 +16,7 @@
 #include "cubedagger/presets.hpp"
 #include "cubedagger/sim/disturbance.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 /// The simulated human of HG-DAgger: it takes over at step t when the agent's action of step t-1
 /// differed from the expert's by more than `threshold` in some dimension (max norm, normalised
@@ -80,7 +80,7 @@ struct RunOptions {
   /// How long a full disk is waited for before the recording, and with it the run, stops.
   double record_give_up_s = 3.0;
   /// Checked at every step: true ends the run (the episode is recorded as interrupted) with
-  /// cli::Interrupted. Defaults to cli::interrupted() (SIGINT, SIGTERM).
+  /// study::Interrupted. Defaults to study::interrupted() (SIGINT, SIGTERM).
   std::function<bool()> should_stop;
 };
 
@@ -212,4 +212,4 @@ void write_run_dir(const std::filesystem::path& out, const RunOptions& options,
 bool run_is_done(const std::filesystem::path& dir);
 inline constexpr const char* kDoneMarker = "DONE";
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

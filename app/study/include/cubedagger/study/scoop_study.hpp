@@ -19,7 +19,7 @@
 #include "cubedagger/scoop/protocol.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 /// What the learner sees (the rungs of docs/learning.md).
 enum class ScoopState : std::uint8_t {
@@ -197,4 +197,4 @@ int run_scoop_study(const ScoopStudyOptions& o);
 /// Table (markdown) and figure (PNG, SVG) from a study directory.
 void write_scoop_report(const std::filesystem::path& dir);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

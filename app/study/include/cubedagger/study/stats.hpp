@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 /// Two-sided (alternative 0), greater (+1: median > 0) or less (-1) p-value of the Wilcoxon
 /// signed-rank test on paired differences. Zero differences are dropped (Wilcoxon's method);
@@ -26,4 +26,4 @@ double normal_sf(double z);
 /// z with P(Z > z) = q, 0 < q < 1 (Boost.Math's normal quantile of the complement).
 double normal_upper_quantile(double q);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

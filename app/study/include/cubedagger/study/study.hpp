@@ -20,15 +20,17 @@
 #include "cubedagger/study/run_loop.hpp"
 #include "cubedagger/study/table.hpp"
 
-namespace cubedagger::cli {
-
+namespace cubedagger::options {
 class ArgParser;
+}
+
+namespace cubedagger::study {
 
 /// Declare the options that select a departure (--deploy, --gate-norm, --multiplier-lr-scale,
 /// --disturbance); `training` false leaves out the ones only training uses.
-void add_departure_options(ArgParser& p, bool training);
+void add_departure_options(options::ArgParser& p, bool training);
 /// Read them back (UsageError naming the option for a bad value).
-Departures departures_from(const ArgParser& p, bool training);
+Departures departures_from(const options::ArgParser& p, bool training);
 
 struct SweepPlan {
   std::string preset;  ///< "quick", "full" or "custom"
@@ -167,4 +169,4 @@ Table runs_table(const StudyData& data);
 /// The summary as a Markdown table (for docs/results.md).
 std::string summary_markdown(const StudyData& data);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 /// A CSV table held as strings; numeric access checks every cell and names file, row and column.
 class Table {
@@ -43,4 +43,4 @@ std::string fmt(double v);
 void write_text_atomic(const std::filesystem::path& file, const std::string& text);
 std::string read_text(const std::filesystem::path& file);
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study

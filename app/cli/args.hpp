@@ -10,7 +10,7 @@
 #include "cubedagger/options.hpp"
 #include "cubedagger/study/interrupt.hpp"
 
-namespace cubedagger::cli {
+namespace cubedagger::study {
 
 using options::parse_double;
 using options::parse_int;
@@ -30,11 +30,11 @@ inline int guarded(const std::string& command, const std::function<int()>& body)
   return options::guarded("cubedagger " + command, [&] {
     try {
       return body();
-    } catch (const Interrupted& e) {
+    } catch (const study::Interrupted& e) {
       std::cerr << "cubedagger " << command << ": interrupted: " << e.what() << "\n";
-      return kInterruptedExitCode;
+      return study::kInterruptedExitCode;
     }
   });
 }
 
-}  // namespace cubedagger::cli
+}  // namespace cubedagger::study
