@@ -1,28 +1,21 @@
 // `cubedagger sweep`: conditions x seeds x tasks as separate `cubedagger run` processes, at most
 // --jobs at a time, resumable (a run whose DONE marker exists is not redone).
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <thread>
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "cubedagger/study/job_runner.hpp"
 #include "cubedagger/study/progress.hpp"
 #include "cubedagger/study/report.hpp"
 #include "cubedagger/study/run_loop.hpp"
 #include "cubedagger/study/study.hpp"
-
-extern char** environ;
 
 namespace cubedagger::cli {
 
@@ -31,29 +24,6 @@ using namespace study;  // the study library the commands call
 namespace fs = std::filesystem;
 
 namespace {
-
-pid_t spawn_job(const std::string& exe, const Job& job) {
-  fs::create_directories(job.log.parent_path());
-  std::vector<std::string> argv_s{exe};
-  argv_s.insert(argv_s.end(), job.args.begin(), job.args.end());
-  std::vector<char*> argv;
-  for (auto& s : argv_s) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, job.log.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addclose(&actions, STDIN_FILENO);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc) +
-                             " (give the cubedagger executable with --exe)");
-  }
-  return pid;
-}
 
 // The last non-empty line of a log (the child's error message).
 std::string last_line(const fs::path& log) {
@@ -185,43 +155,41 @@ int cmd_sweep(const Args& args) {
                  dir.string().c_str(), all.size(), skipped, jobs_at_once);
     const auto t0 = std::chrono::steady_clock::now();
     ProgressBar bar("sweep", static_cast<long long>(pending.size()), !p.flag_set("quiet"));
-    std::map<pid_t, Job> running;
-    std::vector<std::pair<Job, std::string>> failures;
-    std::size_t next = 0, finished = 0;
-    while (next < pending.size() || !running.empty()) {
-      while (next < pending.size() && static_cast<int>(running.size()) < jobs_at_once) {
-        const Job& j = pending[next++];
-        running[spawn_job(exe, j)] = j;
-      }
-      int status = 0;
-      const pid_t pid = ::waitpid(-1, &status, 0);
-      if (pid < 0) {
-        if (errno == EINTR) continue;
-        throw std::runtime_error(std::string("waitpid failed: ") + std::strerror(errno));
-      }
-      auto it = running.find(pid);
-      if (it == running.end()) continue;
-      const Job job = it->second;
-      running.erase(it);
-      ++finished;
-      const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && run_is_done(job.out);
-      if (!ok) {
-        std::string why = last_line(job.log);
-        if (WIFSIGNALED(status)) why = "killed by signal " + std::to_string(WTERMSIG(status));
-        failures.emplace_back(job, why);
-      }
-      bar.update(
-          static_cast<long long>(finished),
-          job.label + (ok ? "" : " FAILED") +
-              (failures.empty() ? "" : "  (" + std::to_string(failures.size()) + " failed)"));
-    }
+    // One process per run, at most jobs_at_once at a time; a failed run leaves the others going.
+    const auto failures = run_jobs(
+        pending.size(), jobs_at_once,
+        [&](std::size_t k) -> std::string {
+          const Job& job = pending[k];
+          ProcessExit x;
+          try {
+            x = run_process(exe, job.args, job.log);
+          } catch (const std::runtime_error& e) {
+            throw std::runtime_error(std::string(e.what()) +
+                                     " (give the cubedagger executable with --exe)");
+          }
+          if (x.signal != 0) return "killed by signal " + std::to_string(x.signal);
+          if (!x.ok() || !run_is_done(job.out)) {
+            const std::string why = last_line(job.log);
+            return why.empty() ? std::string("failed") : why;
+          }
+          return {};
+        },
+        [&, finished = std::size_t(0), failed = std::size_t(0)](std::size_t k,
+                                                                const std::string& why) mutable {
+          ++finished;
+          if (!why.empty()) ++failed;
+          bar.update(static_cast<long long>(finished),
+                     pending[k].label + (why.empty() ? "" : " FAILED") +
+                         (failed == 0 ? "" : "  (" + std::to_string(failed) + " failed)"));
+        });
     bar.finish();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "sweep wall time %s for %zu runs\n", format_duration(wall).c_str(),
                  pending.size());
-    for (const auto& [job, why] : failures) {
-      std::fprintf(stderr, "FAILED %s: %s\n  log: %s\n", job.label.c_str(), why.c_str(),
+    for (const auto& f : failures) {
+      const Job& job = pending[f.index];
+      std::fprintf(stderr, "FAILED %s: %s\n  log: %s\n", job.label.c_str(), f.why.c_str(),
                    job.log.string().c_str());
     }
     // Summaries of whatever has finished (finished runs stay valid even when others failed).

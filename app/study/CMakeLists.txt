@@ -9,6 +9,7 @@ find_package(Boost 1.74 REQUIRED)
 
 add_library(cubedagger_study STATIC
   src/interrupt.cpp
+  src/job_runner.cpp
   src/table.cpp
   src/progress.cpp
   src/run_loop.cpp

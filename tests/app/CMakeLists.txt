@@ -64,3 +64,8 @@ cubedagger_add_test(test_study_stats
   SOURCES test_study_stats.cpp
   LIBS cubedagger::study
   LABELS app)
+
+cubedagger_add_test(test_job_runner
+  SOURCES test_job_runner.cpp
+  LIBS cubedagger::study
+  LABELS app)

@@ -10,7 +10,6 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -21,6 +20,7 @@
 #include "cubedagger/scoop/scoop_expert.hpp"
 #include "cubedagger/scoop/scoop_person.hpp"
 #include "cubedagger/scoop/visual_scoop.hpp"
+#include "cubedagger/study/job_runner.hpp"
 #include "cubedagger/study/progress.hpp"
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
@@ -598,18 +598,10 @@ int run_scoop_study(const ScoopStudyOptions& o) {
   std::mutex bar_mutex;
   std::atomic<long long> done_units{0};
   std::atomic<int> trials_done{0};
-  std::atomic<std::size_t> next{0};
-  std::mutex error_mutex;
+  // The trials on o.jobs threads; the first that fails stops the others from starting.
   std::string error;
-
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= jobs.size()) return;
-      {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error.empty()) return;
-      }
+  try {
+    run_jobs(jobs.size(), o.jobs, [&](std::size_t k) -> std::string {
       const Job& j = jobs[k];
       try {
         fs::create_directories(j.dir);
@@ -638,18 +630,15 @@ int run_scoop_study(const ScoopStudyOptions& o) {
         // Tests that ended early count as done for the bar.
         done_units += per_trial - trial_units;
         ++trials_done;
+        return {};
       } catch (const std::exception& ex) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (error.empty())
-          error = j.condition + "/" + j.teacher + " trial " + std::to_string(j.trial) + ": " +
-                  ex.what();
+        throw std::runtime_error(j.condition + "/" + j.teacher + " trial " +
+                                 std::to_string(j.trial) + ": " + ex.what());
       }
-    }
-  };
-  std::vector<std::thread> threads;
-  const int n = std::max(1, std::min<int>(o.jobs, int(jobs.size())));
-  for (int i = 0; i < n; ++i) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+    });
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
   bar.finish(std::to_string(trials_done.load()) + " trials in " +
              format_duration(seconds_since(t0)));
   if (!error.empty()) {
