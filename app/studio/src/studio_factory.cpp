@@ -3,6 +3,7 @@
 #include <array>
 #include <chrono>
 #include <future>
+#include <optional>
 #include <stdexcept>
 
 #include "cubedagger/ui/keyboard_input.hpp"
@@ -185,6 +186,370 @@ QStringList StudioFactory::teachers() const {
   return out;
 }
 
+// What a session's environment offers the teachers: its experts, its speed limits, and the
+// simulated person where the simulated scooping robot runs.
+struct StudioFactory::TeacherSources {
+  Vec max_rate_per_s;  ///< the scooping robot's speed limits in normalised units per second
+  std::function<std::unique_ptr<Expert>()> make_expert;
+  std::function<std::unique_ptr<Expert>()> make_goal_expert;  ///< the operator's aim, if other
+  /// The simulated human's expert for a reaction delay of this many control periods, if it is
+  /// not make_expert's.
+  std::function<std::unique_ptr<Expert>(int)> make_human_expert;
+  std::function<std::unique_ptr<session::Teacher>()> make_person;  ///< the simulated robot only
+};
+
+namespace {
+
+#ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+// What a resumed session's file did not store, with the values it continues with ("" when it
+// stored everything).
+std::string resume_note(const RecordedSession& recorded, const std::string& task) {
+  std::vector<std::string> missing;
+  for (const std::string& m : recorded.not_stored) {
+    if (m == "action space" && task == "scoop") missing.push_back(m + " (target pose)");
+    if (m == "beta of the beta-NLL") missing.push_back(m + " (0, the Gaussian NLL)");
+    if (m == "passes per episode") missing.push_back(m + " (1)");
+    if (m == "input normalisation") missing.push_back(m + " (every-epoch)");
+    if (m == "bias correction") missing.push_back(m + " (step)");
+  }
+  if (missing.empty()) return {};
+  std::string list;
+  for (std::size_t i = 0; i < missing.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == missing.size() ? " and " : ", ") + missing[i];
+  return "The session file was recorded before the studio stored its " + list +
+         ": the session continues with these, the values the studio used then.";
+}
+
+// Resuming a recorded session: its engine configuration, and episode e of this run continues
+// the file's episodes (its index and its seed follow on).
+void continue_recorded(const RecordedSession& recorded, const std::string& path,
+                       const std::string& task, EngineConfig& engine, session::LoopConfig& loop) {
+  if (recorded.task != task)
+    throw std::invalid_argument("'" + path + "' was recorded on '" + recorded.task + "', not on '" +
+                                task + "'");
+  EngineConfig from_file = recorded.config;
+  from_file.training = TrainingMode::kBackground;
+  from_file.policy.state_dim = 0;  // the loop fills in the sizes of this session's parts
+  from_file.policy.action_dim = 0;
+  engine = from_file;
+  loop.seed += std::uint64_t(recorded.next_episode);
+}
+#endif
+
+#ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
+// The scooping robot's camera and visual state. Its camera (the simulated robot's onboard
+// camera, or a device, file or stream through OpenCV) delivers frames on a thread of its own,
+// the visual state is encoded on another, the loop only copies the newest one. Lockstep takes
+// scoop-study's trial 0: its camera, its seeds and its engine seed, one frame per step.
+void scoop_visual_state(const ui::SessionSettings& settings, const scoop::ScoopRobot& r,
+                        session::SessionParts& parts, session::LoopConfig& loop,
+                        EngineConfig& engine) {
+  std::shared_ptr<devices::Camera> camera;
+  if (settings.lockstep && (!settings.camera.isEmpty() || !settings.robot.isEmpty()))
+    throw std::invalid_argument(
+        "lockstep runs the simulated scooping robot with its onboard camera only: leave out "
+        "--robot and --camera, or --lockstep");
+  if (!settings.camera.isEmpty()) {
+    camera = std::make_shared<devices::VideoCamera>(settings.camera.toStdString());
+  } else if (settings.robot.isEmpty()) {
+    camera = std::make_shared<scoop::SimCamera>(r);
+  } else {
+    throw std::invalid_argument(
+        "a robot over the link needs its camera: give the camera's device index, file or "
+        "stream URL (--camera, or Camera in the session dialog)");
+  }
+  if (settings.lockstep) {
+    scoop::SimCameraConfig cc;
+    cc.width = scoop::kProtocolCameraWidth;
+    cc.height = scoop::kProtocolCameraHeight;
+    cc.max_fps = 0;
+    auto sim = std::make_shared<scoop::SimCamera>(r, cc);
+    camera = sim;
+    parts.state = std::make_unique<LockstepVisualState>(
+        r, sim,
+        std::make_unique<vision::VisualStatePipeline>(
+            vision::make_encoder(settings.encoder.toStdString())),
+        60000);
+    const std::uint64_t seed = std::uint64_t(settings.seed);
+    loop.episode_seed = [seed](std::int64_t n, bool evaluation) {
+      return evaluation ? scoop::protocol_test_seed(seed, 0, int(n))
+                        : scoop::protocol_teaching_seed(seed, 0, int(n));
+    };
+    engine.seed = scoop::protocol_engine_seed(seed, 0);
+  } else {
+    auto visual = std::make_unique<session::CameraVisualState>(
+        camera, std::make_unique<vision::VisualStatePipeline>(
+                    vision::make_encoder(settings.encoder.toStdString())));
+    // A frame older than this holds the robot ("camera frame late"); 0 derives it.
+    visual->set_max_frame_age_s(settings.frame_age_bound_ms / 1000.0);
+    parts.state = std::move(visual);
+  }
+  parts.camera = camera;
+}
+
+// The link to a real robot: targets in the simulated robot's pose bounds, from its home pose,
+// or within the robot's profile.
+LinkedRobotConfig linked_robot_config(const ui::SessionSettings& settings,
+                                      scoop::ScoopRobot& robot) {
+  const auto [host, port] = settings.robot_address();
+  LinkedRobotConfig lc;
+  lc.host = host.toStdString();
+  lc.port = port;
+  lc.key_file = settings.robot_key.toStdString();
+  lc.episode_steps = robot.episode_steps();
+  // A real robot takes one action per tick of the loop: its period is the loop's, so that
+  // the speed limits (per second) hold whatever the rate.
+  if (!(settings.rate_hz > 0))
+    throw std::invalid_argument(
+        "a robot over the link needs a fixed control rate (1..2000 Hz): 'as fast as "
+        "possible' would move it as fast as the loop runs");
+  lc.control_period_s = 1.0 / settings.rate_hz;
+  lc.lower = robot.pose_lower();
+  lc.upper = robot.pose_upper();
+  if (!robot.action_is_target()) {
+    const Vec step = robot.rate_step_for(lc.control_period_s);
+    lc.rate_step.assign(step.data(), step.data() + step.size());
+  }
+  VecF home_obs;
+  robot.reset(0, home_obs);
+  const Vec home = robot.target();
+  for (int i = 0; i < 6; ++i) lc.home[std::size_t(i)] = home[i];
+  lc.observe_measured = settings.robot_pose == QStringLiteral("measured");
+  if (!settings.robot_profile.isEmpty()) {
+    // The robot's own limits: its box, its step, its home and the speed of the move there.
+    const auto profile = devices::link::RobotProfile::load(settings.robot_profile.toStdString());
+    lc.workspace = profile.workspace;
+    lc.max_step = profile.max_step;
+    lc.home = profile.home;
+    for (std::size_t i = 0; i < 6; ++i)
+      lc.home_speed[i] = std::min(lc.home_speed[i], profile.max_speed[i]);
+  }
+  return lc;
+}
+#endif
+
+}  // namespace
+
+#ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
+// The scooping robot: simulated in this process, or a robot over the UDP link.
+StudioFactory::TeacherSources StudioFactory::scoop_environment(const ui::SessionSettings& settings,
+                                                               const std::string& action,
+                                                               session::SessionParts& parts,
+                                                               session::LoopConfig& loop,
+                                                               EngineConfig& engine) {
+  scoop::ScoopConfig robot_config;
+  robot_config.action =
+      action == "rate" ? scoop::ScoopActionMode::kRate : scoop::ScoopActionMode::kTarget;
+  auto robot = std::make_unique<scoop::ScoopRobot>(robot_config);
+  scoop_visual_state(settings, *robot, parts, loop, engine);
+  if (settings.robot.isEmpty())
+    return simulated_scoop(std::move(robot), std::uint64_t(settings.seed), parts);
+  return linked_scoop(settings, *robot, parts);
+}
+
+StudioFactory::TeacherSources StudioFactory::simulated_scoop(
+    std::unique_ptr<scoop::ScoopRobot> robot, std::uint64_t seed, session::SessionParts& parts) {
+  const scoop::ScoopRobot* r = robot.get();
+  TeacherSources sources;
+  sources.max_rate_per_s = robot->max_rate_per_s();
+  parts.scene_probe = [r](std::vector<double>& qpos) {
+    scoop::PhysicsSnapshot snap;
+    if (r->wait_snapshot(snap, -1, 0)) qpos = std::move(snap.qpos);
+  };
+  // The field expert with rate labels (docs/learning.md): with target-pose actions the
+  // target one speed-limit step on, with rate actions that step as a rate. The simulated
+  // operator aims at the field expert's goals (target poses) and drives the target itself.
+  sources.make_expert = [r] {
+    return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r, true);
+  };
+  sources.make_goal_expert = [r] { return std::make_unique<scoop::ReactiveScoopExpert>(*r, true); };
+  // The simulated human anticipates its reaction delay on a model of the robot, as a person
+  // does: labelling the state it saw, late, the field expert misses every ball (learning.md).
+  sources.make_human_expert = [r](int lookahead) {
+    return std::make_unique<scoop::AnticipatingScoopTeacher>(scoop::ScoopExpertKind::kField, *r,
+                                                             true, lookahead);
+  };
+  // Its noise streams come from the session's seed, as in a scoop-study trial.
+  sources.make_person = [r, seed] {
+    scoop::PersonOptions p;
+    p.seed = scoop::protocol_person_seed(seed, 0);
+    return std::make_unique<PersonSessionTeacher>(std::make_unique<scoop::PersonTeacher>(*r, p));
+  };
+  scene_ = std::make_unique<Scene>();
+  scene_->keep_alive = r->model();
+  scene_->painter = make_scoop_painter(r->model().get());
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+  // The arena is the middle of a large floor: closer than the whole model.
+  if (scene_fps_ > 0)
+    scene_->renderer = std::make_unique<SceneRenderer>(r->model().get(), -1, 0.55, scene_fps_);
+#endif
+  parts.environment = std::move(robot);
+  return sources;
+}
+
+StudioFactory::TeacherSources StudioFactory::linked_scoop(const ui::SessionSettings& settings,
+                                                          scoop::ScoopRobot& robot,
+                                                          session::SessionParts& parts) {
+  scene_.reset();  // no scene view of a robot over the link
+  TeacherSources sources;
+  sources.max_rate_per_s = robot.max_rate_per_s();
+  const LinkedRobotConfig lc = linked_robot_config(settings, robot);
+  sources.make_expert = []() -> std::unique_ptr<Expert> {
+    throw std::invalid_argument(
+        "the scripted expert and the simulated human read the simulated robot's true state; "
+        "teach a robot over the link with the SpaceMouse or the keyboard");
+  };
+  auto linked = std::make_unique<LinkedRobot>(lc);
+  // The device panel's Robot row: what was sent last, how long ago, what the robot reports.
+  parts.environment_status = [r = linked.get()] { return r->status(); };
+  robot_home_ = [r = linked.get()] {
+    r->request_home();
+    return QStringLiteral("The robot moves to its home pose while the session holds");
+  };
+  // The robot's measured state, as the link reports it back: older than the link's hold
+  // time, the loop holds ("robot state late") as the robot itself would without commands.
+  // Before its first report the link itself holds until the robot answers.
+  parts.robot_state_age_s = [r = linked.get()] {
+    const auto report = r->report();
+    if (!report) return -1.0;
+    const auto now = std::chrono::steady_clock::now().time_since_epoch();
+    return double(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() -
+                  report->received_ns) *
+           1e-9;
+  };
+  parts.robot_state_max_age_s = devices::link::ReceiverLogic::Rule{}.hold_after_ms / 1000.0;
+  parts.environment = std::move(linked);
+  return sources;
+}
+#endif
+
+// A simulated MuJoCo task (or the pendulum) with its scene view and its scripted expert.
+StudioFactory::TeacherSources StudioFactory::simulated_task(const std::string& task,
+                                                            session::SessionParts& parts) {
+  TeacherSources sources;
+#ifdef CUBEDAGGER_STUDIO_HAS_SIM
+  parts.environment = sim::make_task(task);
+  scene_.reset();
+  if (task == "pendulum") {
+    scene_ = std::make_unique<Scene>();
+    scene_->painter = make_pendulum_painter();
+  }
+  if (auto* m = dynamic_cast<const sim::MujocoTask*>(parts.environment.get())) {
+    parts.scene_probe = [m](std::vector<double>& qpos) {
+      qpos.assign(m->data()->qpos, m->data()->qpos + m->model()->nq);
+    };
+#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
+    // Robots that run about are followed by the camera; the others are seen whole.
+    const bool runs = task == "halfcheetah-headstand" || task == "hexaant";
+    if (!scene_) scene_ = std::make_unique<Scene>();
+    if (scene_fps_ > 0)
+      scene_->renderer = std::make_unique<SceneRenderer>(m->model(), runs ? 1 : -1,
+                                                         task == "pusher" ? 2.2 : 1.5, scene_fps_);
+#endif
+  }
+  sources.make_expert = [task] { return sim::make_expert(task); };
+#else
+  (void)task;
+  (void)parts;
+  throw std::runtime_error(
+      "this build of CubeDAgger Studio has no simulated tasks (MuJoCo was not found at build "
+      "time)");
+#endif
+  return sources;
+}
+
+namespace {
+
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+std::unique_ptr<session::Teacher> simulated_human(const ui::SessionSettings& settings,
+                                                  const Environment& env,
+                                                  const StudioFactory::TeacherSources& sources) {
+  devices::SimulatedHumanOptions human;
+  human.control_period_s = env.control_period_s();
+  // Lockstep: the human's clock is the loop's steps, as in scoop-study.
+  if (settings.lockstep) human.clock = devices::SimulatedHumanOptions::Clock::kManual;
+  // The human's own reaction delay in control periods (the loop's nominal rate).
+  std::shared_ptr<Expert> expert =
+      sources.make_human_expert
+          ? sources.make_human_expert(human.delay_in_periods(human.control_period_s))
+          : sources.make_expert();
+  return std::make_unique<SimulatedHumanTeacher>(expert, env.action_dim(), human);
+}
+
+// A simulated person at a spring-return puck: rate control on a pose-target robot, or the
+// deflection itself on the scooping robot with rate actions.
+std::unique_ptr<session::Teacher> simulated_operator(const std::string& task,
+                                                     const Environment& env,
+                                                     const StudioFactory::TeacherSources& sources) {
+  const bool rate_robot = task == "scoop" && !env.action_is_target();
+  if (!env.action_is_target() && !rate_robot)
+    throw std::invalid_argument("the simulated operator drives a pose target by rate control; '" +
+                                task + "' takes efforts: choose the simulated human");
+  devices::SimulatedOperatorOptions o;
+  o.control_period_s = env.control_period_s();
+  auto op = std::make_shared<devices::SimulatedOperator>(
+      sources.make_goal_expert ? sources.make_goal_expert() : sources.make_expert(),
+      env.action_dim(), o);
+  if (rate_robot) return std::make_unique<OperatorRateTeacher>(op, env.action_dim());
+  auto rate = device_teacher(op, env, devices::SpaceMouseConfig{}.speed);
+  auto& rt = static_cast<session::RateTeacher&>(*rate);
+  rt.set_before_act([op](const VecF& obs, const Vec& target) { op->observe(obs, target); });
+  rt.set_on_reset([op] { op->reset(); });
+  return rate;
+}
+
+// The settings file the monitor tool and the settings screen use: axes, signs, scale, speed,
+// dead zone and deadman. A malformed file stops here with the line and the fix.
+std::shared_ptr<devices::SpaceMouse> open_spacemouse(devices::SpaceMouseConfig& config) {
+  const std::string path = devices::default_spacemouse_config_path();
+  std::string error;
+  config = devices::load_spacemouse_config_or_defaults(path, &error);
+  if (!error.empty()) throw std::runtime_error(error);
+  return std::make_shared<devices::SpaceMouse>(config);
+}
+#endif
+
+}  // namespace
+
+std::unique_ptr<session::Teacher> StudioFactory::make_teacher(
+    const ui::SessionSettings& settings, const std::string& task, const Environment& env,
+    const TeacherSources& sources, std::shared_ptr<ui::KeyboardInput> keyboard) {
+  const std::string teacher = settings.teacher.toStdString();
+  std::unique_ptr<session::Teacher> made;
+  if (teacher == "expert") {
+    made = std::make_unique<session::SimulatedExpertTeacher>(sources.make_expert());
+  } else if (teacher == "human") {
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+    made = simulated_human(settings, env, sources);
+#endif
+  } else if (teacher == "operator") {
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+    made = simulated_operator(task, env, sources);
+#endif
+  } else if (teacher == "spacemouse") {
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+    devices::SpaceMouseConfig config;
+    auto mouse = open_spacemouse(config);
+    session_mouse_ = mouse;  // the settings screen's preview reads this one while it runs
+    made = device_teacher(mouse, env, config.speed, sources.max_rate_per_s);
+#endif
+  } else if (teacher == "person") {
+    if (!sources.make_person)
+      throw std::invalid_argument(
+          "the simulated person watches the simulated scooping robot: choose the task scoop "
+          "without a robot over the link");
+    made = sources.make_person();
+  } else if (teacher == "keyboard") {
+    if (!keyboard) throw std::runtime_error("the keyboard teacher needs the GUI window");
+    made = device_teacher(keyboard, env, {0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
+  }
+  if (!made) {
+    throw std::invalid_argument("unknown teacher '" + teacher + "': choose one of " +
+                                teachers().join(", ").toStdString());
+  }
+  return made;
+}
+
 std::unique_ptr<session::TeachingLoop> StudioFactory::create(
     const ui::SessionSettings& settings, std::shared_ptr<ui::KeyboardInput> keyboard) {
   EngineConfig engine = settings.engine_config();  // validates
@@ -195,322 +560,61 @@ std::unique_ptr<session::TeachingLoop> StudioFactory::create(
   std::string action = settings.action.toStdString();
   resume_note_.clear();
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
-  if (settings.resume && !settings.record_path.isEmpty()) {
-    const RecordedSession recorded = read_recorded_session(settings.record_path.toStdString());
-    std::vector<std::string> missing;
-    for (const std::string& m : recorded.not_stored) {
-      if (m == "action space" && task == "scoop") missing.push_back(m + " (target pose)");
-      if (m == "beta of the beta-NLL") missing.push_back(m + " (0, the Gaussian NLL)");
-      if (m == "passes per episode") missing.push_back(m + " (1)");
-      if (m == "input normalisation") missing.push_back(m + " (every-epoch)");
-      if (m == "bias correction") missing.push_back(m + " (step)");
-    }
-    action = recorded.action.empty() ? std::string("target") : recorded.action;
-    if (!missing.empty()) {
-      std::string list;
-      for (std::size_t i = 0; i < missing.size(); ++i)
-        list += (i == 0 ? "" : i + 1 == missing.size() ? " and " : ", ") + missing[i];
-      resume_note_ = "The session file was recorded before the studio stored its " + list +
-                     ": the session continues with these, the values the studio used then.";
-    }
+  const std::string path = settings.record_path.toStdString();
+  std::optional<RecordedSession> recorded;
+  if (settings.resume && !path.empty()) {
+    recorded = read_recorded_session(path);
+    resume_note_ = resume_note(*recorded, task);
+    action = recorded->action.empty() ? std::string("target") : recorded->action;
   }
 #endif
   session::SessionParts parts;
   parts.task_name = task;
-  Vec max_rate_per_s;  ///< the scooping robot's speed limits in normalised units per second
-  std::function<std::unique_ptr<Expert>()> make_expert;
-  std::function<std::unique_ptr<Expert>()> make_goal_expert;  ///< the operator's aim, if other
-  /// The simulated human's expert for a reaction delay of this many control periods, if it is
-  /// not make_expert's.
-  std::function<std::unique_ptr<Expert>(int)> make_human_expert;
-  std::function<std::unique_ptr<session::Teacher>()> make_person;  ///< the simulated robot only
+  TeacherSources sources;
   if (task == "scoop") {
 #ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
-    // The scooping robot: simulated in this process, or a robot over the UDP link. Its camera
-    // (the simulated robot's onboard camera, or a device, file or stream through OpenCV) delivers
-    // frames on a thread of its own, the visual state is encoded on another, the loop only
-    // copies the newest one.
-    scoop::ScoopConfig robot_config;
-    robot_config.action =
-        action == "rate" ? scoop::ScoopActionMode::kRate : scoop::ScoopActionMode::kTarget;
-    auto robot = std::make_unique<scoop::ScoopRobot>(robot_config);
-    const scoop::ScoopRobot* r = robot.get();
-    max_rate_per_s = robot->max_rate_per_s();
-    std::shared_ptr<devices::Camera> camera;
-    if (settings.lockstep && (!settings.camera.isEmpty() || !settings.robot.isEmpty()))
-      throw std::invalid_argument(
-          "lockstep runs the simulated scooping robot with its onboard camera only: leave out "
-          "--robot and --camera, or --lockstep");
-    if (!settings.camera.isEmpty()) {
-      camera = std::make_shared<devices::VideoCamera>(settings.camera.toStdString());
-    } else if (settings.robot.isEmpty()) {
-      camera = std::make_shared<scoop::SimCamera>(*r);
-    } else {
-      throw std::invalid_argument(
-          "a robot over the link needs its camera: give the camera's device index, file or "
-          "stream URL (--camera, or Camera in the session dialog)");
-    }
-    if (settings.lockstep) {
-      // scoop-study's trial 0: its camera, its seeds and its engine seed, one frame per step.
-      scoop::SimCameraConfig cc;
-      cc.width = scoop::kProtocolCameraWidth;
-      cc.height = scoop::kProtocolCameraHeight;
-      cc.max_fps = 0;
-      auto sim = std::make_shared<scoop::SimCamera>(*r, cc);
-      camera = sim;
-      parts.state = std::make_unique<LockstepVisualState>(
-          *r, sim,
-          std::make_unique<vision::VisualStatePipeline>(
-              vision::make_encoder(settings.encoder.toStdString())),
-          60000);
-      const std::uint64_t seed = std::uint64_t(settings.seed);
-      loop.episode_seed = [seed](std::int64_t n, bool evaluation) {
-        return evaluation ? scoop::protocol_test_seed(seed, 0, int(n))
-                          : scoop::protocol_teaching_seed(seed, 0, int(n));
-      };
-      engine.seed = scoop::protocol_engine_seed(seed, 0);
-    } else {
-      auto visual = std::make_unique<session::CameraVisualState>(
-          camera, std::make_unique<vision::VisualStatePipeline>(
-                      vision::make_encoder(settings.encoder.toStdString())));
-      // A frame older than this holds the robot ("camera frame late"); 0 derives it.
-      visual->set_max_frame_age_s(settings.frame_age_bound_ms / 1000.0);
-      parts.state = std::move(visual);
-    }
-    parts.camera = camera;
-    if (settings.robot.isEmpty()) {
-      parts.scene_probe = [r](std::vector<double>& qpos) {
-        scoop::PhysicsSnapshot snap;
-        if (r->wait_snapshot(snap, -1, 0)) qpos = std::move(snap.qpos);
-      };
-      // The field expert with rate labels (docs/learning.md): with target-pose actions the
-      // target one speed-limit step on, with rate actions that step as a rate. The simulated
-      // operator aims at the field expert's goals (target poses) and drives the target itself.
-      make_expert = [r] {
-        return scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, *r, true);
-      };
-      make_goal_expert = [r] { return std::make_unique<scoop::ReactiveScoopExpert>(*r, true); };
-      // The simulated human anticipates its reaction delay on a model of the robot, as a person
-      // does: labelling the state it saw, late, the field expert misses every ball (learning.md).
-      make_human_expert = [r](int lookahead) {
-        return std::make_unique<scoop::AnticipatingScoopTeacher>(scoop::ScoopExpertKind::kField, *r,
-                                                                 true, lookahead);
-      };
-      // Its noise streams come from the session's seed, as in a scoop-study trial.
-      make_person = [r, seed = std::uint64_t(settings.seed)] {
-        scoop::PersonOptions p;
-        p.seed = scoop::protocol_person_seed(seed, 0);
-        return std::make_unique<PersonSessionTeacher>(
-            std::make_unique<scoop::PersonTeacher>(*r, p));
-      };
-      scene_ = std::make_unique<Scene>();
-      scene_->keep_alive = r->model();
-      scene_->painter = make_scoop_painter(r->model().get());
-#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
-      // The arena is the middle of a large floor: closer than the whole model.
-      if (scene_fps_ > 0)
-        scene_->renderer = std::make_unique<SceneRenderer>(r->model().get(), -1, 0.55, scene_fps_);
-#endif
-      parts.environment = std::move(robot);
-    } else {
-      // The real path: targets in the simulated robot's pose bounds, from its home pose.
-      const auto [host, port] = settings.robot_address();
-      LinkedRobotConfig lc;
-      lc.host = host.toStdString();
-      lc.port = port;
-      lc.key_file = settings.robot_key.toStdString();
-      lc.episode_steps = robot->episode_steps();
-      // A real robot takes one action per tick of the loop: its period is the loop's, so that
-      // the speed limits (per second) hold whatever the rate.
-      if (!(settings.rate_hz > 0))
-        throw std::invalid_argument(
-            "a robot over the link needs a fixed control rate (1..2000 Hz): 'as fast as "
-            "possible' would move it as fast as the loop runs");
-      lc.control_period_s = 1.0 / settings.rate_hz;
-      lc.lower = robot->pose_lower();
-      lc.upper = robot->pose_upper();
-      if (!robot->action_is_target()) {
-        const Vec step = robot->rate_step_for(lc.control_period_s);
-        lc.rate_step.assign(step.data(), step.data() + step.size());
-      }
-      VecF home_obs;
-      robot->reset(0, home_obs);
-      const Vec home = robot->target();
-      for (int i = 0; i < 6; ++i) lc.home[std::size_t(i)] = home[i];
-      make_expert = []() -> std::unique_ptr<Expert> {
-        throw std::invalid_argument(
-            "the scripted expert and the simulated human read the simulated robot's true state; "
-            "teach a robot over the link with the SpaceMouse or the keyboard");
-      };
-      scene_.reset();
-      lc.observe_measured = settings.robot_pose == QStringLiteral("measured");
-      if (!settings.robot_profile.isEmpty()) {
-        // The robot's own limits: its box, its step, its home and the speed of the move there.
-        const auto profile =
-            devices::link::RobotProfile::load(settings.robot_profile.toStdString());
-        lc.workspace = profile.workspace;
-        lc.max_step = profile.max_step;
-        lc.home = profile.home;
-        for (std::size_t i = 0; i < 6; ++i)
-          lc.home_speed[i] = std::min(lc.home_speed[i], profile.max_speed[i]);
-      }
-      auto linked = std::make_unique<LinkedRobot>(lc);
-      // The device panel's Robot row: what was sent last, how long ago, what the robot reports.
-      parts.environment_status = [r = linked.get()] { return r->status(); };
-      // With the measured pose in the state, a report older than the link's hold time is no
-      // state: the loop holds (HoldReason::kRobotStateLate).
-      if (lc.observe_measured)
-        parts.robot_state_age_s = [r = linked.get()] { return r->report_age_s(); };
-      robot_home_ = [r = linked.get()] {
-        r->request_home();
-        return QStringLiteral("The robot moves to its home pose while the session holds");
-      };
-      // The robot's measured state, as the link reports it back: older than the link's hold
-      // time, the loop holds ("robot state late") as the robot itself would without commands.
-      // Before its first report the link itself holds until the robot answers.
-      parts.robot_state_age_s = [r = linked.get()] {
-        const auto report = r->report();
-        if (!report) return -1.0;
-        const auto now = std::chrono::steady_clock::now().time_since_epoch();
-        return double(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() -
-                      report->received_ns) *
-               1e-9;
-      };
-      parts.robot_state_max_age_s = devices::link::ReceiverLogic::Rule{}.hold_after_ms / 1000.0;
-      parts.environment = std::move(linked);
-    }
+    sources = scoop_environment(settings, action, parts, loop, engine);
 #else
     throw std::runtime_error(
         "this build has no scooping robot (it needs MuJoCo, EGL and OpenCV at build time)");
 #endif
   } else {
-#ifdef CUBEDAGGER_STUDIO_HAS_SIM
-    parts.environment = sim::make_task(task);
-    scene_.reset();
-    if (task == "pendulum") {
-      scene_ = std::make_unique<Scene>();
-      scene_->painter = make_pendulum_painter();
-    }
-    if (auto* m = dynamic_cast<const sim::MujocoTask*>(parts.environment.get())) {
-      parts.scene_probe = [m](std::vector<double>& qpos) {
-        qpos.assign(m->data()->qpos, m->data()->qpos + m->model()->nq);
-      };
-#ifdef CUBEDAGGER_STUDIO_HAS_SCENE3D
-      // Robots that run about are followed by the camera; the others are seen whole.
-      const bool runs = task == "halfcheetah-headstand" || task == "hexaant";
-      if (!scene_) scene_ = std::make_unique<Scene>();
-      if (scene_fps_ > 0)
-        scene_->renderer = std::make_unique<SceneRenderer>(
-            m->model(), runs ? 1 : -1, task == "pusher" ? 2.2 : 1.5, scene_fps_);
-#endif
-    }
-    make_expert = [task] { return sim::make_expert(task); };
-#else
-    throw std::runtime_error(
-        "this build of CubeDAgger Studio has no simulated tasks (MuJoCo was not found at build "
-        "time)");
-#endif
+    sources = simulated_task(task, parts);
   }
-  const int action_dim = parts.environment->action_dim();
-  const std::string teacher = settings.teacher.toStdString();
-  if (teacher == "expert") {
-    parts.teacher = std::make_unique<session::SimulatedExpertTeacher>(make_expert());
-  } else if (teacher == "human") {
-#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    devices::SimulatedHumanOptions human;
-    human.control_period_s = parts.environment->control_period_s();
-    // Lockstep: the human's clock is the loop's steps, as in scoop-study.
-    if (settings.lockstep) human.clock = devices::SimulatedHumanOptions::Clock::kManual;
-    // The human's own reaction delay in control periods (the loop's nominal rate).
-    std::shared_ptr<Expert> expert =
-        make_human_expert ? make_human_expert(human.delay_in_periods(human.control_period_s))
-                          : make_expert();
-    parts.teacher = std::make_unique<SimulatedHumanTeacher>(expert, action_dim, human);
-#endif
-  } else if (teacher == "operator") {
-#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    // A simulated person at a spring-return puck: rate control on a pose-target robot, or the
-    // deflection itself on the scooping robot with rate actions.
-    const bool rate_robot = task == "scoop" && !parts.environment->action_is_target();
-    if (!parts.environment->action_is_target() && !rate_robot)
-      throw std::invalid_argument("the simulated operator drives a pose target by rate control; '" +
-                                  task + "' takes efforts: choose the simulated human");
-    devices::SimulatedOperatorOptions o;
-    o.control_period_s = parts.environment->control_period_s();
-    auto op = std::make_shared<devices::SimulatedOperator>(
-        make_goal_expert ? make_goal_expert() : make_expert(), action_dim, o);
-    if (rate_robot) {
-      parts.teacher = std::make_unique<OperatorRateTeacher>(op, action_dim);
-    } else {
-      auto rate = device_teacher(op, *parts.environment, devices::SpaceMouseConfig{}.speed);
-      auto& rt = static_cast<session::RateTeacher&>(*rate);
-      rt.set_before_act([op](const VecF& obs, const Vec& target) { op->observe(obs, target); });
-      rt.set_on_reset([op] { op->reset(); });
-      parts.teacher = std::move(rate);
-    }
-#endif
-  } else if (teacher == "spacemouse") {
-#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-    // The settings file the monitor tool and the settings screen use: axes, signs, scale, speed,
-    // dead zone and deadman. A malformed file stops here with the line and the fix.
-    const std::string path = devices::default_spacemouse_config_path();
-    std::string error;
-    const devices::SpaceMouseConfig config =
-        devices::load_spacemouse_config_or_defaults(path, &error);
-    if (!error.empty()) throw std::runtime_error(error);
-    auto mouse = std::make_shared<devices::SpaceMouse>(config);
-    session_mouse_ = mouse;  // the settings screen's preview reads this one while it runs
-    parts.teacher = device_teacher(mouse, *parts.environment, config.speed, max_rate_per_s);
-#endif
-  } else if (teacher == "person") {
-    if (!make_person)
-      throw std::invalid_argument(
-          "the simulated person watches the simulated scooping robot: choose the task scoop "
-          "without a robot over the link");
-    parts.teacher = make_person();
-  } else if (teacher == "keyboard") {
-    if (!keyboard) throw std::runtime_error("the keyboard teacher needs the GUI window");
-    parts.teacher = device_teacher(keyboard, *parts.environment, {0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
-  }
-  if (!parts.teacher) {
-    throw std::invalid_argument("unknown teacher '" + teacher + "': choose one of " +
-                                teachers().join(", ").toStdString());
-  }
+  parts.teacher = make_teacher(settings, task, *parts.environment, sources, std::move(keyboard));
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
-  // Resuming a recorded session: its engine configuration, and episode e of this run continues
-  // the file's episodes (its index and its seed follow on).
-  const std::string path = settings.record_path.toStdString();
   if (settings.resume) {
     if (path.empty()) throw std::invalid_argument("resume needs the session file to continue");
-    const RecordedSession recorded = read_recorded_session(path);
-    if (recorded.task != task)
-      throw std::invalid_argument("'" + path + "' was recorded on '" + recorded.task +
-                                  "', not on '" + task + "'");
-    EngineConfig from_file = recorded.config;
-    from_file.training = TrainingMode::kBackground;
-    from_file.policy.state_dim = 0;  // the loop fills in the sizes of this session's parts
-    from_file.policy.action_dim = 0;
-    engine = from_file;
-    loop.seed += std::uint64_t(recorded.next_episode);
+    continue_recorded(*recorded, path, task, engine, loop);
   }
 #endif
   auto result = std::make_unique<session::TeachingLoop>(std::move(parts), engine, loop);
+  start_recording(*result, settings, task == "scoop" ? action : std::string());
+  return result;
+}
+
+// The session's recording: the file it continues or starts, and its status in the device panel.
+void StudioFactory::start_recording(session::TeachingLoop& loop,
+                                    const ui::SessionSettings& settings,
+                                    const std::string& action) {
 #ifdef CUBEDAGGER_STUDIO_HAS_RECORD
+  const std::string path = settings.record_path.toStdString();
   record::FrameOptions frames;
   frames.every_steps = settings.record_frames;
-  recording_ = std::make_shared<SessionRecording>(task, result->engine().config(),
-                                                  task == "scoop" ? action : std::string(), frames);
-  recording_->install(*result);
+  recording_ = std::make_shared<SessionRecording>(settings.task.toStdString(),
+                                                  loop.engine().config(), action, frames);
+  recording_->install(loop);
   if (!path.empty()) recording_->switch_to(path, settings.resume);
   resume_path_ = settings.resume ? path : std::string();
-  result->set_recording_status_source(
+  loop.set_recording_status_source(
       [rec = recording_](double flush_timeout_s) { return rec->device_status(flush_timeout_s); });
 #else
+  (void)loop;
+  (void)action;
   if (!settings.record_path.isEmpty())
     throw std::runtime_error(
         "this build cannot record sessions (SQLite was not found at build time)");
 #endif
-  return result;
 }
 
 QString StudioFactory::prepare(session::TeachingLoop& loop) {

@@ -12,6 +12,9 @@
 namespace cubedagger::devices {
 class SpaceMouse;
 }
+namespace cubedagger::scoop {
+class ScoopRobot;
+}
 
 namespace cubedagger::studio {
 
@@ -43,9 +46,26 @@ class StudioFactory final : public ui::SessionFactory {
   QString recording_path() const override;
   QString recording_problem() const override;
   ui::SessionSettings recorded_settings(const QString& path) override;
+  struct TeacherSources;  // what a session's environment offers the teachers (the .cpp)
 
  private:
   struct Scene;
+  // The steps of create(): the environment (and its scene view), the teacher, the recording.
+  TeacherSources scoop_environment(const ui::SessionSettings& settings, const std::string& action,
+                                   session::SessionParts& parts, session::LoopConfig& loop,
+                                   EngineConfig& engine);
+  /// `seed`: the session's (the simulated person's noise streams come from it).
+  TeacherSources simulated_scoop(std::unique_ptr<scoop::ScoopRobot> robot, std::uint64_t seed,
+                                 session::SessionParts& parts);
+  TeacherSources linked_scoop(const ui::SessionSettings& settings, scoop::ScoopRobot& robot,
+                              session::SessionParts& parts);
+  TeacherSources simulated_task(const std::string& task, session::SessionParts& parts);
+  std::unique_ptr<session::Teacher> make_teacher(const ui::SessionSettings& settings,
+                                                 const std::string& task, const Environment& env,
+                                                 const TeacherSources& sources,
+                                                 std::shared_ptr<ui::KeyboardInput> keyboard);
+  void start_recording(session::TeachingLoop& loop, const ui::SessionSettings& settings,
+                       const std::string& action);
   std::unique_ptr<Scene> scene_;
   std::shared_ptr<SessionRecording> recording_;
   std::string resume_path_;
