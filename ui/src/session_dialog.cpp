@@ -53,6 +53,32 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   setObjectName("sessionDialog");
   auto* layout = new QVBoxLayout(this);
 
+  layout->addWidget(session_group(tasks, teachers));
+  layout->addWidget(robot_group());
+  layout->addWidget(parameters_group());
+  layout->addWidget(learning_group());
+  error_ = new QLabel(this);
+  error_->setObjectName("error");
+  error_->setStyleSheet("color: #D0212A");
+  error_->setWordWrap(true);
+  layout->addWidget(error_);
+
+  auto* buttons = new QDialogButtonBox(
+      QDialogButtonBox::Ok | QDialogButtonBox::Cancel | QDialogButtonBox::RestoreDefaults, this);
+  buttons->button(QDialogButtonBox::Ok)->setText(tr("Start session"));
+  connect(buttons, &QDialogButtonBox::accepted, this, &SessionDialog::accept);
+  connect(buttons, &QDialogButtonBox::rejected, this, &SessionDialog::reject);
+  connect(buttons->button(QDialogButtonBox::RestoreDefaults), &QPushButton::clicked, this,
+          &SessionDialog::restore_defaults);
+  layout->addWidget(buttons);
+
+  set_settings(initial);
+  connect_defaults();
+  update_learning_notes();
+}
+
+// What is taught, by whom, at which rate.
+QGroupBox* SessionDialog::session_group(const QStringList& tasks, const QStringList& teachers) {
   auto* what = new QGroupBox(tr("Session"), this);
   auto* wf = new QFormLayout(what);
   task_ = new QComboBox(what);
@@ -76,10 +102,13 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   wf->addRow(tr("Control rate"), rate_);
   wf->addRow(tr("Steps per episode"), steps_);
   wf->addRow(tr("Seed"), seed_);
-  layout->addWidget(what);
 
-  // The real path of the scooping robot: a robot over the UDP link, a camera through OpenCV and
-  // the image encoder.
+  return what;
+}
+
+// The real path of the scooping robot: a robot over the UDP link, a camera through OpenCV and
+// the image encoder.
+QGroupBox* SessionDialog::robot_group() {
   auto* real = new QGroupBox(tr("Robot and camera (scooping robot)"), this);
   auto* rf = new QFormLayout(real);
   robot_ = new QLineEdit(real);
@@ -140,8 +169,12 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
       tr("A recorded session keeps the camera's frame every this many "
          "steps (160 px JPEG, for File > Replay session)"));
   rf->addRow(tr("Keep a frame every N steps"), record_frames_);
-  layout->addWidget(real);
 
+  return real;
+}
+
+// The method's parameters.
+QGroupBox* SessionDialog::parameters_group() {
   auto* params = new QGroupBox(tr("Parameters (the paper's defaults unless marked)"), this);
   auto* pf = new QFormLayout(params);
   heads_ = ispin(params, 1, 64, "heads");
@@ -175,10 +208,13 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   pf->addRow(tr("Constraint \u03b5"), eps_);
   pf->addRow(tr("ITP iterations"), itp_);
   pf->addRow(tr("Batch size B"), batch_);
-  layout->addWidget(params);
 
-  // Where the studio's scooping robot departs from the paper: each row says which its value is,
-  // its tooltip what was measured (docs/learning.md, "Rung (a), third pass").
+  return params;
+}
+
+// Where the studio's scooping robot departs from the paper: each row says which its value is,
+// its tooltip what was measured (docs/learning.md, "Rung (a), third pass").
+QGroupBox* SessionDialog::learning_group() {
   auto* learning = new QGroupBox(tr("Learning (each marked: the paper's or a departure)"), this);
   learning->setObjectName("learningSettings");
   auto* lf = new QFormLayout(learning);
@@ -226,24 +262,13 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   row(tr("Action space (scooping robot)"), action_, action_note_);
   row(tr("\u03b2 of the \u03b2-NLL"), nll_beta_, nll_beta_note_);
   row(tr("Passes per episode"), epochs_, epochs_note_);
-  layout->addWidget(learning);
 
-  error_ = new QLabel(this);
-  error_->setObjectName("error");
-  error_->setStyleSheet("color: #D0212A");
-  error_->setWordWrap(true);
-  layout->addWidget(error_);
+  return learning;
+}
 
-  auto* buttons = new QDialogButtonBox(
-      QDialogButtonBox::Ok | QDialogButtonBox::Cancel | QDialogButtonBox::RestoreDefaults, this);
-  buttons->button(QDialogButtonBox::Ok)->setText(tr("Start session"));
-  connect(buttons, &QDialogButtonBox::accepted, this, &SessionDialog::accept);
-  connect(buttons, &QDialogButtonBox::rejected, this, &SessionDialog::reject);
-  connect(buttons->button(QDialogButtonBox::RestoreDefaults), &QPushButton::clicked, this,
-          &SessionDialog::restore_defaults);
-  layout->addWidget(buttons);
-
-  set_settings(initial);
+// The task's defaults on a change of task, sigma_bar's default on a change of action space, and
+// the learning notes on every change of a learning setting.
+void SessionDialog::connect_defaults() {
   connect(method_, &QComboBox::currentTextChanged, this, &SessionDialog::method_changed);
   connect(task_, &QComboBox::currentTextChanged, this, [this] {
     SessionSettings s = settings();
@@ -270,7 +295,6 @@ SessionDialog::SessionDialog(const SessionSettings& initial, const QStringList& 
   connect(sigma_, &QDoubleSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
   connect(nll_beta_, &QDoubleSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
   connect(epochs_, &QSpinBox::valueChanged, this, &SessionDialog::update_learning_notes);
-  update_learning_notes();
 }
 
 void SessionDialog::update_learning_notes() {

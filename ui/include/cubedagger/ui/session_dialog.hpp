@@ -13,6 +13,7 @@ class QDoubleSpinBox;
 class QLineEdit;
 class QSpinBox;
 class QLabel;
+class QGroupBox;
 
 namespace cubedagger::ui {
 
@@ -34,6 +35,12 @@ class SessionDialog : public QDialog {
   void update_learning_notes();
 
  private:
+  // The constructor's steps: its four groups of fields, and the connections that keep defaults.
+  QGroupBox* session_group(const QStringList& tasks, const QStringList& teachers);
+  QGroupBox* robot_group();
+  QGroupBox* parameters_group();
+  QGroupBox* learning_group();
+  void connect_defaults();
   QComboBox *task_, *method_, *teacher_, *action_;
   QSpinBox *heads_, *itp_, *batch_, *seed_, *steps_, *epochs_;
   QLineEdit *hidden_, *robot_, *robot_key_, *camera_, *encoder_;
