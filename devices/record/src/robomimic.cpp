@@ -249,6 +249,174 @@ std::string run_in_child(const std::string& path, const std::string& doing, Fn f
 
 namespace {
 
+// What the session's teaching episodes say of it: the task, the method, the sizes, the control
+// period and the parameters of the last one that stored them.
+struct SessionHeader {
+  std::string task, method;
+  int S = 0, A = 0;  // state and action dimensions
+  double period = 0;
+  Json params = Json::object();
+};
+
+SessionHeader session_header(const std::vector<EpisodeInfo>& episodes) {
+  SessionHeader h;
+  for (const EpisodeInfo& e : episodes) {
+    if (e.mode != "teach") continue;
+    h.task = e.task;
+    h.method = e.method;
+    h.S = e.state_dim;
+    h.A = e.action_dim;
+    if (!e.params_json.empty() && e.params_json != "{}") {
+      h.params = json_parse(e.params_json, "parameters of episode " + std::to_string(e.episode));
+      if (h.params.contains("control_period_s"))
+        h.period = json_number(h.params["control_period_s"], "control_period_s");
+    }
+  }
+  return h;
+}
+
+// One episode's steps as robomimic's columns (the label is the expert's action where it gave
+// one, otherwise the executed action).
+struct DemoColumns {
+  std::vector<float> states;
+  std::vector<double> actions, executed, rewards;
+  std::vector<std::int64_t> dones;
+  std::vector<std::uint8_t> has_expert;
+};
+
+void read_demo(const SessionStore& store, const EpisodeInfo& e, int S, int A, DemoColumns& c) {
+  c = DemoColumns{};
+  store.for_each_step(e.episode, [&](const StepRow& row) {
+    const StepRecord& r = row.record;
+    c.states.insert(c.states.end(), r.state.data(), r.state.data() + S);
+    const Vec& label = r.has_expert ? r.expert_action : r.executed;
+    c.actions.insert(c.actions.end(), label.data(), label.data() + A);
+    c.executed.insert(c.executed.end(), r.executed.data(), r.executed.data() + A);
+    c.rewards.push_back(row.reward);
+    c.dones.push_back(0);
+    c.has_expert.push_back(r.has_expert ? 1 : 0);
+  });
+  if (!c.dones.empty() && e.ended && e.outcome != "interrupted") c.dones.back() = 1;
+}
+
+// data/<name>: the episode's observations, next observations, actions and attributes.
+void write_demo(const H5Id& data, const std::string& name, const EpisodeInfo& e,
+                const DemoColumns& c, int S, int A) {
+  const hsize_t rows = c.rewards.size();
+  H5Id demo = make_group(data, name.c_str());
+  H5Id obs = make_group(demo, "obs");
+  write_dataset(obs, "state", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, c.states.data(), rows, hsize_t(S));
+  // next_obs[t] = obs[t + 1]; the last step has no recorded successor, so it repeats its own
+  // observation (as robomimic's D4RL conversion does); offline RL masks it by `dones`.
+  std::vector<float> next_states(c.states.begin() + S, c.states.end());
+  next_states.insert(next_states.end(), c.states.end() - S, c.states.end());
+  H5Id next_obs = make_group(demo, "next_obs");
+  write_dataset(next_obs, "state", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, next_states.data(), rows,
+                hsize_t(S));
+  // No simulator state to restore (robomimic's `states` are robosuite's MuJoCo states): an
+  // N x 0 placeholder, as robomimic documents for datasets from other sources.
+  write_empty_columns(demo, "states", rows);
+  write_dataset(demo, "actions", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, c.actions.data(), rows,
+                hsize_t(A));
+  write_dataset(demo, "rewards", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, c.rewards.data(), rows, 0);
+  write_dataset(demo, "dones", H5T_STD_I64LE, H5T_NATIVE_INT64, c.dones.data(), rows, 0);
+  write_dataset(demo, "executed_actions", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, c.executed.data(),
+                rows, hsize_t(A));
+  write_dataset(demo, "has_expert", H5T_STD_U8LE, H5T_NATIVE_UINT8, c.has_expert.data(), rows, 0);
+  write_int_attr(demo, "num_samples", std::int64_t(rows));
+  write_int_attr(demo, "cubedagger_episode", e.episode);
+  write_string_attr(demo, "method", e.method);
+  write_string_attr(demo, "mode", e.mode);
+  write_string_attr(demo, "outcome", e.outcome);
+  write_double_attr(demo, "score", e.score);
+}
+
+// robomimic's filter keys: mask/<mode> lists the demos of each mode (teach, deploy), for
+// config.train.hdf5_filter_key.
+void write_masks(const H5Id& file, const std::map<std::string, std::vector<std::string>>& masks) {
+  H5Id mask = make_group(file, "mask");
+  for (const auto& [mode, names] : masks) {
+    // A mode is a dataset name: only plain words (a session file may hold anything).
+    const bool plain = !mode.empty() && std::all_of(mode.begin(), mode.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+    });
+    if (plain) write_names(mask, mode.c_str(), names);
+  }
+}
+
+// The whole file's contents; `failed_part` names the part being written (for the message when
+// it fails).
+void write_export(const H5Id& file, const SessionStore& store, const ExportOptions& options,
+                  ExportResult& res, std::string& failed_part) {
+  H5Id data = make_group(file, "data");
+  const auto episodes = store.episodes();
+  SessionHeader h = session_header(episodes);
+  std::int64_t n = 0;
+  std::map<std::string, std::vector<std::string>> masks;  // mode -> demo names
+  DemoColumns columns;
+  for (const EpisodeInfo& e : episodes) {
+    if (options.teach_only && e.mode != "teach") continue;
+    if (h.S == 0) {
+      h.S = e.state_dim;
+      h.A = e.action_dim;
+      h.task = e.task;
+    }
+    if (e.state_dim != h.S || e.action_dim != h.A)
+      throw SessionError(SessionErrorKind::kMismatch,
+                         "cannot export '" + store.path() + "': episode " +
+                             std::to_string(e.episode) + " has other sizes (" +
+                             std::to_string(e.state_dim) + ", " + std::to_string(e.action_dim) +
+                             ") than the session (" + std::to_string(h.S) + ", " +
+                             std::to_string(h.A) + ").");
+    read_demo(store, e, h.S, h.A, columns);
+    if (columns.rewards.empty()) continue;
+    const std::string name = "demo_" + std::to_string(n);
+    failed_part = name;
+    write_demo(data, name, e, columns, h.S, h.A);
+    masks[e.mode].push_back(name);
+    res.samples += std::int64_t(columns.rewards.size());
+    ++n;
+  }
+  failed_part = "data";
+  const Json kwargs = {{"state_dim", h.S},
+                       {"action_dim", h.A},
+                       {"control_period_s", json_value(h.period)},
+                       {"method", h.method},
+                       {"cubedagger_params", h.params},
+                       {"source_session", store.path()}};
+  const Json env = {{"env_name", h.task}, {"type", 2}, {"env_kwargs", kwargs}};
+  write_string_attr(data, "env_args", json_dump(env));
+  write_int_attr(data, "total", res.samples);
+  failed_part = "mask";
+  write_masks(file, masks);
+  write_string_attr(file, "cubedagger_version", CUBEDAGGER_VERSION);
+  res.demos = n;
+  errno = 0;
+  if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("flush");
+}
+
+// The finished file made durable, then renamed over `path` (nothing replaced before).
+void move_into_place(const std::string& tmp, const std::string& path) {
+  int fd = ::open(tmp.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    errno = 0;
+    const bool synced = ::fsync(fd) == 0;
+    const int err = errno;
+    ::close(fd);
+    if (!synced) {
+      std::remove(tmp.c_str());
+      errno = err;
+      write_failure(path, "fsync failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    errno = err;
+    write_failure(path, "renaming the finished file into place failed");
+  }
+}
+
 ExportResult export_in_process(const SessionStore& store, const std::string& path,
                                const ExportOptions& options) {
   quiet_hdf5();
@@ -264,123 +432,7 @@ ExportResult export_in_process(const SessionStore& store, const std::string& pat
     H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
     if (!file.valid()) write_failure(path, "cannot create '" + tmp + "'");
     try {
-      H5Id data = make_group(file, "data");
-      Json params = Json::object();
-      std::string task;
-      int S = 0, A = 0;
-      double period = 0;
-      std::string method;
-      const auto episodes = store.episodes();
-      for (const EpisodeInfo& e : episodes) {
-        if (e.mode != "teach") continue;
-        task = e.task;
-        method = e.method;
-        S = e.state_dim;
-        A = e.action_dim;
-        if (!e.params_json.empty() && e.params_json != "{}") {
-          params = json_parse(e.params_json, "parameters of episode " + std::to_string(e.episode));
-          if (params.contains("control_period_s"))
-            period = json_number(params["control_period_s"], "control_period_s");
-        }
-      }
-      std::int64_t n = 0;
-      std::map<std::string, std::vector<std::string>> masks;  // mode -> demo names
-      std::vector<float> states, next_states;
-      std::vector<double> actions, executed, rewards;
-      std::vector<std::int64_t> dones;
-      std::vector<std::uint8_t> has_expert;
-      for (const EpisodeInfo& e : episodes) {
-        if (options.teach_only && e.mode != "teach") continue;
-        if (S == 0) {
-          S = e.state_dim;
-          A = e.action_dim;
-          task = e.task;
-        }
-        if (e.state_dim != S || e.action_dim != A)
-          throw SessionError(SessionErrorKind::kMismatch,
-                             "cannot export '" + store.path() + "': episode " +
-                                 std::to_string(e.episode) + " has other sizes (" +
-                                 std::to_string(e.state_dim) + ", " + std::to_string(e.action_dim) +
-                                 ") than the session (" + std::to_string(S) + ", " +
-                                 std::to_string(A) + ").");
-        states.clear();
-        actions.clear();
-        executed.clear();
-        rewards.clear();
-        dones.clear();
-        has_expert.clear();
-        store.for_each_step(e.episode, [&](const StepRow& row) {
-          const StepRecord& r = row.record;
-          states.insert(states.end(), r.state.data(), r.state.data() + S);
-          const Vec& label = r.has_expert ? r.expert_action : r.executed;
-          actions.insert(actions.end(), label.data(), label.data() + A);
-          executed.insert(executed.end(), r.executed.data(), r.executed.data() + A);
-          rewards.push_back(row.reward);
-          dones.push_back(0);
-          has_expert.push_back(r.has_expert ? 1 : 0);
-        });
-        const hsize_t rows = rewards.size();
-        if (rows == 0) continue;
-        if (e.ended && e.outcome != "interrupted") dones.back() = 1;
-        const std::string name = "demo_" + std::to_string(n);
-        failed_part = name;
-        H5Id demo = make_group(data, name.c_str());
-        H5Id obs = make_group(demo, "obs");
-        write_dataset(obs, "state", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, states.data(), rows,
-                      hsize_t(S));
-        // next_obs[t] = obs[t + 1]; the last step has no recorded successor, so it repeats its own
-        // observation (as robomimic's D4RL conversion does); offline RL masks it by `dones`.
-        next_states.assign(states.begin() + S, states.end());
-        next_states.insert(next_states.end(), states.end() - S, states.end());
-        H5Id next_obs = make_group(demo, "next_obs");
-        write_dataset(next_obs, "state", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, next_states.data(), rows,
-                      hsize_t(S));
-        // No simulator state to restore (robomimic's `states` are robosuite's MuJoCo states): an
-        // N x 0 placeholder, as robomimic documents for datasets from other sources.
-        write_empty_columns(demo, "states", rows);
-        write_dataset(demo, "actions", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, actions.data(), rows,
-                      hsize_t(A));
-        write_dataset(demo, "rewards", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rewards.data(), rows, 0);
-        write_dataset(demo, "dones", H5T_STD_I64LE, H5T_NATIVE_INT64, dones.data(), rows, 0);
-        write_dataset(demo, "executed_actions", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, executed.data(),
-                      rows, hsize_t(A));
-        write_dataset(demo, "has_expert", H5T_STD_U8LE, H5T_NATIVE_UINT8, has_expert.data(), rows,
-                      0);
-        write_int_attr(demo, "num_samples", std::int64_t(rows));
-        write_int_attr(demo, "cubedagger_episode", e.episode);
-        write_string_attr(demo, "method", e.method);
-        write_string_attr(demo, "mode", e.mode);
-        write_string_attr(demo, "outcome", e.outcome);
-        write_double_attr(demo, "score", e.score);
-        masks[e.mode].push_back(name);
-        res.samples += std::int64_t(rows);
-        ++n;
-      }
-      failed_part = "data";
-      const Json kwargs = {{"state_dim", S},
-                           {"action_dim", A},
-                           {"control_period_s", json_value(period)},
-                           {"method", method},
-                           {"cubedagger_params", params},
-                           {"source_session", store.path()}};
-      const Json env = {{"env_name", task}, {"type", 2}, {"env_kwargs", kwargs}};
-      write_string_attr(data, "env_args", json_dump(env));
-      write_int_attr(data, "total", res.samples);
-      // robomimic's filter keys: mask/<mode> lists the demos of each mode (teach, deploy), for
-      // config.train.hdf5_filter_key.
-      failed_part = "mask";
-      H5Id mask = make_group(file, "mask");
-      for (const auto& [mode, names] : masks) {
-        // A mode is a dataset name: only plain words (a session file may hold anything).
-        const bool plain = !mode.empty() && std::all_of(mode.begin(), mode.end(), [](char c) {
-          return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
-        });
-        if (plain) write_names(mask, mode.c_str(), names);
-      }
-      write_string_attr(file, "cubedagger_version", CUBEDAGGER_VERSION);
-      res.demos = n;
-      errno = 0;
-      if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("flush");
+      write_export(file, store, options, res, failed_part);
     } catch (const SessionError&) {
       file.reset();
       std::remove(tmp.c_str());
@@ -400,24 +452,7 @@ ExportResult export_in_process(const SessionStore& store, const std::string& pat
     }
   }
   // Durable before it replaces anything.
-  int fd = ::open(tmp.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    errno = 0;
-    const bool synced = ::fsync(fd) == 0;
-    const int err = errno;
-    ::close(fd);
-    if (!synced) {
-      std::remove(tmp.c_str());
-      errno = err;
-      write_failure(path, "fsync failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    errno = err;
-    write_failure(path, "renaming the finished file into place failed");
-  }
+  move_into_place(tmp, path);
   return res;
 }
 
