@@ -26,9 +26,8 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
-}  // namespace
-
-void write_scoop_report(const fs::path& dir) {
+// Every group's trials under `dir` (a trial counts once it has written episodes.csv).
+std::vector<Group> read_groups(const fs::path& dir) {
   std::vector<Group> groups;
   std::vector<fs::path> subdirs;
   for (const auto& d : fs::directory_iterator(dir))
@@ -47,63 +46,79 @@ void write_scoop_report(const fs::path& dir) {
     }
     if (!g.episodes.empty()) groups.push_back(std::move(g));
   }
+  return groups;
+}
 
-  std::ostringstream md, csv;
+// A group's final tests and, where the study ran them, their controls with the image features
+// zeroed.
+struct FinalTally {
+  int finals = 0, all3 = 0, finished = 0, zeroed = 0, zeroed3 = 0, labelled = 0;
+  double balls = 0, zeroed_balls = 0, label_error = 0;
+};
+
+FinalTally tally_final_tests(const Group& g) {
+  FinalTally f;
+  for (const Table& t : g.tests) {
+    const bool has_zeroed = t.has_column("features_zeroed");
+    const bool has_error = t.has_column("label_error");
+    bool any_final = false;
+    for (std::size_t r = 0; r < t.rows(); ++r) {
+      if (t.number(r, "final") != 1) continue;
+      const double s = t.number(r, "score");
+      if (has_zeroed && t.number(r, "features_zeroed") == 1) {
+        ++f.zeroed;
+        f.zeroed_balls += s;
+        f.zeroed3 += s >= 3 ? 1 : 0;
+        continue;
+      }
+      any_final = true;
+      ++f.finals;
+      f.balls += s;
+      f.all3 += s >= 3 ? 1 : 0;
+      if (has_error) {
+        f.label_error += t.number(r, "label_error");
+        ++f.labelled;
+      }
+    }
+    f.finished += any_final ? 1 : 0;
+  }
+  return f;
+}
+
+// The final tests' table, in Markdown to `md` and as CSV to `csv`.
+void write_final_tests(const std::vector<Group>& groups, std::ostream& md, std::ostream& csv) {
   csv << "group,trials,finished_trials,final_tests,final_all_three,final_mean_balls,"
          "final_label_error,zeroed_tests,zeroed_all_three,zeroed_mean_balls\n";
   md << "| condition / teacher | trials | final tests scooping 3/3 | mean balls in final tests | "
         "mean \\|a - a^e\\| in final tests | with the features zeroed: 3/3, mean balls |\n"
      << "|---|---|---|---|---|---|\n";
   for (const auto& g : groups) {
-    // Final tests and, where the study ran them, their controls with the image features zeroed.
-    int finals = 0, all3 = 0, finished = 0, zeroed = 0, zeroed3 = 0, labelled = 0;
-    double balls = 0, zeroed_balls = 0, label_error = 0;
-    for (std::size_t k = 0; k < g.tests.size(); ++k) {
-      const Table& t = g.tests[k];
-      const bool has_zeroed = t.has_column("features_zeroed");
-      const bool has_error = t.has_column("label_error");
-      bool any_final = false;
-      for (std::size_t r = 0; r < t.rows(); ++r) {
-        if (t.number(r, "final") != 1) continue;
-        const double s = t.number(r, "score");
-        if (has_zeroed && t.number(r, "features_zeroed") == 1) {
-          ++zeroed;
-          zeroed_balls += s;
-          zeroed3 += s >= 3 ? 1 : 0;
-          continue;
-        }
-        any_final = true;
-        ++finals;
-        balls += s;
-        all3 += s >= 3 ? 1 : 0;
-        if (has_error) {
-          label_error += t.number(r, "label_error");
-          ++labelled;
-        }
-      }
-      finished += any_final ? 1 : 0;
-    }
-    md << "| " << g.name << " | " << finished << " of " << g.episodes.size() << " | " << all3
-       << " of " << finals << " | " << (finals ? fixed(balls / finals, 2) : "-") << " | "
-       << (labelled ? fixed(label_error / labelled, 3) : "-") << " | "
-       << (zeroed ? std::to_string(zeroed3) + " of " + std::to_string(zeroed) + ", " +
-                        fixed(zeroed_balls / zeroed, 2)
-                  : "-")
+    const FinalTally f = tally_final_tests(g);
+    md << "| " << g.name << " | " << f.finished << " of " << g.episodes.size() << " | " << f.all3
+       << " of " << f.finals << " | " << (f.finals ? fixed(f.balls / f.finals, 2) : "-") << " | "
+       << (f.labelled ? fixed(f.label_error / f.labelled, 3) : "-") << " | "
+       << (f.zeroed ? std::to_string(f.zeroed3) + " of " + std::to_string(f.zeroed) + ", " +
+                          fixed(f.zeroed_balls / f.zeroed, 2)
+                    : "-")
        << " |\n";
-    csv << g.name << "," << g.episodes.size() << "," << finished << "," << finals << "," << all3
-        << "," << (finals ? fmt(balls / finals) : "") << ","
-        << (labelled ? fmt(label_error / labelled) : "") << "," << zeroed << "," << zeroed3 << ","
-        << (zeroed ? fmt(zeroed_balls / zeroed) : "") << "\n";
+    csv << g.name << "," << g.episodes.size() << "," << f.finished << "," << f.finals << ","
+        << f.all3 << "," << (f.finals ? fmt(f.balls / f.finals) : "") << ","
+        << (f.labelled ? fmt(f.label_error / f.labelled) : "") << "," << f.zeroed << ","
+        << f.zeroed3 << "," << (f.zeroed ? fmt(f.zeroed_balls / f.zeroed) : "") << "\n";
   }
+}
 
-  // Per block of 5 teaching episodes, means over trials.
+struct Curve {
+  std::vector<double> x, diff, teach, test_x, test;
+};
+
+// Per block of 5 teaching episodes, means over trials: the Markdown table to `md`, and the
+// curves of the figure.
+std::map<std::string, Curve> write_blocks(const std::vector<Group>& groups, std::ostream& md) {
   md << "\nPer block of 5 teaching episodes (mean over trials): |a - a^c|, balls scooped while "
         "teaching, and the agent's own test after the block (balls, 0-3).\n\n"
      << "| condition / teacher | block | diff | balls teaching | balls test "
         "|\n|---|---|---|---|---|\n";
-  struct Curve {
-    std::vector<double> x, diff, teach, test_x, test;
-  };
   std::map<std::string, Curve> curves;
   for (const auto& g : groups) {
     int max_ep = 0;
@@ -142,10 +157,11 @@ void write_scoop_report(const fs::path& dir) {
       }
     }
   }
-  write_text_atomic(dir / "summary.md", md.str());
-  write_text_atomic(dir / "summary.csv", csv.str());
+  return curves;
+}
 
-  // Figure: three panels side by side.
+// The figure: three panels side by side and a legend, to `path`.png and .svg.
+void draw_scoop_figure(const std::map<std::string, Curve>& curves, const fs::path& path) {
   plot::Figure fig(1500, 470);
   fig.fill_rect(0, 0, 1500, 470, plot::hex(0xffffff), 1.0);
   const char* titles[3] = {"mean |a - a^c| while teaching", "balls scooped while teaching",
@@ -185,7 +201,19 @@ void write_scoop_report(const fs::path& dir) {
     lx += 60 + fig.text_width(name, 14);
     ++idx;
   }
-  fig.save(dir / "scoop_study");
+  fig.save(path);
+}
+
+}  // namespace
+
+void write_scoop_report(const fs::path& dir) {
+  const std::vector<Group> groups = read_groups(dir);
+  std::ostringstream md, csv;
+  write_final_tests(groups, md, csv);
+  const std::map<std::string, Curve> curves = write_blocks(groups, md);
+  write_text_atomic(dir / "summary.md", md.str());
+  write_text_atomic(dir / "summary.csv", csv.str());
+  draw_scoop_figure(curves, dir / "scoop_study");
 }
 
 }  // namespace cubedagger::study

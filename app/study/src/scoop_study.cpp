@@ -260,232 +260,283 @@ EngineConfig scoop_engine_config(const ScoopStudyOptions& o, const std::string& 
   return c;
 }
 
-ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& condition,
-                                 const std::string& teacher, int trial,
-                                 const std::function<void()>& on_step,
-                                 const std::function<void(const ScoopTrialResult&)>& on_change,
-                                 const std::function<void(const Engine&)>& on_end) {
-  const auto t_trial = Clock::now();
-  if (teacher != "expert" && teacher != "human" && teacher != "person")
-    throw std::invalid_argument("unknown teacher '" + teacher +
-                                "': use expert, human or person (docs/person.md)");
-  ScoopEnv se = make_env(o);
-  Environment& env = *se.env;
-  const std::unique_ptr<Expert> expert_ptr =
-      scoop::make_scoop_expert(o.expert, *se.robot, o.expert_rate_limited);
-  Expert& expert = *expert_ptr;
-  std::unique_ptr<devices::SimulatedHuman> human;
-  if (teacher == "human") {
+namespace {
+
+// One trial of the protocol: its robot, expert, teacher and engine, its teaching episodes and
+// its agent-alone tests. run() plays them in the protocol's order.
+class ScoopTrial {
+ public:
+  ScoopTrial(const ScoopStudyOptions& o, const std::string& condition, const std::string& teacher,
+             int trial, const std::function<void()>& on_step,
+             const std::function<void(const ScoopTrialResult&)>& on_change)
+      : t_start_(Clock::now()), o_(o), trial_(trial), on_step_(on_step), on_change_(on_change) {
+    if (teacher != "expert" && teacher != "human" && teacher != "person")
+      throw std::invalid_argument("unknown teacher '" + teacher +
+                                  "': use expert, human or person (docs/person.md)");
+    se_ = make_env(o);
+    expert_ = scoop::make_scoop_expert(o.expert, *se_.robot, o.expert_rate_limited);
+    if (teacher == "human") start_human();
+    // The simulated person (docs/person.md): it looks at the robot, not at the learning state.
+    if (teacher == "person") {
+      scoop::PersonOptions p;
+      p.seed = scoop::protocol_person_seed(o.seed, trial);
+      person_ = std::make_unique<scoop::PersonTeacher>(*se_.robot, p);
+    }
+    const std::uint64_t engine_seed = scoop::protocol_engine_seed(o.seed, trial);
+    engine_ = std::make_unique<Engine>(
+        scoop_engine_config(o, condition, se_.env->observation_dim(), engine_seed));
+    mean_deploy_ = o.deploy_mean || engine_->config().method.rule == RuleKind::kSwitch;
+    obs_.resize(se_.env->observation_dim());
+    check_control_tests();
+  }
+
+  ScoopTrialResult run(const std::function<void(const Engine&)>& on_end) {
+    if (o_.test_untrained) run_test(0, false, false);
+    for (int e = 0; e < o_.episodes; ++e) {
+      teach_episode(e);
+      if (on_change_) on_change_(result_);
+      if (o_.test_every > 0 && (e + 1) % o_.test_every == 0) run_test(e + 1, false, false);
+    }
+    for (int k = 0; k < o_.final_tests; ++k) {
+      run_test(o_.episodes, true, false);
+      if (o_.blind_final_tests) run_test(o_.episodes, true, true);
+    }
+    if (human_) human_->stop();
+    if (on_end) on_end(*engine_);
+    result_.wall_s = seconds_since(t_start_);
+    return std::move(result_);
+  }
+
+ private:
+  using ControlFeatures = ScoopStudyOptions::ControlFeatures;
+
+  void start_human() {
     devices::SimulatedHumanOptions h;
-    h.reaction_delay_ms = o.human_delay_ms;
-    h.noise_std = o.human_noise;
-    h.seed = scoop::protocol_human_seed(o.seed, trial);
+    h.reaction_delay_ms = o_.human_delay_ms;
+    h.noise_std = o_.human_noise;
+    h.seed = scoop::protocol_human_seed(o_.seed, trial_);
     h.clock = devices::SimulatedHumanOptions::Clock::kManual;
-    h.control_period_s = env.control_period_s();
+    h.control_period_s = se_.env->control_period_s();
     std::shared_ptr<Expert> teacher_expert;
-    if (o.human_anticipates) {
+    if (o_.human_anticipates) {
       // The answer to the observation of one call is released (and executed) this many control
       // periods later.
       teacher_expert = std::make_shared<scoop::AnticipatingScoopTeacher>(
-          o.expert, *se.robot, o.expert_rate_limited, h.delay_in_periods(h.control_period_s));
+          o_.expert, *se_.robot, o_.expert_rate_limited, h.delay_in_periods(h.control_period_s));
     } else {
-      teacher_expert = std::make_shared<BorrowedExpert>(expert);
+      teacher_expert = std::make_shared<BorrowedExpert>(*expert_);
     }
-    human = std::make_unique<devices::SimulatedHuman>(teacher_expert, scoop::kPoseDim, h);
-    human->start();
+    human_ = std::make_unique<devices::SimulatedHuman>(teacher_expert, scoop::kPoseDim, h);
+    human_->start();
   }
-  // The simulated person (docs/person.md): it looks at the robot, not at the learning state.
-  std::unique_ptr<scoop::PersonTeacher> person;
-  if (teacher == "person") {
-    scoop::PersonOptions p;
-    p.seed = scoop::protocol_person_seed(o.seed, trial);
-    person = std::make_unique<scoop::PersonTeacher>(*se.robot, p);
-  }
-  const std::uint64_t engine_seed = scoop::protocol_engine_seed(o.seed, trial);
-  Engine engine(scoop_engine_config(o, condition, env.observation_dim(), engine_seed));
-  const bool mean_deploy = o.deploy_mean || engine.config().method.rule == RuleKind::kSwitch;
 
-  ScoopTrialResult result;
-  VecF obs(env.observation_dim());
-  Vec action = Vec::Zero(scoop::kPoseDim);
-  Vec expert_action = Vec::Zero(scoop::kPoseDim);
-  int test_index = 0;
-  std::vector<std::int64_t> moving_rows;  // dataset rows where the teacher moved the target
-
-  auto* visual_env = dynamic_cast<scoop::VisualScoopEnvironment*>(&env);
-  if (o.blind_final_tests && (visual_env == nullptr || !has_image_features(o.state)))
-    throw std::invalid_argument(
-        "blind final tests need the image features (--state visual or visual-balls)");
   // The control tests' features other than zero: the policy's own training-set mean, or those
   // of the same step of the test run just before the control's own test (another seed).
-  using ControlFeatures = ScoopStudyOptions::ControlFeatures;
-  const bool record_features =
-      o.blind_final_tests && o.control_features == ControlFeatures::kOtherSeed;
-  if (record_features && !o.test_untrained && (o.test_every <= 0 || o.episodes < o.test_every))
-    throw std::invalid_argument(
-        "--control-features other-seed takes the features of the test before each final test: "
-        "the first final test needs one (--test-every N with N <= --episodes, or "
-        "--test-untrained)");
-  VecF mean_features;
-  std::vector<VecF> features_now, features_before;
-  auto start_control = [&] {
-    if (o.control_features == ControlFeatures::kZero) {
-      visual_env->set_blind(true);
-    } else if (o.control_features == ControlFeatures::kMean) {
-      mean_features = training_feature_mean(engine);
-      visual_env->set_feature_source([&](std::int64_t) { return &mean_features; });
+  void check_control_tests() {
+    visual_env_ = dynamic_cast<scoop::VisualScoopEnvironment*>(se_.env.get());
+    if (o_.blind_final_tests && (visual_env_ == nullptr || !has_image_features(o_.state)))
+      throw std::invalid_argument(
+          "blind final tests need the image features (--state visual or visual-balls)");
+    record_features_ = o_.blind_final_tests && o_.control_features == ControlFeatures::kOtherSeed;
+    if (record_features_ && !o_.test_untrained &&
+        (o_.test_every <= 0 || o_.episodes < o_.test_every))
+      throw std::invalid_argument(
+          "--control-features other-seed takes the features of the test before each final "
+          "test: the first final test needs one (--test-every N with N <= --episodes, or "
+          "--test-untrained)");
+  }
+
+  void start_control() {
+    if (o_.control_features == ControlFeatures::kZero) {
+      visual_env_->set_blind(true);
+    } else if (o_.control_features == ControlFeatures::kMean) {
+      mean_features_ = training_feature_mean(*engine_);
+      visual_env_->set_feature_source([this](std::int64_t) { return &mean_features_; });
     } else {
-      visual_env->set_feature_source([&](std::int64_t step) {
-        return &features_before[std::min<std::size_t>(std::size_t(step),
-                                                      features_before.size() - 1)];
+      visual_env_->set_feature_source([this](std::int64_t step) {
+        return &features_before_[std::min<std::size_t>(std::size_t(step),
+                                                       features_before_.size() - 1)];
       });
     }
-  };
-  auto record = [&](bool zeroed) {
-    if (record_features && !zeroed)
-      features_now.push_back(obs.segment(vision::kPoseDim, vision::kFeatureDim));
-  };
-  auto run_test = [&](int after_episode, bool final_test, bool zeroed) {
+  }
+
+  void record_features(bool zeroed) {
+    if (record_features_ && !zeroed)
+      features_now_.push_back(obs_.segment(vision::kPoseDim, vision::kFeatureDim));
+  }
+
+  // One row of a test's trace: pose, target, action, the expert's label, the agent's action.
+  void trace_row(Table& trace, int step, const StepRecord& rec) const {
+    const scoop::ScoopRobot& robot = *se_.robot;
+    const Vec q = robot.to_normalised(robot.torso_pose());
+    std::vector<std::string> row{std::to_string(step)};
+    const Vec target = robot.to_normalised(robot.target());
+    for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(q[i]));
+    for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(target[i]));
+    for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(action_[i]));
+    for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(expert_action_[i]));
+    for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(rec.agent_action[i]));
+    row.push_back(std::to_string(robot.score()));
+    trace.add_row(row);
+  }
+
+  // The agent alone on a test seed; `zeroed` is a control test (features zeroed or replaced).
+  void run_test(int after_episode, bool final_test, bool zeroed) {
     ScoopTest t;
     t.after_episode = after_episode;
     t.final_test = final_test;
     t.features_zeroed = zeroed;
     // A control test repeats the seed of the test before it and leaves the others' seeds as
     // they are without control tests.
-    if (!zeroed) ++test_index;
-    t.env_seed = scoop_test_seed(o.seed, trial, test_index - 1);
+    if (!zeroed) ++test_index_;
+    t.env_seed = scoop_test_seed(o_.seed, trial_, test_index_ - 1);
     if (zeroed) start_control();
-    if (record_features && !zeroed) {
-      features_before.swap(features_now);
-      features_now.clear();
+    if (record_features_ && !zeroed) {
+      features_before_.swap(features_now_);
+      features_now_.clear();
     }
-    env.reset(t.env_seed, obs);
-    record(zeroed);
-    expert.reset();
+    se_.env->reset(t.env_seed, obs_);
+    record_features(zeroed);
+    expert_->reset();
     std::unique_ptr<Table> trace;
-    if (o.trace_tests)
+    if (o_.trace_tests)
       trace = std::make_unique<Table>(std::vector<std::string>{
           "step",    "x",       "y",     "z",   "pitch", "yaw",     "t_x",     "t_y",   "t_z",
           "t_pitch", "t_yaw",   "a_x",   "a_y", "a_z",   "a_pitch", "a_yaw",   "e_x",   "e_y",
           "e_z",     "e_pitch", "e_yaw", "m_x", "m_y",   "m_z",     "m_pitch", "m_yaw", "score"});
     double label_error = 0;
-    for (int s = 0; s < o.steps; ++s) {
-      const StepRecord& rec = engine.deploy_step(obs.data());
+    for (int s = 0; s < o_.steps; ++s) {
+      const StepRecord& rec = engine_->deploy_step(obs_.data());
       // EnsembleDAgger deploys the mean of its ensemble; CubeDAgger its agent-only consensus.
-      action = mean_deploy && !rec.policy_fault ? rec.agent_action : rec.executed;
+      action_ = mean_deploy_ && !rec.policy_fault ? rec.agent_action : rec.executed;
       // The expert's label in the agent's state (it does not act).
-      expert.act(obs, expert_action);
-      label_error += (action - expert_action).cwiseAbs().mean();
-      if (trace && s % 5 == 0) {
-        const Vec q = se.robot->to_normalised(se.robot->torso_pose());
-        std::vector<std::string> row{std::to_string(s)};
-        const Vec target = se.robot->to_normalised(se.robot->target());
-        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(q[i]));
-        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(target[i]));
-        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(action[i]));
-        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(expert_action[i]));
-        for (int i : {0, 1, 2, 4, 5}) row.push_back(fmt(rec.agent_action[i]));
-        row.push_back(std::to_string(se.robot->score()));
-        trace->add_row(row);
-      }
-      env.step(action, obs);
-      record(zeroed);
+      expert_->act(obs_, expert_action_);
+      label_error += (action_ - expert_action_).cwiseAbs().mean();
+      if (trace && s % 5 == 0) trace_row(*trace, s, rec);
+      se_.env->step(action_, obs_);
+      record_features(zeroed);
       t.steps = s + 1;
-      if (on_step) on_step();
-      if (o.end_test_when_done && se.robot->score() == scoop::kBalls) break;
+      if (on_step_) on_step_();
+      if (o_.end_test_when_done && se_.robot->score() == scoop::kBalls) break;
     }
-    t.score = se.robot->score();
+    t.score = se_.robot->score();
     t.label_error = t.steps > 0 ? label_error / t.steps : 0;
     if (zeroed) {
-      visual_env->set_blind(false);
-      visual_env->set_feature_source({});
+      visual_env_->set_blind(false);
+      visual_env_->set_feature_source({});
     }
-    if (trace) result.traces.emplace_back(int(result.tests.size()), trace->to_csv());
-    result.tests.push_back(t);
-    if (on_change) on_change(result);
-  };
+    if (trace) result_.traces.emplace_back(int(result_.tests.size()), trace->to_csv());
+    result_.tests.push_back(t);
+    if (on_change_) on_change_(result_);
+  }
 
-  if (o.test_untrained) run_test(0, false, false);
-  for (int e = 0; e < o.episodes; ++e) {
+  // The teacher's label for this step, or null when it has none yet (the simulated human's
+  // first reaction delay: no teacher, nothing recorded).
+  const double* teacher_label() {
+    if (human_) {
+      human_->observe(obs_);
+      if (human_->last_observation_time_s() < 0) return nullptr;
+      expert_action_ = human_->last_action();
+    } else if (person_) {
+      person_->act(obs_, expert_action_);
+    } else {
+      expert_->act(obs_, expert_action_);
+    }
+    return expert_action_.data();
+  }
+
+  // Perturbed demonstrations: the executed action drifts off the teacher's by a smooth AR(1)
+  // deviation while the label stays the teacher's, so the data shows how the teacher corrects a
+  // deviation (the states an imitator's own errors lead to).
+  void perturb(Vec& deviation, Rng& rng) {
+    for (int i = 0; i < scoop::kPoseDim; ++i) {
+      deviation[i] =
+          kPerturbCorrelation * deviation[i] +
+          std::sqrt(1 - kPerturbCorrelation * kPerturbCorrelation) * o_.teach_noise * rng.normal();
+      action_[i] = std::clamp(action_[i] + deviation[i], -1.0, 1.0);
+    }
+  }
+
+  // Teaching episode e (0-based) and the training after it.
+  void teach_episode(int e) {
     const auto t0 = Clock::now();
-    env.reset(scoop_teaching_seed(o.seed, trial, e), obs);
-    expert.reset();
-    if (human) human->reset();
-    if (person) person->reset();
-    engine.begin_episode();
-    Rng perturb_rng(Rng::derive(
-        Rng::derive(Rng::derive(o.seed, kPerturbStream), std::uint64_t(trial)), std::uint64_t(e)));
-    Vec perturb = Vec::Zero(scoop::kPoseDim);
+    se_.env->reset(scoop_teaching_seed(o_.seed, trial_, e), obs_);
+    expert_->reset();
+    if (human_) human_->reset();
+    if (person_) person_->reset();
+    engine_->begin_episode();
+    Rng perturb_rng(
+        Rng::derive(Rng::derive(Rng::derive(o_.seed, kPerturbStream), std::uint64_t(trial_)),
+                    std::uint64_t(e)));
+    Vec deviation = Vec::Zero(scoop::kPoseDim);
     int done_at = -1;
     int steps = 0;
-    for (int s = 0; s < o.steps; ++s) {
-      const double* teach = nullptr;
-      if (human) {
-        human->observe(obs);
-        // No answer yet (the first reaction delay): no teacher, nothing recorded.
-        if (human->last_observation_time_s() >= 0) {
-          expert_action = human->last_action();
-          teach = expert_action.data();
-        }
-      } else if (person) {
-        person->act(obs, expert_action);
-        teach = expert_action.data();
-      } else {
-        expert.act(obs, expert_action);
-        teach = expert_action.data();
-      }
-      const std::int64_t row = engine.dataset().size();
-      const bool moves = teach != nullptr && moves_target(*se.robot, teach);
-      const StepRecord& rec = engine.step(obs.data(), teach);
-      if (moves && engine.dataset().size() > row) moving_rows.push_back(row);
-      action = rec.executed;
-      if (o.teach_noise > 0) {
-        // Perturbed demonstrations: the executed action drifts off the teacher's by a smooth
-        // AR(1) deviation while the label stays the teacher's, so the data shows how the teacher
-        // corrects a deviation (the states an imitator's own errors lead to).
-        for (int i = 0; i < scoop::kPoseDim; ++i) {
-          perturb[i] = kPerturbCorrelation * perturb[i] +
-                       std::sqrt(1 - kPerturbCorrelation * kPerturbCorrelation) * o.teach_noise *
-                           perturb_rng.normal();
-          action[i] = std::clamp(action[i] + perturb[i], -1.0, 1.0);
-        }
-      }
-      env.step(action, obs);
+    for (int s = 0; s < o_.steps; ++s) {
+      const double* teach = teacher_label();
+      const std::int64_t row = engine_->dataset().size();
+      const bool moves = teach != nullptr && moves_target(*se_.robot, teach);
+      const StepRecord& rec = engine_->step(obs_.data(), teach);
+      if (moves && engine_->dataset().size() > row) moving_rows_.push_back(row);
+      action_ = rec.executed;
+      if (o_.teach_noise > 0) perturb(deviation, perturb_rng);
+      se_.env->step(action_, obs_);
       steps = s + 1;
-      if (on_step) on_step();
-      if (done_at < 0 && se.robot->score() == scoop::kBalls) done_at = s;
-      if (o.end_teaching_after_done >= 0 && done_at >= 0 &&
-          s - done_at >= o.end_teaching_after_done)
+      if (on_step_) on_step_();
+      if (done_at < 0 && se_.robot->score() == scoop::kBalls) done_at = s;
+      if (o_.end_teaching_after_done >= 0 && done_at >= 0 &&
+          s - done_at >= o_.end_teaching_after_done)
         break;
     }
     ScoopEpisode ep;
     ep.episode = e + 1;
     ep.steps = steps;
-    ep.score = se.robot->score();
-    ep.diff = engine.episode_metrics().diff();
-    ep.expert_share = engine.episode_metrics().expert_share();
+    ep.score = se_.robot->score();
+    ep.diff = engine_->episode_metrics().diff();
+    ep.expert_share = engine_->episode_metrics().expert_share();
     ep.collect_s = seconds_since(t0);
     const auto t1 = Clock::now();
-    engine.end_episode();
+    engine_->end_episode();
     ep.train_s = seconds_since(t1);
-    ep.rows = engine.dataset().size();
-    ep.train_loss = engine.training_progress().last_loss;
-    ep.fit_error = fit_error(engine);
-    ep.fit_error_moving = fit_error(engine, &moving_rows);
-    const std::string err = engine.training_progress().error;
+    ep.rows = engine_->dataset().size();
+    ep.train_loss = engine_->training_progress().last_loss;
+    ep.fit_error = fit_error(*engine_);
+    ep.fit_error_moving = fit_error(*engine_, &moving_rows_);
+    const std::string err = engine_->training_progress().error;
     if (!err.empty()) throw std::runtime_error(err);
-    result.episodes.push_back(ep);
-    if (on_change) on_change(result);
-    if (o.test_every > 0 && (e + 1) % o.test_every == 0) run_test(e + 1, false, false);
+    result_.episodes.push_back(ep);
   }
-  for (int k = 0; k < o.final_tests; ++k) {
-    run_test(o.episodes, true, false);
-    if (o.blind_final_tests) run_test(o.episodes, true, true);
-  }
-  if (human) human->stop();
-  if (on_end) on_end(engine);
-  result.wall_s = seconds_since(t_trial);
-  return result;
+
+  const Clock::time_point t_start_;  // the trial's wall time counts its set-up too
+  const ScoopStudyOptions& o_;
+  const int trial_;
+  const std::function<void()>& on_step_;
+  const std::function<void(const ScoopTrialResult&)>& on_change_;
+  ScoopEnv se_;
+  std::unique_ptr<Expert> expert_;
+  std::unique_ptr<devices::SimulatedHuman> human_;
+  std::unique_ptr<scoop::PersonTeacher> person_;
+  std::unique_ptr<Engine> engine_;
+  bool mean_deploy_ = false;
+  ScoopTrialResult result_;
+  VecF obs_;
+  Vec action_ = Vec::Zero(scoop::kPoseDim);
+  Vec expert_action_ = Vec::Zero(scoop::kPoseDim);
+  int test_index_ = 0;
+  std::vector<std::int64_t> moving_rows_;  // dataset rows where the teacher moved the target
+  scoop::VisualScoopEnvironment* visual_env_ = nullptr;
+  bool record_features_ = false;
+  VecF mean_features_;
+  std::vector<VecF> features_now_, features_before_;
+};
+
+}  // namespace
+
+ScoopTrialResult run_scoop_trial(const ScoopStudyOptions& o, const std::string& condition,
+                                 const std::string& teacher, int trial,
+                                 const std::function<void()>& on_step,
+                                 const std::function<void(const ScoopTrialResult&)>& on_change,
+                                 const std::function<void(const Engine&)>& on_end) {
+  return ScoopTrial(o, condition, teacher, trial, on_step, on_change).run(on_end);
 }
 
 namespace {
