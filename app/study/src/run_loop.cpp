@@ -315,156 +315,197 @@ void check_new_recording(const std::string& path) {
                                 ", or record to a new file");
 }
 
-}  // namespace
-
-RunResult run_learning(const RunOptions& options,
-                       const std::function<void(const EpisodeRow&)>& on_episode,
-                       const std::function<void(const EvalRow&)>& on_eval) {
-  validate_task(options.task);
-  validate_method(options.method);
-  if (options.resume && options.record_path.empty())
-    throw std::invalid_argument("resume needs the session file to continue (record_path)");
-  const auto t_start = Clock::now();
-  auto env = sim::make_task(options.task, options.model_path);
-  auto expert = sim::make_expert(options.task);
-
-  RunResult result;
-  std::unique_ptr<Engine> engine_ptr;
-  if (options.resume) {
-    engine_ptr = engine_for_resume(options, *env);
-    const record::ResumeResult resumed = record::resume_session(options.record_path, *engine_ptr);
-    result.resume_message = resumed.message;
-    result.first_episode = static_cast<int>(resumed.next_episode);
-  } else {
-    if (!options.record_path.empty()) check_new_recording(options.record_path);
-    engine_ptr = std::make_unique<Engine>(
-        simulation_engine_config(*env, options.method, options.seed, options.departures));
+// One learning run on a simulated task: its engine (new, or continuing a recorded session), its
+// recording, the training episodes and the evaluation of the trained policy.
+class LearningRun {
+ public:
+  explicit LearningRun(const RunOptions& options)
+      : options_(options),
+        t_start_(Clock::now()),
+        env_(sim::make_task(options.task, options.model_path)),
+        expert_(sim::make_expert(options.task)),
+        should_stop_(options.should_stop ? options.should_stop : [] { return interrupted(); }) {
+    open_engine();
+    result_.observation_dim = env_->observation_dim();
+    result_.action_dim = env_->action_dim();
+    steps_cap_ = options.max_steps > 0 ? std::min(options.max_steps, env_->episode_steps())
+                                       : env_->episode_steps();
+    if (!options.record_path.empty()) open_recorder();
   }
-  Engine& engine = *engine_ptr;
 
-  result.observation_dim = env->observation_dim();
-  result.action_dim = env->action_dim();
-  const int steps_cap = options.max_steps > 0 ? std::min(options.max_steps, env->episode_steps())
-                                              : env->episode_steps();
+  RunResult run(const std::function<void(const EpisodeRow&)>& on_episode,
+                const std::function<void(const EvalRow&)>& on_eval) {
+    obs_.resize(env_->observation_dim());
+    expert_action_ = Vec::Zero(env_->action_dim());
+    for (int e = result_.first_episode; e < options_.episodes; ++e) {
+      result_.episodes.push_back(train_episode(e));
+      if (on_episode) on_episode(result_.episodes.back());
+    }
+    if (rec_) close_recorder();
+    result_.evaluation = evaluate(
+        *env_, Actor::kPolicy, engine_.get(), expert_.get(), options_.seed, options_.eval_episodes,
+        options_.max_steps, true, true,
+        [&](const EvalRow& r) {
+          if (on_eval) on_eval(r);
+          if (should_stop_())
+            throw Interrupted(
+                interrupt_signal_name() + " during the evaluation; the run did not finish" +
+                (options_.record_path.empty() ? std::string()
+                                              : session_note("every training episode")));
+        },
+        options_.departures.disturbance);
+    result_.policy = engine_->policy_file();
+    result_.total_wall_s = seconds_since(t_start_);
+    return std::move(result_);
+  }
 
-  // The recorder's ring holds a whole episode, and every episode's end waits until it is on disk:
-  // a simulation runs far faster than real time, and must not outrun the disk and drop steps.
-  std::unique_ptr<record::Recorder> rec;
-  if (!options.record_path.empty()) {
-    record::RecorderConfig rc;
-    rc.state_dim = engine.state_dim();
-    rc.action_dim = engine.action_dim();
-    rc.heads = engine.heads();
-    rc.capacity = std::max<std::size_t>(rc.capacity, static_cast<std::size_t>(steps_cap) + 64);
-    rc.give_up_after_s = options.record_give_up_s;
-    rec = std::make_unique<record::Recorder>(options.record_path, rc);
-    if (rec->first_free_episode() != result.first_episode) {
-      throw std::runtime_error("session file '" + options.record_path +
-                               "' changed while opening (" +
-                               std::to_string(rec->first_free_episode()) + " episodes instead of " +
-                               std::to_string(result.first_episode) + "); try again");
+ private:
+  void open_engine() {
+    if (options_.resume) {
+      engine_ = engine_for_resume(options_, *env_);
+      const record::ResumeResult resumed = record::resume_session(options_.record_path, *engine_);
+      result_.resume_message = resumed.message;
+      result_.first_episode = static_cast<int>(resumed.next_episode);
+    } else {
+      if (!options_.record_path.empty()) check_new_recording(options_.record_path);
+      engine_ = std::make_unique<Engine>(
+          simulation_engine_config(*env_, options_.method, options_.seed, options_.departures));
     }
   }
-  const auto should_stop = options.should_stop ? options.should_stop : [] { return interrupted(); };
+
+  // The recorder's ring holds a whole episode, and every episode's end waits until it is on
+  // disk: a simulation runs far faster than real time, and must not outrun the disk and drop
+  // steps.
+  void open_recorder() {
+    record::RecorderConfig rc;
+    rc.state_dim = engine_->state_dim();
+    rc.action_dim = engine_->action_dim();
+    rc.heads = engine_->heads();
+    rc.capacity = std::max<std::size_t>(rc.capacity, static_cast<std::size_t>(steps_cap_) + 64);
+    rc.give_up_after_s = options_.record_give_up_s;
+    rec_ = std::make_unique<record::Recorder>(options_.record_path, rc);
+    if (rec_->first_free_episode() != result_.first_episode) {
+      throw std::runtime_error(
+          "session file '" + options_.record_path + "' changed while opening (" +
+          std::to_string(rec_->first_free_episode()) + " episodes instead of " +
+          std::to_string(result_.first_episode) + "); try again");
+    }
+  }
+
+  void close_recorder() {
+    rec_->close(options_.record_give_up_s + 2);
+    result_.record_problem = recorder_problem(*rec_);
+    std::ostringstream summary;
+    summary << "recorded " << result_.episodes.size() << " episodes (" << recorded_steps_
+            << " steps, " << rec_->status().written << " written) to " << options_.record_path;
+    result_.record_summary = summary.str();
+    rec_.reset();
+  }
+
   // The recording's end (continue it with --resume), for the messages below.
-  auto session_note = [&](const std::string& what) {
+  std::string session_note(const std::string& what) const {
     std::ostringstream msg;
-    msg << "\n  The session '" << options.record_path << "' keeps what was committed (" << what
+    msg << "\n  The session '" << options_.record_path << "' keeps what was committed (" << what
         << "); once the cause is fixed, continue it with: cubedagger run --resume "
-        << options.record_path << " --episodes " << options.episodes << " --out DIR";
+        << options_.record_path << " --episodes " << options_.episodes << " --out DIR";
     return msg.str();
-  };
+  }
+
   // Stop at a signal: close the recording (the episode marked interrupted) within a second.
-  auto stop_if_asked = [&](int episode, double score) {
-    if (!should_stop()) return;
+  void stop_if_asked(int episode, double score) {
+    if (!should_stop_()) return;
     std::ostringstream msg;
     msg << (interrupt_signal_name().empty() ? std::string("stop requested")
                                             : interrupt_signal_name())
         << " in training episode " << episode << "; the run did not finish";
-    if (rec) {
-      rec->end_episode(episode, "interrupted", score);
-      rec->close(0.5);
+    if (rec_) {
+      rec_->end_episode(episode, "interrupted", score);
+      rec_->close(0.5);
       msg << session_note("episode " + std::to_string(episode) + " marked interrupted");
-      const std::string problem = recorder_problem(*rec);
+      const std::string problem = recorder_problem(*rec_);
       if (!problem.empty()) msg << "\n  " << problem;
     }
     throw Interrupted(msg.str());
-  };
+  }
+
   // After each episode: wait (bounded, in slices that watch for a signal) until it is on disk.
   // A recording that stopped ends the run: training on without recording would lose the data.
-  std::string last_warning;
-  auto check_recorder = [&](int episode, double score) {
-    if (!rec) return;
+  void check_recorder(int episode, double score) {
     // A disk that hangs without failing (no commit for 30 s) counts as failed too.
-    std::uint64_t written = rec->status().written;
+    std::uint64_t written = rec_->status().written;
     auto deadline = Clock::now() + std::chrono::seconds(30);
-    while (!rec->flush(0.05) && !rec->status().stopped && Clock::now() < deadline) {
+    while (!rec_->flush(0.05) && !rec_->status().stopped && Clock::now() < deadline) {
       stop_if_asked(episode, score);
-      if (rec->status().written != written) {
-        written = rec->status().written;
+      if (rec_->status().written != written) {
+        written = rec_->status().written;
         deadline = Clock::now() + std::chrono::seconds(30);
       }
     }
-    const record::RecorderStatus st = rec->status();
-    if (st.stopped || !rec->flush(0)) {
-      const std::string problem = recorder_problem(*rec);
-      rec->close(0.5);
+    const record::RecorderStatus st = rec_->status();
+    if (st.stopped || !rec_->flush(0)) {
+      const std::string problem = recorder_problem(*rec_);
+      rec_->close(0.5);
       throw std::runtime_error(problem + session_note(std::to_string(st.written) + " steps"));
     }
-    const std::string problem = recorder_problem(*rec);
-    if (!problem.empty() && problem != last_warning && options.on_warning)
-      options.on_warning(problem);
-    last_warning = problem;
-  };
+    const std::string problem = recorder_problem(*rec_);
+    if (!problem.empty() && problem != last_warning_ && options_.on_warning)
+      options_.on_warning(problem);
+    last_warning_ = problem;
+  }
 
-  VecF obs(env->observation_dim());
-  Vec expert_action = Vec::Zero(env->action_dim());
-  const bool hg = engine.config().method.rule == RuleKind::kGated;
-  std::int64_t recorded_steps = 0;
+  // The simulation threw in training episode e, step t: the recording keeps what it has (this
+  // episode marked aborted), and the run ends with a message naming the run.
+  [[noreturn]] void simulation_failed(int e, int t, const StepRecord& step_rec, double score,
+                                      const std::exception& ex) {
+    std::ostringstream msg;
+    msg << "simulation failed in training episode " << e << ", step " << t << " (task "
+        << options_.task << ", method " << options_.method << ", seed " << options_.seed
+        << "): " << ex.what();
+    if (rec_) {
+      // The step entered the engine's dataset: keep the file's dataset equal to it.
+      rec_->push(step_rec, 0.0, true);
+      rec_->end_episode(e, "aborted", score);
+      rec_->close(10.0);
+      msg << "\n  The session '" << options_.record_path << "' keeps the episodes recorded "
+          << "so far (this one marked aborted).";
+      const std::string problem = recorder_problem(*rec_);
+      if (!problem.empty()) msg << "\n  " << problem;
+    }
+    throw std::runtime_error(msg.str());
+  }
 
-  for (int e = result.first_episode; e < options.episodes; ++e) {
+  // Training episode e with the expert teaching, then the training after it.
+  EpisodeRow train_episode(int e) {
+    Engine& engine = *engine_;
+    const bool hg = engine.config().method.rule == RuleKind::kGated;
     EpisodeRow row;
     row.episode = e;
-    env->reset(training_env_seed(options.seed, e), obs);
-    expert->reset();
+    env_->reset(training_env_seed(options_.seed, e), obs_);
+    expert_->reset();
     engine.begin_episode();
-    if (rec)
-      rec->begin_episode(record::episode_info(engine.episode(), options.task, engine.config()));
+    if (rec_)
+      rec_->begin_episode(record::episode_info(engine.episode(), options_.task, engine.config()));
     bool gate = false;
     bool terminated = false;
     double agent_diff = 0;
     const auto t0 = Clock::now();
-    for (int t = 0; t < steps_cap; ++t) {
+    for (int t = 0; t < steps_cap_; ++t) {
       stop_if_asked(e, row.score);
-      expert->act(obs, expert_action);
-      const StepRecord& step_rec = engine.step(obs.data(), expert_action.data(), gate);
+      expert_->act(obs_, expert_action_);
+      const StepRecord& step_rec = engine.step(obs_.data(), expert_action_.data(), gate);
       agent_diff += (step_rec.agent_action - step_rec.expert_action).cwiseAbs().mean();
       if (hg) {
         gate = (step_rec.agent_action - step_rec.expert_action).cwiseAbs().maxCoeff() >
-               options.hg_threshold;
+               options_.hg_threshold;
       }
       Environment::StepResult r;
       try {
-        r = env->step(step_rec.executed, obs);
+        r = env_->step(step_rec.executed, obs_);
       } catch (const std::exception& ex) {
-        std::ostringstream msg;
-        msg << "simulation failed in training episode " << e << ", step " << t << " (task "
-            << options.task << ", method " << options.method << ", seed " << options.seed
-            << "): " << ex.what();
-        if (rec) {
-          // The step entered the engine's dataset: keep the file's dataset equal to it.
-          rec->push(step_rec, 0.0, true);
-          rec->end_episode(e, "aborted", row.score);
-          rec->close(10.0);
-          msg << "\n  The session '" << options.record_path << "' keeps the episodes recorded "
-              << "so far (this one marked aborted).";
-          const std::string problem = recorder_problem(*rec);
-          if (!problem.empty()) msg << "\n  " << problem;
-        }
-        throw std::runtime_error(msg.str());
+        simulation_failed(e, t, step_rec, row.score, ex);
       }
-      if (rec) rec->push(step_rec, r.reward, true);
-      ++recorded_steps;
+      if (rec_) rec_->push(step_rec, r.reward, true);
+      ++recorded_steps_;
       row.score += r.reward;
       ++row.steps;
       if (r.terminated) {
@@ -482,41 +523,40 @@ RunResult run_learning(const RunOptions& options,
     row.wall_s = row.collect_s + row.train_s;
     row.steps_per_s = row.collect_s > 0 ? row.steps / row.collect_s : 0.0;
     row.dataset_rows = static_cast<std::int64_t>(engine.dataset().size());
-    if (rec) {
-      rec->end_episode(e, terminated ? "failure" : "truncated", row.score);
-      rec->save_policy(engine.policy_file(), engine.episode(),
-                       engine.training_progress().policy_version);
+    if (rec_) {
+      rec_->end_episode(e, terminated ? "failure" : "truncated", row.score);
+      rec_->save_policy(engine.policy_file(), engine.episode(),
+                        engine.training_progress().policy_version);
       check_recorder(e, row.score);
     }
-    result.episodes.push_back(row);
-    if (on_episode) on_episode(row);
+    return row;
   }
 
-  if (rec) {
-    rec->close(options.record_give_up_s + 2);
-    result.record_problem = recorder_problem(*rec);
-    std::ostringstream summary;
-    summary << "recorded " << result.episodes.size() << " episodes (" << recorded_steps
-            << " steps, " << rec->status().written << " written) to " << options.record_path;
-    result.record_summary = summary.str();
-    rec.reset();
-  }
+  const RunOptions& options_;
+  const Clock::time_point t_start_;
+  std::unique_ptr<Environment> env_;
+  std::unique_ptr<Expert> expert_;
+  const std::function<bool()> should_stop_;
+  std::unique_ptr<Engine> engine_;
+  std::unique_ptr<record::Recorder> rec_;
+  RunResult result_;
+  int steps_cap_ = 0;
+  VecF obs_;
+  Vec expert_action_;
+  std::int64_t recorded_steps_ = 0;
+  std::string last_warning_;
+};
 
-  result.evaluation = evaluate(
-      *env, Actor::kPolicy, &engine, expert.get(), options.seed, options.eval_episodes,
-      options.max_steps, true, true,
-      [&](const EvalRow& r) {
-        if (on_eval) on_eval(r);
-        if (should_stop())
-          throw Interrupted(interrupt_signal_name() +
-                            " during the evaluation; the run did not finish" +
-                            (options.record_path.empty() ? std::string()
-                                                         : session_note("every training episode")));
-      },
-      options.departures.disturbance);
-  result.policy = engine.policy_file();
-  result.total_wall_s = seconds_since(t_start);
-  return result;
+}  // namespace
+
+RunResult run_learning(const RunOptions& options,
+                       const std::function<void(const EpisodeRow&)>& on_episode,
+                       const std::function<void(const EvalRow&)>& on_eval) {
+  validate_task(options.task);
+  validate_method(options.method);
+  if (options.resume && options.record_path.empty())
+    throw std::invalid_argument("resume needs the session file to continue (record_path)");
+  return LearningRun(options).run(on_episode, on_eval);
 }
 
 std::unique_ptr<Engine> engine_for_policy(const PolicyFile& file, const Environment& env,

@@ -411,13 +411,131 @@ EvalSplit read_eval(const fs::path& file) {
   return out;
 }
 
-}  // namespace
-
-StudyData load_study(const fs::path& dir) {
-  if (!fs::is_directory(dir)) {
-    throw std::runtime_error(dir.string() + ": no such directory (give the --out of a sweep)");
+// The expert and zero-action baselines of every task whose two evaluations are finished.
+std::map<std::string, Baseline> read_baselines(const fs::path& dir) {
+  std::map<std::string, Baseline> baselines;
+  if (!fs::is_directory(dir / "baselines")) return baselines;
+  for (const auto& task_dir : fs::directory_iterator(dir / "baselines")) {
+    if (!task_dir.is_directory()) continue;
+    const fs::path expert = task_dir.path() / "expert";
+    const fs::path zero = task_dir.path() / "zero";
+    if (!fs::exists(expert / "DONE") || !fs::exists(zero / "DONE")) continue;
+    const auto e = read_eval(expert / "eval.csv");
+    const auto z = read_eval(zero / "eval.csv");
+    Baseline b;
+    const Stat ec = stat_of(e.clean), ed = stat_of(e.disturbed);
+    const Stat zc = stat_of(z.clean), zd = stat_of(z.disturbed);
+    if (ec.n == 0 || ed.n == 0 || zc.n == 0 || zd.n == 0) {
+      throw std::runtime_error((expert / "eval.csv").string() +
+                               ": a baseline needs clean and disturbed episodes");
+    }
+    b.present = true;
+    b.expert_clean_mean = ec.mean;
+    b.expert_clean_min = ec.min;
+    b.expert_disturbed_mean = ed.mean;
+    b.expert_disturbed_min = ed.min;
+    b.zero_clean_mean = zc.mean;
+    b.zero_disturbed_mean = zd.mean;
+    baselines[task_dir.path().filename().string()] = b;
   }
-  StudyData data;
+  return baselines;
+}
+
+// A finished run's raw figures: its training scores and Diff (overall, in its second half and
+// after the warm-up), its evaluation, and its speed. `p` is its seed-<s> folder. Returns the
+// statistics of its disturbed evaluation.
+Stat read_run_figures(const fs::path& p, RunData& run) {
+  Table m = Table::read(p / "metrics.csv", {"episode", "score", "diff", "expert_share"});
+  run.score = m.column("score");
+  run.diff = m.column("diff");
+  run.expert_share = m.column("expert_share");
+  if (run.score.empty()) {
+    throw std::runtime_error((p / "metrics.csv").string() + ": no episodes");
+  }
+  run.retention_raw = stat_of(run.score).mean;
+  run.diff_mean = stat_of(run.diff).mean;
+  const std::size_t half = run.diff.size() / 2;
+  run.diff_late = stat_of(std::vector<double>(run.diff.begin() + long(half), run.diff.end())).mean;
+  std::size_t first = 0;
+  while (first < run.expert_share.size() && run.expert_share[first] >= 1.0 - kAgentActsShare)
+    ++first;
+  run.expert_share_mean = stat_of(run.expert_share).mean;
+  run.warmup_episodes = static_cast<int>(first);
+  run.retention_after_warmup_raw =
+      first < run.score.size()
+          ? stat_of(std::vector<double>(run.score.begin() + long(first), run.score.end())).mean
+          : std::numeric_limits<double>::quiet_NaN();
+  const auto ev = read_eval(p / "eval.csv");
+  const Stat disturbed = stat_of(ev.disturbed);
+  run.robustness_raw = disturbed.mean;
+  run.clean_raw = stat_of(ev.clean).mean;
+  run.imitation_error = ev.clean_expert_diff.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                     : stat_of(ev.clean_expert_diff).mean;
+  if (fs::exists(p / "run.json")) {
+    const record::Json json = read_json(p / "run.json");
+    run.steps_per_s = number_member(json, "collect_steps_per_s");
+    run.wall_s = number_member(json, "wall_s");
+  }
+  return disturbed;
+}
+
+// Retention, Robustness and the others normalised by the task's baselines (NaN without them).
+// `disturbed`: the statistics of its disturbed evaluation.
+void normalise_run(RunData& run, const Stat& disturbed,
+                   const std::map<std::string, Baseline>& baselines) {
+  auto b = baselines.find(run.task);
+  if (b == baselines.end()) {
+    run.retention = run.robustness = run.clean = run.retention_after_warmup = run.disturbance_cost =
+        run.robustness_sampling_var = std::numeric_limits<double>::quiet_NaN();
+    return;
+  }
+  const Baseline& base = b->second;
+  run.retention = normalise(run.retention_raw, base.zero_clean_mean, base.expert_clean_mean);
+  run.robustness =
+      normalise(run.robustness_raw, base.zero_disturbed_mean, base.expert_disturbed_mean);
+  run.clean = normalise(run.clean_raw, base.zero_clean_mean, base.expert_clean_mean);
+  run.disturbance_cost =
+      (run.clean_raw - run.robustness_raw) / (base.expert_clean_mean - base.zero_clean_mean);
+  const double range = base.expert_disturbed_mean - base.zero_disturbed_mean;
+  run.robustness_sampling_var =
+      disturbed.n > 1 ? disturbed.std * disturbed.std / (double(disturbed.n) * range * range)
+                      : std::numeric_limits<double>::quiet_NaN();
+  run.retention_after_warmup =
+      normalise(run.retention_after_warmup_raw, base.zero_clean_mean, base.expert_clean_mean);
+}
+
+// Every finished run under DIR/runs/<task>/<method>/seed-<s>/ (the others are skipped).
+std::vector<RunData> read_runs(const fs::path& dir,
+                               const std::map<std::string, Baseline>& baselines) {
+  std::vector<RunData> runs;
+  if (!fs::is_directory(dir / "runs")) return runs;
+  for (const auto& task_dir : fs::directory_iterator(dir / "runs")) {
+    if (!task_dir.is_directory()) continue;
+    for (const auto& method_dir : fs::directory_iterator(task_dir.path())) {
+      if (!method_dir.is_directory()) continue;
+      for (const auto& seed_dir : fs::directory_iterator(method_dir.path())) {
+        const fs::path p = seed_dir.path();
+        const std::string name = p.filename().string();
+        if (name.rfind("seed-", 0) != 0 || name.find(".tmp-") != std::string::npos) continue;
+        if (!fs::exists(p / "DONE")) continue;
+        RunData run;
+        run.task = task_dir.path().filename().string();
+        run.method = method_dir.path().filename().string();
+        long long seed = 0;
+        if (!parse_int(name.substr(5), seed)) continue;
+        run.seed = static_cast<std::uint64_t>(seed);
+        const Stat disturbed = read_run_figures(p, run);
+        normalise_run(run, disturbed, baselines);
+        runs.push_back(std::move(run));
+      }
+    }
+  }
+  return runs;
+}
+
+// The tasks and methods found, in the plan's order (methods: the paper's conditions first),
+// then the others in name order.
+void order_tasks_and_methods(const fs::path& dir, StudyData& data) {
   std::vector<std::string> plan_tasks, plan_methods;
   if (fs::exists(dir / "study.json")) {
     const record::Json plan = read_json(dir / "study.json");
@@ -425,123 +543,9 @@ StudyData load_study(const fs::path& dir) {
     plan_methods = string_members(plan, "methods");
   }
   std::set<std::string> tasks_seen, methods_seen;
-
-  // Baselines.
-  if (fs::is_directory(dir / "baselines")) {
-    for (const auto& task_dir : fs::directory_iterator(dir / "baselines")) {
-      if (!task_dir.is_directory()) continue;
-      const fs::path expert = task_dir.path() / "expert";
-      const fs::path zero = task_dir.path() / "zero";
-      if (!fs::exists(expert / "DONE") || !fs::exists(zero / "DONE")) continue;
-      const auto e = read_eval(expert / "eval.csv");
-      const auto z = read_eval(zero / "eval.csv");
-      Baseline b;
-      const Stat ec = stat_of(e.clean), ed = stat_of(e.disturbed);
-      const Stat zc = stat_of(z.clean), zd = stat_of(z.disturbed);
-      if (ec.n == 0 || ed.n == 0 || zc.n == 0 || zd.n == 0) {
-        throw std::runtime_error((expert / "eval.csv").string() +
-                                 ": a baseline needs clean and disturbed episodes");
-      }
-      b.present = true;
-      b.expert_clean_mean = ec.mean;
-      b.expert_clean_min = ec.min;
-      b.expert_disturbed_mean = ed.mean;
-      b.expert_disturbed_min = ed.min;
-      b.zero_clean_mean = zc.mean;
-      b.zero_disturbed_mean = zd.mean;
-      data.baselines[task_dir.path().filename().string()] = b;
-    }
-  }
-
-  // Runs.
-  if (fs::is_directory(dir / "runs")) {
-    for (const auto& task_dir : fs::directory_iterator(dir / "runs")) {
-      if (!task_dir.is_directory()) continue;
-      for (const auto& method_dir : fs::directory_iterator(task_dir.path())) {
-        if (!method_dir.is_directory()) continue;
-        for (const auto& seed_dir : fs::directory_iterator(method_dir.path())) {
-          const fs::path p = seed_dir.path();
-          const std::string name = p.filename().string();
-          if (name.rfind("seed-", 0) != 0 || name.find(".tmp-") != std::string::npos) continue;
-          if (!fs::exists(p / "DONE")) continue;
-          RunData run;
-          run.task = task_dir.path().filename().string();
-          run.method = method_dir.path().filename().string();
-          long long seed = 0;
-          if (!parse_int(name.substr(5), seed)) continue;
-          run.seed = static_cast<std::uint64_t>(seed);
-          Table m = Table::read(p / "metrics.csv", {"episode", "score", "diff", "expert_share"});
-          run.score = m.column("score");
-          run.diff = m.column("diff");
-          run.expert_share = m.column("expert_share");
-          if (run.score.empty()) {
-            throw std::runtime_error((p / "metrics.csv").string() + ": no episodes");
-          }
-          run.retention_raw = stat_of(run.score).mean;
-          run.diff_mean = stat_of(run.diff).mean;
-          {
-            const std::size_t half = run.diff.size() / 2;
-            run.diff_late =
-                stat_of(std::vector<double>(run.diff.begin() + long(half), run.diff.end())).mean;
-            std::size_t first = 0;
-            while (first < run.expert_share.size() &&
-                   run.expert_share[first] >= 1.0 - kAgentActsShare)
-              ++first;
-            run.expert_share_mean = stat_of(run.expert_share).mean;
-            run.warmup_episodes = static_cast<int>(first);
-            run.retention_after_warmup_raw =
-                first < run.score.size()
-                    ? stat_of(std::vector<double>(run.score.begin() + long(first), run.score.end()))
-                          .mean
-                    : std::numeric_limits<double>::quiet_NaN();
-          }
-          const auto ev = read_eval(p / "eval.csv");
-          const Stat disturbed = stat_of(ev.disturbed);
-          run.robustness_raw = disturbed.mean;
-          run.clean_raw = stat_of(ev.clean).mean;
-          run.imitation_error = ev.clean_expert_diff.empty()
-                                    ? std::numeric_limits<double>::quiet_NaN()
-                                    : stat_of(ev.clean_expert_diff).mean;
-          if (fs::exists(p / "run.json")) {
-            const record::Json json = read_json(p / "run.json");
-            run.steps_per_s = number_member(json, "collect_steps_per_s");
-            run.wall_s = number_member(json, "wall_s");
-          }
-          auto b = data.baselines.find(run.task);
-          if (b != data.baselines.end()) {
-            run.retention = normalise(run.retention_raw, b->second.zero_clean_mean,
-                                      b->second.expert_clean_mean);
-            run.robustness = normalise(run.robustness_raw, b->second.zero_disturbed_mean,
-                                       b->second.expert_disturbed_mean);
-            run.clean =
-                normalise(run.clean_raw, b->second.zero_clean_mean, b->second.expert_clean_mean);
-            run.disturbance_cost = (run.clean_raw - run.robustness_raw) /
-                                   (b->second.expert_clean_mean - b->second.zero_clean_mean);
-            const double range = b->second.expert_disturbed_mean - b->second.zero_disturbed_mean;
-            run.robustness_sampling_var =
-                disturbed.n > 1
-                    ? disturbed.std * disturbed.std / (double(disturbed.n) * range * range)
-                    : std::numeric_limits<double>::quiet_NaN();
-            run.retention_after_warmup =
-                normalise(run.retention_after_warmup_raw, b->second.zero_clean_mean,
-                          b->second.expert_clean_mean);
-          } else {
-            run.retention = run.robustness = run.clean = run.retention_after_warmup =
-                run.disturbance_cost = run.robustness_sampling_var =
-                    std::numeric_limits<double>::quiet_NaN();
-          }
-          tasks_seen.insert(run.task);
-          methods_seen.insert(run.method);
-          data.runs.push_back(std::move(run));
-        }
-      }
-    }
-  }
-  if (data.runs.empty()) {
-    throw std::runtime_error(dir.string() +
-                             ": no finished run found (expected runs/<task>/<method>/seed-<s>/DONE;"
-                             " run `cubedagger sweep --out " +
-                             dir.string() + "` first)");
+  for (const auto& run : data.runs) {
+    tasks_seen.insert(run.task);
+    methods_seen.insert(run.method);
   }
   for (const auto& t : plan_tasks) {
     if (tasks_seen.count(t)) data.tasks.push_back(t);
@@ -564,6 +568,24 @@ StudyData load_study(const fs::path& dir) {
       data.methods.push_back(m);
     }
   }
+}
+
+}  // namespace
+
+StudyData load_study(const fs::path& dir) {
+  if (!fs::is_directory(dir)) {
+    throw std::runtime_error(dir.string() + ": no such directory (give the --out of a sweep)");
+  }
+  StudyData data;
+  data.baselines = read_baselines(dir);
+  data.runs = read_runs(dir, data.baselines);
+  if (data.runs.empty()) {
+    throw std::runtime_error(dir.string() +
+                             ": no finished run found (expected runs/<task>/<method>/seed-<s>/DONE;"
+                             " run `cubedagger sweep --out " +
+                             dir.string() + "` first)");
+  }
+  order_tasks_and_methods(dir, data);
   std::sort(data.runs.begin(), data.runs.end(), [](const RunData& a, const RunData& b) {
     return std::tie(a.task, a.method, a.seed) < std::tie(b.task, b.method, b.seed);
   });
