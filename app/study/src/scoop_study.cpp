@@ -610,11 +610,8 @@ std::string options_json(const ScoopStudyOptions& o) {
   return j.dump(2) + "\n";
 }
 
-}  // namespace
-
-int run_scoop_study(const ScoopStudyOptions& o) {
-  const auto t0 = Clock::now();
-  fs::create_directories(o.out);
+// options.json: written by the study's first invocation; a resumed study must have the same.
+void check_or_write_options(const ScoopStudyOptions& o) {
   const fs::path opts_file = o.out / "options.json";
   const std::string opts = options_json(o);
   if (fs::exists(opts_file)) {
@@ -625,22 +622,36 @@ int run_scoop_study(const ScoopStudyOptions& o) {
   } else {
     write_text_atomic(opts_file, opts);
   }
-  // Provenance: the build, the CPU and the exact command of every invocation.
-  record_provenance(o.out, o.command, "runs.log");
+}
 
-  struct Job {
-    std::string condition, teacher;
-    int trial;
-    fs::path dir;
-  };
-  std::vector<Job> jobs;
-  // Trial by trial across the conditions, so that an interrupted study has every condition.
+struct TrialJob {
+  std::string condition, teacher;
+  int trial;
+  fs::path dir;
+};
+
+// The trials without their "done" marker, trial by trial across the conditions, so that an
+// interrupted study has every condition.
+std::vector<TrialJob> unfinished_trials(const ScoopStudyOptions& o) {
+  std::vector<TrialJob> jobs;
   for (int trial = 0; trial < o.trials; ++trial)
     for (const auto& teacher : o.teachers)
       for (const auto& condition : o.conditions) {
-        Job j{condition, teacher, trial, o.out / trial_dir_name(condition, teacher, trial)};
+        TrialJob j{condition, teacher, trial, o.out / trial_dir_name(condition, teacher, trial)};
         if (!fs::exists(j.dir / "done")) jobs.push_back(j);
       }
+  return jobs;
+}
+
+}  // namespace
+
+int run_scoop_study(const ScoopStudyOptions& o) {
+  const auto t0 = Clock::now();
+  fs::create_directories(o.out);
+  check_or_write_options(o);
+  // Provenance: the build, the CPU and the exact command of every invocation.
+  record_provenance(o.out, o.command, "runs.log");
+  const std::vector<TrialJob> jobs = unfinished_trials(o);
   // Every teaching episode is o.steps steps; a test at most o.steps.
   const int tests = (o.test_every > 0 ? o.episodes / o.test_every : 0) +
                     o.final_tests * (o.blind_final_tests ? 2 : 1) + (o.test_untrained ? 1 : 0);
@@ -653,7 +664,7 @@ int run_scoop_study(const ScoopStudyOptions& o) {
   std::string error;
   try {
     run_jobs(jobs.size(), o.jobs, [&](std::size_t k) -> std::string {
-      const Job& j = jobs[k];
+      const TrialJob& j = jobs[k];
       try {
         fs::create_directories(j.dir);
         long long trial_units = 0;
