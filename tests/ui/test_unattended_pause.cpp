@@ -12,6 +12,7 @@
 
 #include "cubedagger/record/session_store.hpp"
 #include "fake_spacenavd.hpp"
+#include "offscreen.hpp"
 
 using namespace cubedagger;
 
@@ -23,6 +24,19 @@ std::string g_why;
 class UnattendedPauseTest : public QObject {
   Q_OBJECT
  private slots:
+  void theTimeoutCoversTheSessionItRuns() {
+    // A 30-episode protocol session (1800 steps, an evaluation every 5) lasts 36 min at 30 Hz:
+    // the backstop is four times that, not the 30 min that ended such a session two thirds in.
+    const auto parse = [](const QStringList& extra) {
+      return studio::parse_options(QStringList{"cubedagger-studio", "--offscreen"} + extra);
+    };
+    const auto protocol = parse({"--episodes", "30", "--evaluate-every", "5"});
+    QCOMPARE(studio::unattended_timeout_s(protocol, 1800), 4.0 * 36 * 1800 / 30.0);
+    QCOMPARE(studio::unattended_timeout_s(parse({"--episodes", "2"}), 200), 1800.0);
+    QCOMPARE(studio::unattended_timeout_s(parse({"--timeout", "5"}), 1800), 5.0);
+    QCOMPARE(studio::unattended_timeout_s(parse({"--measure", "600"}), 1800), 1800.0);
+  }
+
   void aLostTeacherEndsTheSessionAfterTheStatedWait() {
     if (!g_private_var_run)
       QSKIP(qPrintable("needs a private mount namespace: " + QString::fromStdString(g_why)));

@@ -1,6 +1,7 @@
 #include "offscreen.hpp"
 
 #include <time.h>
+#include <algorithm>
 
 #include <QCommandLineParser>
 #include <QCoreApplication>
@@ -9,6 +10,7 @@
 #include <QEventLoop>
 #include <QThread>
 #include <QTimer>
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 #include <type_traits>
@@ -93,7 +95,10 @@ void add_options(QCommandLineParser& parser) {
   value("display-rate", "GUI redraw rate (default 60)", "HZ");
   value("scene-fps", "frame rate of the 3-D scene view at most (default 30; 0 = no 3-D view)",
         "HZ");
-  value("timeout", "unattended runs fail after this long (default 1800)", "SECONDS");
+  value("timeout",
+        "unattended runs fail after this long (default: four times the session's length at "
+        "30 Hz, at least 1800)",
+        "SECONDS");
   value("pause-wait",
         "unattended runs end (exit code 1) this long after a pause that needs an operator, a "
         "lost teacher or a protective stop (default 10)",
@@ -279,6 +284,16 @@ ui::SessionSettings with_command_line(ui::SessionSettings s, const StudioOptions
   return s;
 }
 
+double unattended_timeout_s(const StudioOptions& o, int episode_steps) {
+  if (o.timeout_s > 0) return o.timeout_s;
+  if (o.measure_s > 0) return std::max(1800.0, o.measure_s + 600.0);
+  // Every teaching episode and evaluation at the real-time 30 Hz, four times over: a lockstep
+  // session on a loaded machine runs slower than real time, a hung one still ends.
+  const int evaluations = o.evaluate_every > 0 ? o.episodes / o.evaluate_every : 0;
+  const double session_s = double(o.episodes + evaluations) * episode_steps / 30.0;
+  return std::max(1800.0, 4.0 * session_s);
+}
+
 int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
   // The command line wins over the saved settings; an unattended run is taught by the simulated
   // expert unless asked otherwise. A lockstep session is a scoop-study trial: it starts from the
@@ -306,8 +321,9 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
                  qPrintable(o.screenshot_dir));
     return 1;
   }
-  const QString steps =
-      QStringLiteral("%1 steps per episode").arg(loop ? loop->episode_steps() : s.episode_steps);
+  const int episode_steps = loop ? loop->episode_steps() : s.episode_steps;
+  const QString steps = QStringLiteral("%1 steps per episode").arg(episode_steps);
+  const double timeout_s = unattended_timeout_s(o, episode_steps);
   std::printf("CubeDAgger Studio unattended session: task %s, method %s, teacher %s, %s, %s, %s\n",
               qPrintable(s.task), qPrintable(s.method), qPrintable(s.teacher),
               qPrintable(s.learning_summary()), qPrintable(steps),
@@ -388,10 +404,11 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
       code = 1;
       events.quit();
     }
-    if (t > o.timeout_s) {
+    if (t > timeout_s) {
       std::fprintf(stderr,
-                   "cubedagger-studio: the session did not finish within %.0f s (--timeout)\n",
-                   o.timeout_s);
+                   "cubedagger-studio: the session did not finish within %.0f s; what it "
+                   "recorded is kept (give a longer --timeout SECONDS)\n",
+                   timeout_s);
       code = 1;
       events.quit();
     }

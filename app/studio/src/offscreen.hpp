@@ -24,8 +24,8 @@ struct StudioOptions {
   QString screenshot_dir;       ///< write PNGs of the main window here during the run
   double screenshot_every_s = 5;
   double display_hz = 60;
-  double scene_fps = 30;    ///< the 3-D scene view's frame rate at most (0: off)
-  double timeout_s = 1800;  ///< unattended runs give up after this long
+  double scene_fps = 30;  ///< the 3-D scene view's frame rate at most (0: off)
+  double timeout_s = 0;   ///< unattended runs give up after this long; 0: unattended_timeout_s()
   /// Unattended runs end (exit code 1) this long after a pause that needs an operator began (a
   /// lost teacher, a protective stop): nobody is there to resume or release it.
   double pause_wait_s = 10;
@@ -48,6 +48,11 @@ ui::SessionSettings with_command_line(ui::SessionSettings saved, const StudioOpt
 
 /// Unattended run in an existing window: starts the session, runs it to its end (or for
 /// --measure seconds), writes screenshots, prints the summary to stdout. Returns the exit code.
+/// How long an unattended run may take before it fails: --timeout, or four times the planned
+/// session's length at 30 Hz (teaching episodes and evaluations of `episode_steps` steps), at
+/// least 1800 s.
+double unattended_timeout_s(const StudioOptions& options, int episode_steps);
+
 int run_unattended(ui::MainWindow& window, const StudioOptions& options);
 
 /// --replay FILE: the replay window alone (no session, no devices). A file that cannot be
