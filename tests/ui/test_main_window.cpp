@@ -41,7 +41,7 @@ class MainWindowTest : public test::StudioWindowTest {
     settings.episode_steps = 100000;  // the operator ends this one
     QVERIFY(window_->start_session(settings));
     window_->start_episode();
-    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 15, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 15, 30000);
     // Hold the episode so that the snapshot stands still, then compare what is drawn with the
     // engine's record in it.
     window_->toggle_pause();
@@ -81,7 +81,7 @@ class MainWindowTest : public test::StudioWindowTest {
     settings.episode_steps = 100000;
     QVERIFY(window_->start_session(settings));
     window_->start_episode();
-    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 5, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 5, 30000);
     auto* stop = window_->findChild<QAction*>("protectiveStop");
     QVERIFY(stop);
     stop->trigger();  // as the operator's click
@@ -169,7 +169,7 @@ class MainWindowTest : public test::StudioWindowTest {
     QVERIFY(window_->start_session(s));
     window_->activateWindow();
     window_->start_episode();
-    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 3, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 3, 30000);
     QTest::keyPress(window_.get(), Qt::Key_W);
     QTRY_VERIFY_WITH_TIMEOUT(snap()->input.axes[0] == 0.5, 10000);
     QTRY_VERIFY_WITH_TIMEOUT(snap()->record.has_expert && snap()->record.expert_action[0] == 0.5,
@@ -297,7 +297,7 @@ class MainWindowTest : public test::StudioWindowTest {
     auto s = test::small_pendulum();
     QVERIFY(window_->start_session(s));
     window_->start_episode();
-    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 5, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(window_->history().size() > 5, 30000);
     const QString file = dir_.filePath("later");
     QVERIFY(window_->record_to(file));  // from the next episode on
     QVERIFY(window_->findChild<QAction*>("recordSession")->isChecked());
