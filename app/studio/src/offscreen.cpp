@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 
 #include "cubedagger/ui/weight_bars.hpp"
@@ -445,8 +446,10 @@ int run_unattended(ui::MainWindow& window, const StudioOptions& o) {
                 e.expert_share);
   }
   const auto& t = snap->timing;
-  std::printf("control loop: %.2f Hz (target %.0f Hz%s), %lld ticks, %lld overruns\n", t.rate_hz,
-              t.target_hz, t.realtime ? ", SCHED_FIFO" : "", static_cast<long long>(t.ticks),
+  const std::string target =
+      t.target_hz > 0 ? "target " + std::to_string(int(t.target_hz + 0.5)) + " Hz" : "unpaced";
+  std::printf("control loop: %.2f Hz (%s%s), %lld ticks, %lld overruns\n", t.rate_hz,
+              target.c_str(), t.realtime ? ", SCHED_FIFO" : "", static_cast<long long>(t.ticks),
               static_cast<long long>(t.overruns));
   std::printf("loop jitter: p50 %.3f ms, p99 %.3f ms, worst %.3f ms\n", t.jitter_p50_us / 1e3,
               t.jitter_p99_us / 1e3, t.jitter_worst_us / 1e3);

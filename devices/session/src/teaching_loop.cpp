@@ -83,7 +83,7 @@ TeachingLoop::TeachingLoop(SessionParts parts, EngineConfig engine, LoopConfig l
     : parts_(std::move(parts)),
       engine_config_(std::move(engine)),
       loop_config_(loop),
-      timer_(loop.rate_hz) {
+      timer_(loop.lockstep ? 0.0 : loop.rate_hz) {  // lockstep: unpaced, no rate to keep
   if (!parts_.environment) {
     throw std::invalid_argument("teaching session: no environment (choose a task or a robot)");
   }
