@@ -44,7 +44,11 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 add_subdirectory(core)
-add_subdirectory(devices)
+# The rooms above core, each a library with its own include/cubedagger/<room>/ (docs/architecture.md):
+# the hardware, the simulated world, the teachers, vision, the session runtime and storage.
+foreach(room devices vision sim teachers session record)
+  add_subdirectory(${room})
+endforeach()
 add_subdirectory(app)
 if(CUBEDAGGER_BUILD_GUI)
   add_subdirectory(ui)

@@ -1,4 +1,4 @@
-foreach(area study cli studio robot-server)
+foreach(area options study cli studio robot-server tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

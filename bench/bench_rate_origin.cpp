@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "cubedagger/devices/simulated_human.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 #include "cubedagger/session/teaching_loop.hpp"
+#include "cubedagger/teachers/simulated_human.hpp"
 
 using namespace cubedagger;
 

@@ -1,6 +1,8 @@
-# Devices: simulated robots (MuJoCo), experts, SpaceMouse, cameras, the visual state pipeline and
-# the robot link, and the option parser every program shares. Each area adds its own library.
-foreach(area options sim input camera vision scoop link session record)
+# Devices: the hardware the programs drive. common (the status vocabulary and the input device
+# interface every device shares), input (the SpaceMouse and its settings), camera (OpenCV
+# cameras) and link (the UDP robot link and LinkedRobot, the environment over it). Each area
+# adds its own library with its own include/cubedagger/devices/.
+foreach(area common input camera link)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

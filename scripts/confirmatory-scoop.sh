@@ -25,7 +25,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 exe="$here/build/app/cli/cubedagger"
-person_exe="$here/build/devices/scoop/cubedagger-scoop-person"
+person_exe="$here/build/app/tools/cubedagger-scoop-person"
 out=""
 jobs=2
 smoke=0

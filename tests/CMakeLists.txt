@@ -20,7 +20,7 @@ function(cubedagger_add_test name)
 endfunction()
 
 add_subdirectory(core)
-foreach(area devices sim vision scoop session record app ui packaging cluster fuzz)
+foreach(area devices sim teachers vision session record app ui packaging cluster fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -45,4 +45,10 @@ if(TARGET cubedagger::record)
   target_link_libraries(cubedagger_ui PUBLIC cubedagger::record)
   target_compile_definitions(cubedagger_ui PUBLIC CUBEDAGGER_UI_HAS_REPLAY=1)
 endif()
+if(TARGET cubedagger::input)
+  # The SpaceMouse settings screen.
+  target_sources(cubedagger_ui PRIVATE include/cubedagger/ui/spacemouse_dialog.hpp
+    src/spacemouse_dialog.cpp)
+  target_link_libraries(cubedagger_ui PUBLIC cubedagger::input)
+endif()
 cubedagger_target_defaults(cubedagger_ui)

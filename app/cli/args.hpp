@@ -1,5 +1,5 @@
 #pragma once
-// The sub-commands' view of the project's one option parser (cubedagger/options.hpp): usage
+// The sub-commands' view of the project's one option parser (cubedagger/options/options.hpp): usage
 // lines and messages start with "cubedagger <command>".
 
 #include <functional>
@@ -7,7 +7,7 @@
 #include <string>
 #include <utility>
 
-#include "cubedagger/options.hpp"
+#include "cubedagger/options/options.hpp"
 #include "cubedagger/study/interrupt.hpp"
 
 namespace cubedagger::study {

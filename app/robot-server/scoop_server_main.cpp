@@ -36,7 +36,7 @@
 
 #include "cubedagger/devices/robot_profile.hpp"
 #include "cubedagger/devices/robot_side.hpp"
-#include "cubedagger/options.hpp"
+#include "cubedagger/options/options.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 #include "cubedagger/scoop/sim_camera.hpp"
 #include "mjpeg_server.hpp"

@@ -17,7 +17,7 @@ set_target_properties(cubedagger_studio PROPERTIES AUTOMOC ON)
 target_include_directories(cubedagger_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cubedagger_studio PUBLIC cubedagger::ui)
 # Optional parts: each is used when its library is part of the build.
-foreach(dep sim input scoop record)
+foreach(dep sim input teachers scoop record)
   if(TARGET cubedagger::${dep})
     target_link_libraries(cubedagger_studio PUBLIC cubedagger::${dep})
     string(TOUPPER ${dep} DEP)
@@ -38,18 +38,13 @@ if(TARGET cubedagger::sim AND TARGET OpenGL::EGL AND TARGET OpenGL::OpenGL)
   target_compile_definitions(cubedagger_studio PUBLIC CUBEDAGGER_STUDIO_HAS_SCENE3D=1)
 endif()
 if(TARGET cubedagger::scoop AND TARGET cubedagger::link AND TARGET cubedagger::camera)
-  # The real path: a robot over the UDP link and a camera through OpenCV.
-  target_sources(cubedagger_studio PRIVATE src/linked_robot.hpp src/linked_robot.cpp)
+  # The real path: a robot over the UDP link (LinkedRobot) and a camera through OpenCV.
   target_link_libraries(cubedagger_studio PUBLIC cubedagger::link cubedagger::camera)
 endif()
 if(TARGET cubedagger::scoop)
   # The simulated robot's visual state in lockstep (--lockstep).
   target_sources(cubedagger_studio PRIVATE src/lockstep_visual_state.hpp
     src/lockstep_visual_state.cpp)
-endif()
-if(TARGET cubedagger::input)
-  # The SpaceMouse settings screen.
-  target_sources(cubedagger_studio PRIVATE src/spacemouse_dialog.hpp src/spacemouse_dialog.cpp)
 endif()
 if(TARGET cubedagger::record)
   target_sources(cubedagger_studio PRIVATE src/session_recording.hpp src/session_recording.cpp

@@ -45,10 +45,10 @@ target_link_libraries(cubedagger_study
 cubedagger_target_defaults(cubedagger_study)
 
 # The scooping robot's study, where the build has the scooping robot (MuJoCo, EGL, OpenCV).
-if(TARGET cubedagger_scoop AND TARGET cubedagger_input)
+if(TARGET cubedagger_scoop AND TARGET cubedagger_teachers)
   add_library(cubedagger_scoop_study STATIC src/scoop_study.cpp src/scoop_report.cpp)
   add_library(cubedagger::scoop_study ALIAS cubedagger_scoop_study)
   target_link_libraries(cubedagger_scoop_study
-    PUBLIC cubedagger::study cubedagger::scoop PRIVATE cubedagger::input)
+    PUBLIC cubedagger::study cubedagger::scoop PRIVATE cubedagger::teachers)
   cubedagger_target_defaults(cubedagger_scoop_study)
 endif()

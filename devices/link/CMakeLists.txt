@@ -1,6 +1,6 @@
 # The robot link: the authenticated UDP target stream and the robot's state stream back (packet
 # coding, the link key, the sender, the receiver's rule, the robot side shared by the robot
-# programs) and the reference receiver program.
+# programs, the robot profile) and LinkedRobot, the environment a program teaches over the link.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -11,15 +11,12 @@ add_library(cubedagger_link STATIC
   src/link_key.cpp
   src/robot_side.cpp
   src/robot_profile.cpp
+  src/linked_robot.cpp
 )
 add_library(cubedagger::link ALIAS cubedagger_link)
-target_include_directories(cubedagger_link PUBLIC ${PROJECT_SOURCE_DIR}/devices/include)
+target_include_directories(cubedagger_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The CRC-32 is the core's (one wrapper over zlib); the MAC is libsodium's crypto_auth.
-target_link_libraries(cubedagger_link PUBLIC cubedagger::devices_common Threads::Threads
-  PRIVATE cubedagger::core PkgConfig::SODIUM nlohmann_json::nlohmann_json)
+target_link_libraries(cubedagger_link PUBLIC cubedagger::devices_common cubedagger::core
+  Threads::Threads PRIVATE PkgConfig::SODIUM nlohmann_json::nlohmann_json)
 cubedagger_target_defaults(cubedagger_link)
 
-add_executable(cubedagger-robot-receiver tools/robot_receiver_main.cpp)
-target_link_libraries(cubedagger-robot-receiver PRIVATE cubedagger::options cubedagger::link)
-cubedagger_target_defaults(cubedagger-robot-receiver)
-install(TARGETS cubedagger-robot-receiver RUNTIME DESTINATION bin)

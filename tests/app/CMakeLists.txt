@@ -69,3 +69,12 @@ cubedagger_add_test(test_job_runner
   SOURCES test_job_runner.cpp
   LIBS cubedagger::study
   LABELS app)
+
+# A short, seeded run of the real-robot protocol (cubedagger scoop-study) and the blind rung.
+if(TARGET cubedagger_scoop_study)
+  cubedagger_add_test(scoop_study_tests
+    SOURCES test_scoop_study.cpp
+    LIBS cubedagger::scoop_study
+    LABELS app scoop
+    TIMEOUT 300)
+endif()

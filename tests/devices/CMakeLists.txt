@@ -1,4 +1,4 @@
-# Tests of the teaching input, cameras and the robot link. The SpaceMouse test runs a fake
+# Tests of the devices: the SpaceMouse and its settings, cameras and the robot link. The SpaceMouse test runs a fake
 # spacenavd in a private mount namespace (it needs root or CAP_SYS_ADMIN and skips otherwise).
 
 add_library(cubedagger_fake_spacenavd STATIC fake_spacenavd.cpp)
@@ -10,8 +10,6 @@ cubedagger_add_test(test_spacemouse_config SOURCES test_spacemouse_config.cpp
   LIBS cubedagger::input LABELS devices TIMEOUT 60)
 cubedagger_add_test(test_spacemouse SOURCES test_spacemouse.cpp
   LIBS cubedagger::input cubedagger_fake_spacenavd LABELS devices TIMEOUT 120)
-cubedagger_add_test(test_simulated_human SOURCES test_simulated_human.cpp
-  LIBS cubedagger::input LABELS devices TIMEOUT 60)
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc videoio)
 cubedagger_add_test(test_video_camera SOURCES test_video_camera.cpp

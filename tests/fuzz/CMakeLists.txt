@@ -23,9 +23,9 @@ cubedagger_add_fuzzer(policy LIBS cubedagger::core)
 # The dataset and SpaceMouse decoders are compiled in directly: their libraries bring the loop,
 # the camera and the daemon client, which the fuzz build need not compile.
 cubedagger_add_fuzzer(dataset
-  SOURCES ${PROJECT_SOURCE_DIR}/devices/session/src/dataset_io.cpp
+  SOURCES ${PROJECT_SOURCE_DIR}/session/src/dataset_io.cpp
   LIBS cubedagger::core)
-target_include_directories(fuzz_dataset PRIVATE ${PROJECT_SOURCE_DIR}/devices/session/include)
+target_include_directories(fuzz_dataset PRIVATE ${PROJECT_SOURCE_DIR}/session/include)
 cubedagger_add_fuzzer(session LIBS cubedagger::record)
 cubedagger_add_fuzzer(robomimic LIBS cubedagger::record)
 cubedagger_add_fuzzer(json LIBS cubedagger::record)
@@ -33,11 +33,12 @@ cubedagger_add_fuzzer(link LIBS cubedagger::link)
 cubedagger_add_fuzzer(spacemouse
   SOURCES ${PROJECT_SOURCE_DIR}/devices/input/src/spacemouse_config.cpp
   LIBS cubedagger::devices_common cubedagger::core)
+target_include_directories(fuzz_spacemouse PRIVATE ${PROJECT_SOURCE_DIR}/devices/input/include)
 
 if(NOT CUBEDAGGER_FUZZ)
   add_executable(fuzz_make_seeds make_seeds.cpp
-    ${PROJECT_SOURCE_DIR}/devices/session/src/dataset_io.cpp)
-  target_include_directories(fuzz_make_seeds PRIVATE ${PROJECT_SOURCE_DIR}/devices/session/include)
+    ${PROJECT_SOURCE_DIR}/session/src/dataset_io.cpp)
+  target_include_directories(fuzz_make_seeds PRIVATE ${PROJECT_SOURCE_DIR}/session/include)
   target_link_libraries(fuzz_make_seeds PRIVATE cubedagger::record cubedagger::link
     cubedagger::input)
   cubedagger_target_defaults(fuzz_make_seeds)

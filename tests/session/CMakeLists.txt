@@ -10,10 +10,10 @@ if(TARGET cubedagger::sim)
     LABELS session sim
     TIMEOUT 120)
 endif()
-if(TARGET cubedagger::input)
+if(TARGET cubedagger::teachers)
   cubedagger_add_test(test_rate_teacher
     SOURCES test_rate_teacher.cpp
-    LIBS cubedagger::session cubedagger::input
+    LIBS cubedagger::session cubedagger::teachers
     LABELS session devices
     TIMEOUT 60)
 endif()

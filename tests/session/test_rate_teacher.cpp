@@ -5,8 +5,8 @@
 
 #include <atomic>
 
-#include "cubedagger/devices/simulated_human.hpp"
 #include "cubedagger/session/teacher.hpp"
+#include "cubedagger/teachers/simulated_human.hpp"
 #include "tracking_task.hpp"
 
 using namespace cubedagger;

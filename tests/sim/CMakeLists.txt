@@ -1,20 +1,5 @@
-cubedagger_add_test(test_sim_tasks
-  SOURCES test_sim_tasks.cpp
-  LIBS cubedagger::sim
-  LABELS sim
-  TIMEOUT 120)
-cubedagger_add_test(test_sim_errors
-  SOURCES test_sim_errors.cpp
-  LIBS cubedagger::sim
-  LABELS sim
-  TIMEOUT 60)
-cubedagger_add_test(test_disturbance
-  SOURCES test_disturbance.cpp
-  LIBS cubedagger::sim
-  LABELS sim
-  TIMEOUT 60)
-cubedagger_add_test(test_ars
-  SOURCES test_ars.cpp
-  LIBS cubedagger::sim
-  LABELS sim
-  TIMEOUT 60)
+# Tests of the simulated world: the MuJoCo tasks and experts (tasks) and the scooping robot (scoop).
+add_subdirectory(tasks)
+if(TARGET cubedagger::scoop)
+  add_subdirectory(scoop)
+endif()

@@ -15,11 +15,11 @@
 #include <QLabel>
 #include <QLineEdit>
 
+#include "cubedagger/devices/linked_robot.hpp"
 #include "cubedagger/devices/robot_profile.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 #include "cubedagger/session/teaching_loop.hpp"
 #include "cubedagger/ui/session_dialog.hpp"
-#include "linked_robot.hpp"
 
 namespace {
 
@@ -235,7 +235,7 @@ class RealPathTest : public QObject {
     std::unique_ptr<session::TeachingLoop> loop;
     {
       scoop::ScoopRobot sim;
-      studio::LinkedRobotConfig lc;
+      devices::link::LinkedRobotConfig lc;
       lc.host = m.captured(1).toStdString();
       lc.port = m.captured(2).toInt();
       lc.key_file = key.toStdString();
@@ -250,7 +250,7 @@ class RealPathTest : public QObject {
       far_pose[0] = -0.3;  // m: home is at 0, the middle of the range at 0.4
       goal[0] = sim.to_normalised(far_pose)[0];
       session::SessionParts parts;
-      auto linked = std::make_unique<studio::LinkedRobot>(lc);
+      auto linked = std::make_unique<devices::link::LinkedRobot>(lc);
       parts.environment_status = [r = linked.get()] { return r->status(); };
       parts.environment = std::move(linked);
       parts.teacher = std::make_unique<session::SimulatedExpertTeacher>(
@@ -328,7 +328,7 @@ class RealPathTest : public QObject {
     const auto m = start_robot(robot, log, key, {"--profile", profile_path});
     QVERIFY2(m.hasMatch(), qPrintable(robot.errorString() + robot.readAllStandardError()));
     scoop::ScoopRobot sim;
-    studio::LinkedRobotConfig lc;
+    devices::link::LinkedRobotConfig lc;
     lc.workspace = profile.workspace;
     lc.max_step = profile.max_step;
     lc.host = m.captured(1).toStdString();
@@ -341,7 +341,7 @@ class RealPathTest : public QObject {
     sim.reset(0, obs);
     const Vec home = sim.target();
     for (int i = 0; i < 6; ++i) lc.home[std::size_t(i)] = home[i];
-    studio::LinkedRobot linked(lc);
+    devices::link::LinkedRobot linked(lc);
     Vec goal = sim.to_normalised(home);
     Vec far_pose = home;
     far_pose[0] = -0.3;

@@ -18,13 +18,13 @@
 #include "cubedagger/devices/spacemouse.hpp"
 #include "cubedagger/session/teaching_loop.hpp"
 #include "cubedagger/ui/session_settings.hpp"
+#include "cubedagger/ui/spacemouse_dialog.hpp"
 #include "fake_spacenavd.hpp"
-#include "spacemouse_dialog.hpp"
 #include "studio_factory.hpp"
 
 using namespace cubedagger;
-using cubedagger::studio::RawSpaceMouseInput;
-using cubedagger::studio::SpaceMouseDialog;
+using cubedagger::ui::RawSpaceMouseInput;
+using cubedagger::ui::SpaceMouseDialog;
 
 namespace {
 

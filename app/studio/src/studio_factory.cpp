@@ -16,16 +16,16 @@
 #include "cubedagger/sim/tasks.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
+#include "cubedagger/devices/linked_robot.hpp"
 #include "cubedagger/devices/robot_profile.hpp"
 #include "cubedagger/devices/video_camera.hpp"
 #include "cubedagger/scoop/protocol.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
-#include "cubedagger/scoop/scoop_person.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 #include "cubedagger/scoop/sim_camera.hpp"
 #include "cubedagger/session/camera_visual_state.hpp"
+#include "cubedagger/teachers/scoop_person.hpp"
 #include "cubedagger/vision/encoder.hpp"
-#include "linked_robot.hpp"
 #include "lockstep_visual_state.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_SIM
@@ -37,12 +37,20 @@
 #include "session_results.hpp"
 #endif
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT
-#include "cubedagger/devices/simulated_human.hpp"
 #include "cubedagger/devices/spacemouse.hpp"
-#include "spacemouse_dialog.hpp"
+#include "cubedagger/teachers/simulated_human.hpp"
+#include "cubedagger/ui/spacemouse_dialog.hpp"
 #endif
 
 namespace cubedagger::studio {
+#ifdef CUBEDAGGER_STUDIO_HAS_SCOOP
+using devices::link::LinkedRobot;
+using devices::link::LinkedRobotConfig;
+#endif
+#ifdef CUBEDAGGER_STUDIO_HAS_INPUT
+using ui::RawSpaceMouseInput;
+using ui::SpaceMouseDialog;
+#endif
 namespace {
 
 #ifdef CUBEDAGGER_STUDIO_HAS_INPUT

@@ -13,17 +13,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cubedagger/devices/simulated_human.hpp"
 #include "cubedagger/random.hpp"
 #include "cubedagger/scoop/privileged_scoop.hpp"
 #include "cubedagger/scoop/protocol.hpp"
 #include "cubedagger/scoop/scoop_expert.hpp"
-#include "cubedagger/scoop/scoop_person.hpp"
 #include "cubedagger/scoop/visual_scoop.hpp"
 #include "cubedagger/study/job_runner.hpp"
 #include "cubedagger/study/progress.hpp"
 #include "cubedagger/study/study.hpp"
 #include "cubedagger/study/table.hpp"
+#include "cubedagger/teachers/scoop_person.hpp"
+#include "cubedagger/teachers/simulated_human.hpp"
 
 namespace cubedagger::study {
 

@@ -13,7 +13,7 @@
 
 #include "cubedagger/core_info.hpp"
 #include "cubedagger/names.hpp"
-#include "cubedagger/options.hpp"
+#include "cubedagger/options/options.hpp"
 #include "cubedagger/record/json.hpp"
 
 namespace cubedagger::study {

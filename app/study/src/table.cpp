@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "cubedagger/file_io.hpp"
-#include "cubedagger/options.hpp"
+#include "cubedagger/options/options.hpp"
 
 namespace cubedagger::study {
 
