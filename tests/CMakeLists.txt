@@ -29,3 +29,6 @@ endforeach()
 # The tree follows its one .clang-format.
 add_test(NAME format_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
 set_tests_properties(format_check PROPERTIES LABELS "style" TIMEOUT 120)
+# Every include goes down the layers: app -> ui -> the rooms -> core (docs/architecture.md).
+add_test(NAME layering_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layers.sh)
+set_tests_properties(layering_check PROPERTIES LABELS "style" TIMEOUT 120)
