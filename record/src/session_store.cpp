@@ -17,6 +17,12 @@
 namespace cubedagger::record {
 namespace {
 
+// A blob column's bytes (empty for an empty blob or NULL).
+std::vector<std::uint8_t> column_bytes(sqlite3_stmt* st, int col) {
+  const auto* b = static_cast<const std::uint8_t*>(sqlite3_column_blob(st, col));
+  return std::vector<std::uint8_t>(b, b + sqlite3_column_bytes(st, col));
+}
+
 constexpr const char* kSchema = R"sql(
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL, crc INTEGER NOT NULL DEFAULT 0);
 CREATE TABLE episodes(
@@ -1205,8 +1211,7 @@ std::optional<FrameRow> SessionStore::frame_at_or_before(const StepKey& key) con
   f.camera_frame = sqlite3_column_int64(st, 1);
   f.width = sqlite3_column_int(st, 2);
   f.height = sqlite3_column_int(st, 3);
-  const auto* b = static_cast<const std::uint8_t*>(sqlite3_column_blob(st, 4));
-  f.jpeg.assign(b, b + sqlite3_column_bytes(st, 4));
+  f.jpeg = column_bytes(st, 4);
   return f;
 }
 
@@ -1246,8 +1251,7 @@ std::optional<PolicySnapshot> SessionStore::latest_policy() const {
   p.episodes = sqlite3_column_int64(st, 1);
   p.policy_version = sqlite3_column_int64(st, 2);
   p.unix_s = sqlite3_column_double(st, 3);
-  const auto* b = static_cast<const std::uint8_t*>(sqlite3_column_blob(st, 4));
-  p.bytes.assign(b, b + sqlite3_column_bytes(st, 4));
+  p.bytes = column_bytes(st, 4);
   return p;
 }
 
