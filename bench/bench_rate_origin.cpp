@@ -45,11 +45,11 @@ Result run(session::RateOrigin origin, int episodes, int steps, std::uint64_t se
   sc.episode_steps = steps;
   auto robot = std::make_unique<scoop::ScoopRobot>(sc);
   const scoop::ScoopRobot* r = robot.get();
-  devices::SimulatedOperatorOptions oo;
+  teachers::SimulatedOperatorOptions oo;
   oo.control_period_s = r->control_period_s();
   oo.seed = seed;
-  auto op = std::make_shared<devices::SimulatedOperator>(std::make_shared<scoop::ScoopExpert>(*r),
-                                                         scoop::kPoseDim, oo);
+  auto op = std::make_shared<teachers::SimulatedOperator>(std::make_shared<scoop::ScoopExpert>(*r),
+                                                          scoop::kPoseDim, oo);
   session::RateControl rc;
   rc.speed = {0.5};
   rc.origin = origin;

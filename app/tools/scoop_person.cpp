@@ -81,14 +81,14 @@ class Copilot {
 };
 
 Outcome run(const Setting& s, scoop::ScoopConfig cfg, int episodes, std::uint64_t seed,
-            scoop::PersonOptions po, bool expert_teaches) {
+            teachers::PersonOptions po, bool expert_teaches) {
   scoop::ScoopRobot robot(cfg);
   po.seed = Rng::derive(seed, kPersonStream);
   std::unique_ptr<Expert> teacher;
   if (expert_teaches)
     teacher = scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, robot, true);
   else
-    teacher = std::make_unique<scoop::PersonTeacher>(robot, po);
+    teacher = std::make_unique<teachers::PersonTeacher>(robot, po);
   Expert& person = *teacher;
   Copilot copilot(s, robot.control_period_s());
   Outcome out;
@@ -121,7 +121,7 @@ struct Row {
 };
 
 Row evaluate(const Setting& s, const scoop::ScoopConfig& cfg, int episodes, std::uint64_t seed,
-             const scoop::PersonOptions& po, bool expert_teaches) {
+             const teachers::PersonOptions& po, bool expert_teaches) {
   Row r;
   r.setting = s;
   r.outcome = run(s, cfg, episodes, seed, po, expert_teaches);
@@ -169,7 +169,7 @@ struct Tally {
   std::array<double, scoop::kPoseDim> label{}, person{}, gap{}, far{};
 };
 
-void print_trace_row(int t, Decision expert, const scoop::ScoopPerson& person,
+void print_trace_row(int t, Decision expert, const teachers::ScoopPerson& person,
                      const scoop::ScoopRobot& robot, const Vec& label) {
   const Vec pose = robot.torso_pose();
   std::printf("%d,%s,%s,%d", t, kDecisionNames[int(expert)], kDecisionNames[int(person.decision())],
@@ -182,12 +182,12 @@ void print_trace_row(int t, Decision expert, const scoop::ScoopPerson& person,
   std::printf("\n");
 }
 
-int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::PersonOptions po,
+int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, teachers::PersonOptions po,
             int trace, const Setting& setting) {
   scoop::ScoopRobot robot(cfg);
   Copilot copilot(setting, robot.control_period_s());
   po.seed = Rng::derive(seed, kPersonStream);
-  scoop::PersonTeacher person(robot, po);
+  teachers::PersonTeacher person(robot, po);
   auto expert = scoop::make_scoop_expert(scoop::ScoopExpertKind::kField, robot, true);
   std::array<Tally, 5> tally{};
   VecF obs;
@@ -225,8 +225,8 @@ int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, scoop::Per
         robot.step(executed, obs);
         continue;
       }
-      const scoop::Percept truth = scoop::percept_of(robot);
-      const scoop::Percept& seen = person.person().estimate();
+      const teachers::Percept truth = teachers::percept_of(robot);
+      const teachers::Percept& seen = person.person().estimate();
       for (int i = 0; i < scoop::kPoseDim; ++i)
         est_sq[std::size_t(i)] += (seen.pose[i] - truth.pose[i]) * (seen.pose[i] - truth.pose[i]);
       for (int b = 0; b < scoop::kBalls; ++b)
@@ -311,23 +311,23 @@ int main(int argc, char** argv) {
     cfg.action = p.get_choice("action", {"rate", "target"}) == "rate"
                      ? scoop::ScoopActionMode::kRate
                      : scoop::ScoopActionMode::kTarget;
-    scoop::PersonOptions po;
+    teachers::PersonOptions po;
     po.observation_noise_ratio = p.get_double("observation-noise", 0, 100);
     po.motor_noise_ratio = p.get_double("motor-noise", 0, 100);
     po.delay_ms = p.get_double("delay-ms", 0, 10000);
     po.tolerance_m = p.get_double("tolerance-m", 0, 1);
     po.tolerance_rad = p.get_double("tolerance-rad", 0, 3);
-    po.predictor = scoop::person_predictor_from_string(
+    po.predictor = teachers::person_predictor_from_string(
         p.get_choice("predictor", {"internal-model", "constant-velocity", "optimal-control"}));
     po.press_speed_m_s = p.get_double("press-speed", 0, 10);
     po.carry_balls = p.get_int("carry", 0, 1) == 1;
     po.cancel_disturbance = p.get_int("cancel", 0, 1) == 1;
     const bool defaults =
-        po.tolerance_m == scoop::PersonOptions{}.tolerance_m &&
-        po.tolerance_rad == scoop::PersonOptions{}.tolerance_rad &&
-        po.observation_noise_ratio == scoop::PersonOptions{}.observation_noise_ratio &&
-        po.motor_noise_ratio == scoop::PersonOptions{}.motor_noise_ratio &&
-        po.delay_ms == scoop::PersonOptions{}.delay_ms;
+        po.tolerance_m == teachers::PersonOptions{}.tolerance_m &&
+        po.tolerance_rad == teachers::PersonOptions{}.tolerance_rad &&
+        po.observation_noise_ratio == teachers::PersonOptions{}.observation_noise_ratio &&
+        po.motor_noise_ratio == teachers::PersonOptions{}.motor_noise_ratio &&
+        po.delay_ms == teachers::PersonOptions{}.delay_ms;
     if (p.flag_set("criteria") && !defaults)
       throw options::UsageError(
           "--criteria measures the person of docs/person.md: leave its parameters at their "
@@ -369,8 +369,8 @@ int main(int argc, char** argv) {
           "%.2f m/s, carry %d, cancel %d; %.0f s)\n",
           all ? "all criteria met" : "criteria NOT met", p.get("balls").c_str(),
           p.get("action").c_str(), episodes, cfg.episode_steps,
-          static_cast<unsigned long long>(seed), scoop::to_string(po.predictor), po.press_speed_m_s,
-          po.carry_balls ? 1 : 0, po.cancel_disturbance ? 1 : 0, wall);
+          static_cast<unsigned long long>(seed), teachers::to_string(po.predictor),
+          po.press_speed_m_s, po.carry_balls ? 1 : 0, po.cancel_disturbance ? 1 : 0, wall);
       return all ? 0 : 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s\n", e.what());

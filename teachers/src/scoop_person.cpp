@@ -10,11 +10,11 @@
 
 #include "cubedagger/scoop/scoop_expert.hpp"
 
-namespace cubedagger::scoop {
+namespace cubedagger::teachers {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr const char* kPoseNames[kPoseDim] = {"x", "y", "z", "roll", "pitch", "yaw"};
+constexpr const char* kPoseNames[scoop::kPoseDim] = {"x", "y", "z", "roll", "pitch", "yaw"};
 
 bool positive(double v) { return v > 0.0 && std::isfinite(v); }
 bool non_negative(double v) { return v >= 0.0 && std::isfinite(v); }
@@ -88,17 +88,17 @@ int PersonOptions::delay_steps(double period_s) const {
   return std::max(0, int(std::ceil((delay_ms * 1e-3 - 1e-9) / period_s)));
 }
 
-Percept percept_of(const ScoopRobot& robot) {
-  const PrivilegedObservation o = robot.privileged();
+Percept percept_of(const scoop::ScoopRobot& robot) {
+  const scoop::PrivilegedObservation o = robot.privileged();
   Percept p;
   p.pose = o.torso_pose;
   p.balls = o.ball_position;
   return p;
 }
 
-std::array<double, kPoseDim> speed_limits(const ScoopRobot& robot) {
-  std::array<double, kPoseDim> s{};
-  for (int i = 0; i < kPoseDim; ++i)
+std::array<double, scoop::kPoseDim> speed_limits(const scoop::ScoopRobot& robot) {
+  std::array<double, scoop::kPoseDim> s{};
+  for (int i = 0; i < scoop::kPoseDim; ++i)
     s[std::size_t(i)] =
         i < 3 ? robot.config().max_linear_speed_m_s : robot.config().max_angular_speed_rad_s;
   return s;
@@ -122,8 +122,9 @@ void ScoopPerson::Track::update(double z, double r) {
   pp *= 1 - k0;
 }
 
-ScoopPerson::ScoopPerson(const ScoopRobot& robot, const std::array<double, kPoseDim>& speed,
-                         PersonOptions options, double period_s)
+ScoopPerson::ScoopPerson(const scoop::ScoopRobot& robot,
+                         const std::array<double, scoop::kPoseDim>& speed, PersonOptions options,
+                         double period_s)
     : robot_(robot), speed_(speed), options_(options), period_s_(period_s), rng_(options.seed) {
   options_.validate();
   if (!positive(period_s_)) throw std::invalid_argument("person: period_s must be > 0");
@@ -138,7 +139,7 @@ ScoopPerson::ScoopPerson(const ScoopRobot& robot, const std::array<double, kPose
   const double ang = robot.config().max_angular_speed_rad_s;
   const double per_sample = options_.observation_noise_ratio * kPi / period_s_;
   for (int c = 0; c < kCoords; ++c) {
-    const bool angle = c >= 3 && c < kPoseDim;
+    const bool angle = c >= 3 && c < scoop::kPoseDim;
     const double scale = angle ? options_.angle_scale_rad : options_.position_scale_m;
     r_[std::size_t(c)] = per_sample * scale * scale;
     q_[std::size_t(c)] = (angle ? ang * ang : lin * lin) / options_.motion_time_s;
@@ -147,13 +148,13 @@ ScoopPerson::ScoopPerson(const ScoopRobot& robot, const std::array<double, kPose
   build_chain_steps();
   // The internal model's disturbance b: Gauss-Markov, stationary std v d sqrt(pi / 2).
   disturbance_decay_ = std::exp(-period_s_ / options_.disturbance_time_s);
-  for (int i = 0; i < kPoseDim; ++i) {
+  for (int i = 0; i < scoop::kPoseDim; ++i) {
     const double sd = speed_[std::size_t(i)] * options_.disturbance_deviation * std::sqrt(kPi / 2);
     disturbance_var_[std::size_t(i)] = sd * sd;
   }
-  commanded_ = Vec::Zero(kPoseDim);
-  deflection_ = Vec::Zero(kPoseDim);
-  goal_ = Vec::Zero(kPoseDim);
+  commanded_ = Vec::Zero(scoop::kPoseDim);
+  deflection_ = Vec::Zero(scoop::kPoseDim);
+  goal_ = Vec::Zero(scoop::kPoseDim);
 }
 
 void ScoopPerson::reset() {
@@ -169,13 +170,13 @@ void ScoopPerson::reset() {
 }
 
 void ScoopPerson::check_finite(const Percept& seen) {
-  for (int i = 0; i < kPoseDim; ++i)
+  for (int i = 0; i < scoop::kPoseDim; ++i)
     if (!std::isfinite(seen.pose[i]))
       throw std::runtime_error(std::string("the person lost sight of the robot: the torso's ") +
                                kPoseNames[i] + " is not finite");
-  for (int b = 0; b < kBalls; ++b)
+  for (int b = 0; b < scoop::kBalls; ++b)
     if (!seen.balls[std::size_t(b)].allFinite())
-      throw std::runtime_error(std::string("the person lost sight of the ") + ball_name(b) +
+      throw std::runtime_error(std::string("the person lost sight of the ") + scoop::ball_name(b) +
                                " ball: its position is not finite");
 }
 
@@ -198,10 +199,10 @@ void ScoopPerson::perceive(const Percept& seen) {
   Percept noisy = seen;
   for (int c = 0; c < kCoords; ++c) {
     const double n = std::sqrt(r_[std::size_t(c)]) * rng_.normal();
-    if (c < kPoseDim)
+    if (c < scoop::kPoseDim)
       noisy.pose[c] += n;
     else
-      noisy.balls[std::size_t((c - kPoseDim) / 3)][(c - kPoseDim) % 3] += n;
+      noisy.balls[std::size_t((c - scoop::kPoseDim) / 3)][(c - scoop::kPoseDim) % 3] += n;
   }
   pending_.push_back(noisy);
   if (int(pending_.size()) <= delay_) return;
@@ -209,13 +210,15 @@ void ScoopPerson::perceive(const Percept& seen) {
   pending_.pop_front();
   for (int c = 0; c < kCoords; ++c) {
     const double value =
-        c < kPoseDim ? z.pose[c] : z.balls[std::size_t((c - kPoseDim) / 3)][(c - kPoseDim) % 3];
+        c < scoop::kPoseDim
+            ? z.pose[c]
+            : z.balls[std::size_t((c - scoop::kPoseDim) / 3)][(c - scoop::kPoseDim) % 3];
     Track& k = tracks_[std::size_t(c)];
-    if (c < kPoseDim && optimal_control()) {
+    if (c < scoop::kPoseDim && optimal_control()) {
       filter_chain(c, value);
       continue;
     }
-    if (c < kPoseDim && internal_model()) {
+    if (c < scoop::kPoseDim && internal_model()) {
       filter_pose(c, value);
       continue;
     }
@@ -269,59 +272,61 @@ void ScoopPerson::estimate_present() {
   // delay at the velocity it has seen.
   const double lead = delay_ * period_s_;
   // The OCM's predictor: what the own commands of the delay moved, and b over the delay.
-  std::array<double, kPoseDim> own_moved{};
+  std::array<double, scoop::kPoseDim> own_moved{};
   for (const Own& o : own_)
     for (std::size_t i = 0; i < own_moved.size(); ++i) own_moved[i] += o.moved[i];
   double b_lead = 0;
   for (int s = 0; s < delay_; ++s) b_lead += period_s_ * std::pow(disturbance_decay_, s);
   for (int c = 0; c < kCoords; ++c) {
     const Track& k = tracks_[std::size_t(c)];
-    double value = c < kPoseDim && internal_model() ? k.p + own_moved[std::size_t(c)] + b_lead * k.v
-                                                    : k.p + lead * k.v;
-    if (c < kPoseDim && optimal_control()) {
+    double value = c < scoop::kPoseDim && internal_model()
+                       ? k.p + own_moved[std::size_t(c)] + b_lead * k.v
+                       : k.p + lead * k.v;
+    if (c < scoop::kPoseDim && optimal_control()) {
       // The OCM's predictor: the chain's mean run over the delay with the own known deflections.
       Chain5 x = chain_[std::size_t(c)].x;
       for (const Own& o : own_) advance_chain(c, o.deflection[std::size_t(c)], x);
       value = x[0];
     }
-    if (c < kPoseDim)
+    if (c < scoop::kPoseDim)
       present_.pose[c] = value;
     else
-      present_.balls[std::size_t((c - kPoseDim) / 3)][(c - kPoseDim) % 3] = value;
+      present_.balls[std::size_t((c - scoop::kPoseDim) / 3)][(c - scoop::kPoseDim) % 3] = value;
   }
   if (internal_model() && options_.carry_balls) carry_balls();
 }
 
 void ScoopPerson::carry_balls() {
   // A ball the filter places in the net at the observation's time goes where the net goes.
-  Vec then(kPoseDim);
-  for (int i = 0; i < kPoseDim; ++i) then[i] = pose_then(i);
-  for (int b = 0; b < kBalls; ++b) {
+  Vec then(scoop::kPoseDim);
+  for (int i = 0; i < scoop::kPoseDim; ++i) then[i] = pose_then(i);
+  for (int b = 0; b < scoop::kBalls; ++b) {
     Eigen::Vector3d ball;
-    for (int j = 0; j < 3; ++j) ball[j] = tracks_[std::size_t(kPoseDim + 3 * b + j)].p;
-    const Eigen::Vector3d in_net = ScoopRobot::in_net_frame(then, ball);
-    if (ScoopRobot::inside_net_box(in_net))
+    for (int j = 0; j < 3; ++j) ball[j] = tracks_[std::size_t(scoop::kPoseDim + 3 * b + j)].p;
+    const Eigen::Vector3d in_net = scoop::ScoopRobot::in_net_frame(then, ball);
+    if (scoop::ScoopRobot::inside_net_box(in_net))
       present_.balls[std::size_t(b)] = from_net_frame(present_.pose, in_net);
   }
 }
 
 void ScoopPerson::act() {
   // The plan: the field expert's target on the estimated present, the net judged from it too.
-  PrivilegedObservation o;
+  scoop::PrivilegedObservation o;
   o.torso_pose = present_.pose;
-  for (int b = 0; b < kBalls; ++b) {
+  for (int b = 0; b < scoop::kBalls; ++b) {
     o.ball_position[std::size_t(b)] = present_.balls[std::size_t(b)];
     o.ball_in_net_frame[std::size_t(b)] =
-        ScoopRobot::in_net_frame(present_.pose, present_.balls[std::size_t(b)]);
-    o.in_net[std::size_t(b)] = ScoopRobot::inside_net_box(o.ball_in_net_frame[std::size_t(b)]);
+        scoop::ScoopRobot::in_net_frame(present_.pose, present_.balls[std::size_t(b)]);
+    o.in_net[std::size_t(b)] =
+        scoop::ScoopRobot::inside_net_box(o.ball_in_net_frame[std::size_t(b)]);
   }
-  ReactiveScoopExpert::Decision decision{};
-  const Vec goal = ReactiveScoopExpert::field_target(o, robot_, &decision);
+  scoop::ReactiveScoopExpert::Decision decision{};
+  const Vec goal = scoop::ReactiveScoopExpert::field_target(o, robot_, &decision);
   decision_ = decision;
   // Precognitive path: the sweep is a stroke of known speed, pushed open-loop along the heading;
   // the compensatory path below corrects what is off.
-  Vec feedforward = Vec::Zero(kPoseDim);
-  if (decision == ReactiveScoopExpert::Decision::kSweep) {
+  Vec feedforward = Vec::Zero(scoop::kPoseDim);
+  if (decision == scoop::ReactiveScoopExpert::Decision::kSweep) {
     feedforward[0] = options_.sweep_speed_m_s * std::cos(present_.pose[5]) / speed_[0];
     feedforward[1] = options_.sweep_speed_m_s * std::sin(present_.pose[5]) / speed_[1];
     feedforward[2] = -options_.press_speed_m_s / speed_[2];  // the net held on the floor
@@ -329,12 +334,12 @@ void ScoopPerson::act() {
   // The OCM's gain on the disturbance state: the estimated velocity the person did not command,
   // carried to the present, taken back out of the command.
   if (internal_model() && options_.cancel_disturbance) {
-    for (int i = 0; i < kPoseDim; ++i)
+    for (int i = 0; i < scoop::kPoseDim; ++i)
       feedforward[i] -= disturbance_now(i) / speed_[std::size_t(i)];
   }
   const double motor = std::sqrt(options_.motor_noise_ratio * kPi / period_s_);
   const double alpha = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
-  for (int i = 0; i < kPoseDim; ++i) {
+  for (int i = 0; i < scoop::kPoseDim; ++i) {
     const double g = std::clamp(goal[i], robot_.pose_lower()[std::size_t(i)],
                                 robot_.pose_upper()[std::size_t(i)]);
     const bool angle = i >= 3;
@@ -357,13 +362,13 @@ void ScoopPerson::predict_own(const Vec& commanded) {
   // moves the target (within the pose bounds, anchored at the estimated present); the robot's
   // filter (three 90 Hz ticks, rate-limited) carries the setpoint toward it, and the PD servo
   // (a first-order lag of kv / kp) the pose toward the setpoint.
-  constexpr int kTicks = ScoopRobot::kTicksPerStep;
+  constexpr int kTicks = scoop::ScoopRobot::kTicksPerStep;
   const double tick = period_s_ / kTicks;
   const double lag = 1.0 - std::exp(-period_s_ / options_.neuromuscular_lag_s);
   const double filter_tc = robot_.config().filter_time_constant_s;
   const double follow = filter_tc > 0 ? 1.0 - std::exp(-tick / filter_tc) : 1.0;
   Own own;
-  for (int i = 0; i < kPoseDim; ++i) {
+  for (int i = 0; i < scoop::kPoseDim; ++i) {
     const auto a = std::size_t(i);
     double& d = model_deflection_[a];
     d = std::clamp(d + lag * (commanded[i] - d), -1.0, 1.0);
@@ -403,11 +408,11 @@ double ScoopPerson::disturbance_now(int i) const {
 // target moves by dt (v m + b) beyond the known deflection's share, then three 90 Hz ticks of
 // the robot's filter (setpoint) and the servo (pose). State [pose, setpoint, target, m, b].
 void ScoopPerson::build_chain_steps() {
-  const int ticks = ScoopRobot::kTicksPerStep;
+  const int ticks = scoop::ScoopRobot::kTicksPerStep;
   const double tick = period_s_ / ticks;
   const double tc = robot_.config().filter_time_constant_s;
   const double follow = tc > 0 ? 1.0 - std::exp(-tick / tc) : 1.0;
-  for (int i = 0; i < kPoseDim; ++i) {
+  for (int i = 0; i < scoop::kPoseDim; ++i) {
     const auto a = std::size_t(i);
     const double servo = servo_lag_s_[a] > 0 ? 1.0 - std::exp(-tick / servo_lag_s_[a]) : 1.0;
     Cov5 target = Cov5::Identity();
@@ -427,7 +432,7 @@ void ScoopPerson::build_chain_steps() {
 
 void ScoopPerson::advance_chain(int i, double known_deflection, Chain5& x) const {
   const auto a = std::size_t(i);
-  const int ticks = ScoopRobot::kTicksPerStep;
+  const int ticks = scoop::ScoopRobot::kTicksPerStep;
   const double tick = period_s_ / ticks;
   const double tc = robot_.config().filter_time_constant_s;
   const double follow = tc > 0 ? 1.0 - std::exp(-tick / tc) : 1.0;
@@ -477,10 +482,10 @@ void ScoopPerson::filter_chain(int i, double z) {
   k.p = p - gain * p.row(0);
 }
 
-PersonTeacher::PersonTeacher(const ScoopRobot& robot, PersonOptions options)
+PersonTeacher::PersonTeacher(const scoop::ScoopRobot& robot, PersonOptions options)
     : robot_(robot),
       person_(robot, speed_limits(robot), options, robot.control_period_s()),
-      target_(Vec::Zero(kPoseDim)) {}
+      target_(Vec::Zero(scoop::kPoseDim)) {}
 
 void PersonTeacher::reset() {
   person_.reset();
@@ -489,8 +494,8 @@ void PersonTeacher::reset() {
 
 void PersonTeacher::act(const VecF& /*observation*/, Vec& action) {
   const Vec& u = person_.step();
-  action.resize(kPoseDim);
-  if (robot_.config().action == ScoopActionMode::kRate) {
+  action.resize(scoop::kPoseDim);
+  if (robot_.config().action == scoop::ScoopActionMode::kRate) {
     action = u;
     return;
   }
@@ -500,9 +505,9 @@ void PersonTeacher::act(const VecF& /*observation*/, Vec& action) {
     have_target_ = true;
   }
   const Vec& step = robot_.rate_step();
-  for (int i = 0; i < kPoseDim; ++i)
+  for (int i = 0; i < scoop::kPoseDim; ++i)
     target_[i] = std::clamp(target_[i] + u[i] * step[i], -1.0, 1.0);
   action = target_;
 }
 
-}  // namespace cubedagger::scoop
+}  // namespace cubedagger::teachers

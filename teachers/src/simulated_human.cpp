@@ -7,7 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
-namespace cubedagger::devices {
+namespace cubedagger::teachers {
 
 SimulatedHuman::SimulatedHuman(std::shared_ptr<Expert> expert, int action_dim,
                                SimulatedHumanOptions options)
@@ -103,10 +103,10 @@ void SimulatedHuman::reset() {
   visible_time_s_ = -1;
 }
 
-InputState SimulatedHuman::latest() const {
+devices::InputState SimulatedHuman::latest() const {
   std::lock_guard<std::mutex> lock(mutex_);
   release_due_locked(now_s());
-  InputState s;
+  devices::InputState s;
   s.connected = started_;
   s.deadman_ok = true;
   if (started_) {
@@ -118,10 +118,10 @@ InputState SimulatedHuman::latest() const {
   return s;
 }
 
-DeviceStatus SimulatedHuman::status() const {
+devices::DeviceStatus SimulatedHuman::status() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!started_) return {Health::kConnecting, "simulated human not started"};
-  return {Health::kOk, "simulated human replaying expert '" + expert_->name() + "'"};
+  if (!started_) return {devices::Health::kConnecting, "simulated human not started"};
+  return {devices::Health::kOk, "simulated human replaying expert '" + expert_->name() + "'"};
 }
 
 Vec SimulatedHuman::last_action() const {
@@ -136,4 +136,4 @@ double SimulatedHuman::last_observation_time_s() const {
   return visible_time_s_;
 }
 
-}  // namespace cubedagger::devices
+}  // namespace cubedagger::teachers

@@ -7,7 +7,7 @@
 
 #include "cubedagger/teachers/simulated_human.hpp"
 
-namespace cubedagger::devices {
+namespace cubedagger::teachers {
 namespace {
 
 bool finite_nonnegative(double v) { return v >= 0.0 && std::isfinite(v); }
@@ -80,9 +80,9 @@ Vec SimulatedOperator::intent() const {
   return intent_;
 }
 
-InputState SimulatedOperator::latest() const {
+devices::InputState SimulatedOperator::latest() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  InputState s;
+  devices::InputState s;
   s.connected = started_;
   s.axes = visible_;
   s.events = events_;
@@ -92,12 +92,12 @@ InputState SimulatedOperator::latest() const {
   return s;
 }
 
-DeviceStatus SimulatedOperator::status() const {
+devices::DeviceStatus SimulatedOperator::status() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!started_) return {Health::kConnecting, "simulated operator not started"};
-  return {Health::kOk, "simulated operator: rate control with a " +
-                           std::to_string(static_cast<int>(options_.reaction_delay_ms)) +
-                           " ms reaction delay"};
+  if (!started_) return {devices::Health::kConnecting, "simulated operator not started"};
+  return {devices::Health::kOk, "simulated operator: rate control with a " +
+                                    std::to_string(static_cast<int>(options_.reaction_delay_ms)) +
+                                    " ms reaction delay"};
 }
 
-}  // namespace cubedagger::devices
+}  // namespace cubedagger::teachers

@@ -129,13 +129,13 @@ TEST(RateTeacher, FromTheExecutedActionItFollowsWhatTheRobotWasSent) {
 }
 
 TEST(SimulatedOperator, DeflectsTowardTheExpertTargetAfterItsReactionDelay) {
-  devices::SimulatedOperatorOptions o;
+  teachers::SimulatedOperatorOptions o;
   o.reaction_delay_ms = 100;
   o.control_period_s = 0.05;  // 2 ticks of delay
   o.noise_std = 0;
   o.gain = 4;
   auto op =
-      std::make_shared<devices::SimulatedOperator>(std::make_shared<test::PoseExpert>(), 1, o);
+      std::make_shared<teachers::SimulatedOperator>(std::make_shared<test::PoseExpert>(), 1, o);
   op->start();
   VecF obs(3);
   obs << 0.f, 0.6f, 0.f;
@@ -150,17 +150,17 @@ TEST(SimulatedOperator, DeflectsTowardTheExpertTargetAfterItsReactionDelay) {
   op->observe(obs, vec1(0.6));
   EXPECT_EQ(op->latest().axes[0], 0.0);  // on target: released
   EXPECT_DOUBLE_EQ(op->intent()[0], 0.6);
-  EXPECT_THROW(devices::SimulatedOperator(nullptr, 1, o), std::invalid_argument);
-  EXPECT_THROW(devices::SimulatedOperator(std::make_shared<test::PoseExpert>(), 7, o),
+  EXPECT_THROW(teachers::SimulatedOperator(nullptr, 1, o), std::invalid_argument);
+  EXPECT_THROW(teachers::SimulatedOperator(std::make_shared<test::PoseExpert>(), 7, o),
                std::invalid_argument);
 }
 
 TEST(SimulatedOperator, DrivesARateTeacherOntoTheExpertTarget) {
-  devices::SimulatedOperatorOptions o;
+  teachers::SimulatedOperatorOptions o;
   o.control_period_s = 0.05;
   o.seed = 4;
   auto op =
-      std::make_shared<devices::SimulatedOperator>(std::make_shared<test::PoseExpert>(), 1, o);
+      std::make_shared<teachers::SimulatedOperator>(std::make_shared<test::PoseExpert>(), 1, o);
   RateControl rc;
   rc.speed = {0.5};
   rc.period_s = 0.05;

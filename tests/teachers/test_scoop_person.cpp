@@ -14,6 +14,7 @@
 using cubedagger::Vec;
 using cubedagger::VecF;
 using namespace cubedagger::scoop;
+using namespace cubedagger::teachers;
 
 namespace {
 

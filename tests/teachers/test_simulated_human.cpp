@@ -13,6 +13,7 @@
 
 using namespace cubedagger;
 using namespace cubedagger::devices;
+using namespace cubedagger::teachers;
 
 namespace {
 

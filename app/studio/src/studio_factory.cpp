@@ -59,8 +59,9 @@ namespace {
 class SimulatedHumanTeacher final : public session::Teacher {
  public:
   SimulatedHumanTeacher(std::shared_ptr<Expert> expert, int action_dim,
-                        const devices::SimulatedHumanOptions& options)
-      : human_(std::make_shared<devices::SimulatedHuman>(std::move(expert), action_dim, options)) {}
+                        const teachers::SimulatedHumanOptions& options)
+      : human_(std::make_shared<teachers::SimulatedHuman>(std::move(expert), action_dim, options)) {
+  }
   std::string name() const override { return human_->name(); }
   void start() override { human_->start(); }
   void stop() override { human_->stop(); }
@@ -77,7 +78,7 @@ class SimulatedHumanTeacher final : public session::Teacher {
   std::optional<devices::InputState> input() const override { return human_->latest(); }
 
  private:
-  std::shared_ptr<devices::SimulatedHuman> human_;
+  std::shared_ptr<teachers::SimulatedHuman> human_;
 };
 
 // The simulated operator on a robot whose action is the target's rate: its deflection is the
@@ -85,7 +86,7 @@ class SimulatedHumanTeacher final : public session::Teacher {
 // observes (the scooping robot's observation is its normalised target).
 class OperatorRateTeacher final : public session::Teacher {
  public:
-  OperatorRateTeacher(std::shared_ptr<devices::SimulatedOperator> op, int action_dim)
+  OperatorRateTeacher(std::shared_ptr<teachers::SimulatedOperator> op, int action_dim)
       : op_(op), device_(std::move(op), session::AxisMap::identity(action_dim)) {}
   std::string name() const override { return device_.name(); }
   void start() override { device_.start(); }
@@ -100,7 +101,7 @@ class OperatorRateTeacher final : public session::Teacher {
   std::optional<devices::InputState> input() const override { return device_.input(); }
 
  private:
-  std::shared_ptr<devices::SimulatedOperator> op_;
+  std::shared_ptr<teachers::SimulatedOperator> op_;
   session::DeviceTeacher device_;
 };
 #endif
@@ -110,7 +111,7 @@ class OperatorRateTeacher final : public session::Teacher {
 // own target restarted from the robot's after every hold. A throw pauses as a lost teacher.
 class PersonSessionTeacher final : public session::Teacher {
  public:
-  explicit PersonSessionTeacher(std::unique_ptr<scoop::PersonTeacher> person)
+  explicit PersonSessionTeacher(std::unique_ptr<teachers::PersonTeacher> person)
       : person_(std::move(person)) {}
   std::string name() const override { return person_->name(); }
   void reset() override { person_->reset(); }
@@ -127,7 +128,7 @@ class PersonSessionTeacher final : public session::Teacher {
   }
 
  private:
-  std::unique_ptr<scoop::PersonTeacher> person_;
+  std::unique_ptr<teachers::PersonTeacher> person_;
 };
 #endif
 
@@ -379,9 +380,9 @@ StudioFactory::TeacherSources StudioFactory::simulated_scoop(
   };
   // Its noise streams come from the session's seed, as in a scoop-study trial.
   sources.make_person = [r, seed] {
-    scoop::PersonOptions p;
+    teachers::PersonOptions p;
     p.seed = scoop::protocol_person_seed(seed, 0);
-    return std::make_unique<PersonSessionTeacher>(std::make_unique<scoop::PersonTeacher>(*r, p));
+    return std::make_unique<PersonSessionTeacher>(std::make_unique<teachers::PersonTeacher>(*r, p));
   };
   scene_ = std::make_unique<Scene>();
   scene_->keep_alive = r->model();
@@ -472,10 +473,10 @@ namespace {
 std::unique_ptr<session::Teacher> simulated_human(const ui::SessionSettings& settings,
                                                   const Environment& env,
                                                   const StudioFactory::TeacherSources& sources) {
-  devices::SimulatedHumanOptions human;
+  teachers::SimulatedHumanOptions human;
   human.control_period_s = env.control_period_s();
   // Lockstep: the human's clock is the loop's steps, as in scoop-study.
-  if (settings.lockstep) human.clock = devices::SimulatedHumanOptions::Clock::kManual;
+  if (settings.lockstep) human.clock = teachers::SimulatedHumanOptions::Clock::kManual;
   // The human's own reaction delay in control periods (the loop's nominal rate).
   std::shared_ptr<Expert> expert =
       sources.make_human_expert
@@ -493,9 +494,9 @@ std::unique_ptr<session::Teacher> simulated_operator(const std::string& task,
   if (!env.action_is_target() && !rate_robot)
     throw std::invalid_argument("the simulated operator drives a pose target by rate control; '" +
                                 task + "' takes efforts: choose the simulated human");
-  devices::SimulatedOperatorOptions o;
+  teachers::SimulatedOperatorOptions o;
   o.control_period_s = env.control_period_s();
-  auto op = std::make_shared<devices::SimulatedOperator>(
+  auto op = std::make_shared<teachers::SimulatedOperator>(
       sources.make_goal_expert ? sources.make_goal_expert() : sources.make_expert(),
       env.action_dim(), o);
   if (rate_robot) return std::make_unique<OperatorRateTeacher>(op, env.action_dim());

@@ -278,9 +278,9 @@ class ScoopTrial {
     if (teacher == "human") start_human();
     // The simulated person (docs/person.md): it looks at the robot, not at the learning state.
     if (teacher == "person") {
-      scoop::PersonOptions p;
+      teachers::PersonOptions p;
       p.seed = scoop::protocol_person_seed(o.seed, trial);
-      person_ = std::make_unique<scoop::PersonTeacher>(*se_.robot, p);
+      person_ = std::make_unique<teachers::PersonTeacher>(*se_.robot, p);
     }
     const std::uint64_t engine_seed = scoop::protocol_engine_seed(o.seed, trial);
     engine_ = std::make_unique<Engine>(
@@ -311,11 +311,11 @@ class ScoopTrial {
   using ControlFeatures = ScoopStudyOptions::ControlFeatures;
 
   void start_human() {
-    devices::SimulatedHumanOptions h;
+    teachers::SimulatedHumanOptions h;
     h.reaction_delay_ms = o_.human_delay_ms;
     h.noise_std = o_.human_noise;
     h.seed = scoop::protocol_human_seed(o_.seed, trial_);
-    h.clock = devices::SimulatedHumanOptions::Clock::kManual;
+    h.clock = teachers::SimulatedHumanOptions::Clock::kManual;
     h.control_period_s = se_.env->control_period_s();
     std::shared_ptr<Expert> teacher_expert;
     if (o_.human_anticipates) {
@@ -326,7 +326,7 @@ class ScoopTrial {
     } else {
       teacher_expert = std::make_shared<BorrowedExpert>(*expert_);
     }
-    human_ = std::make_unique<devices::SimulatedHuman>(teacher_expert, scoop::kPoseDim, h);
+    human_ = std::make_unique<teachers::SimulatedHuman>(teacher_expert, scoop::kPoseDim, h);
     human_->start();
   }
 
@@ -513,8 +513,8 @@ class ScoopTrial {
   const std::function<void(const ScoopTrialResult&)>& on_change_;
   ScoopEnv se_;
   std::unique_ptr<Expert> expert_;
-  std::unique_ptr<devices::SimulatedHuman> human_;
-  std::unique_ptr<scoop::PersonTeacher> person_;
+  std::unique_ptr<teachers::SimulatedHuman> human_;
+  std::unique_ptr<teachers::PersonTeacher> person_;
   std::unique_ptr<Engine> engine_;
   bool mean_deploy_ = false;
   ScoopTrialResult result_;
@@ -586,7 +586,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   // The simulated person's parameters (docs/person.md), only when it teaches: a study resumed
   // with other defaults is another study.
   if (std::find(o.teachers.begin(), o.teachers.end(), "person") != o.teachers.end()) {
-    const scoop::PersonOptions p;
+    const teachers::PersonOptions p;
     j["person"] = {{"delay_ms", p.delay_ms},
                    {"observation_noise_ratio", p.observation_noise_ratio},
                    {"position_scale_m", p.position_scale_m},
@@ -598,7 +598,7 @@ std::string options_json(const ScoopStudyOptions& o) {
                    {"motor_noise_ratio", p.motor_noise_ratio},
                    {"sweep_speed_m_s", p.sweep_speed_m_s},
                    {"motion_time_s", p.motion_time_s},
-                   {"predictor", scoop::to_string(p.predictor)},
+                   {"predictor", teachers::to_string(p.predictor)},
                    {"disturbance_deviation", p.disturbance_deviation},
                    {"disturbance_time_s", p.disturbance_time_s},
                    {"press_speed_m_s", p.press_speed_m_s},

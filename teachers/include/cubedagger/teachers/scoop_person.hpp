@@ -18,7 +18,7 @@
 #include "cubedagger/scoop/scoop_expert.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
 
-namespace cubedagger::scoop {
+namespace cubedagger::teachers {
 
 /// How the person carries its estimate of the robot's pose over the perceptual delay
 /// (docs/person.md, change 3).
@@ -81,18 +81,19 @@ struct PersonOptions {
 /// What a person at the robot sees: the torso's measured pose (physical x y z roll pitch yaw)
 /// and the balls' world positions (m).
 struct Percept {
-  Eigen::Matrix<double, kPoseDim, 1> pose = Eigen::Matrix<double, kPoseDim, 1>::Zero();
-  std::array<Eigen::Vector3d, kBalls> balls{};
+  Eigen::Matrix<double, scoop::kPoseDim, 1> pose =
+      Eigen::Matrix<double, scoop::kPoseDim, 1>::Zero();
+  std::array<Eigen::Vector3d, scoop::kBalls> balls{};
 };
 /// The robot's percept now (from privileged(): the measured pose and the balls, nothing else).
-Percept percept_of(const ScoopRobot& robot);
+Percept percept_of(const scoop::ScoopRobot& robot);
 
 class ScoopPerson {
  public:
   /// `robot` gives the pose bounds and the speed limits (the robot must outlive this);
   /// `speed` is the speed at full deflection per pose axis (m/s, rad/s), > 0. Throws
   /// std::invalid_argument for bad options or speeds.
-  ScoopPerson(const ScoopRobot& robot, const std::array<double, kPoseDim>& speed,
+  ScoopPerson(const scoop::ScoopRobot& robot, const std::array<double, scoop::kPoseDim>& speed,
               PersonOptions options, double period_s = 1.0 / 30.0);
   /// Start of an episode: forget what was seen, release the puck (the noise stream goes on).
   void reset();
@@ -110,7 +111,7 @@ class ScoopPerson {
   /// The plan's goal pose (physical, within the pose bounds) and its decision at the last step,
   /// both from the estimate of the present.
   const Vec& goal() const { return goal_; }
-  ReactiveScoopExpert::Decision decision() const { return decision_; }
+  scoop::ReactiveScoopExpert::Decision decision() const { return decision_; }
   const Vec& deflection() const { return deflection_; }
   int delay_steps() const { return delay_; }
   const PersonOptions& options() const { return options_; }
@@ -122,12 +123,12 @@ class ScoopPerson {
     void predict(double dt, double q);
     void update(double z, double r);
   };
-  static constexpr int kCoords = kPoseDim + 3 * kBalls;
+  static constexpr int kCoords = scoop::kPoseDim + 3 * scoop::kBalls;
   // What the internal model says one step of the person's own command did to the pose.
   struct Own {
-    std::array<double, kPoseDim> moved{};       // displacement Delta m per pose axis
-    std::array<double, kPoseDim> command{};     // the commanded deflection u_c of that step
-    std::array<double, kPoseDim> deflection{};  // u_c through the lag, as the model knows it
+    std::array<double, scoop::kPoseDim> moved{};       // displacement Delta m per pose axis
+    std::array<double, scoop::kPoseDim> command{};     // the commanded deflection u_c of that step
+    std::array<double, scoop::kPoseDim> deflection{};  // u_c through the lag, as the model knows it
   };
   // The optimal-control estimator's state of one pose axis at the observation's time: pose,
   // setpoint, target, the motor noise's share of the deflection, the disturbance b.
@@ -155,8 +156,8 @@ class ScoopPerson {
   void act();
   void predict_own(const Vec& commanded);
 
-  const ScoopRobot& robot_;
-  std::array<double, kPoseDim> speed_;
+  const scoop::ScoopRobot& robot_;
+  std::array<double, scoop::kPoseDim> speed_;
   PersonOptions options_;
   double period_s_;
   int delay_ = 0;
@@ -167,18 +168,18 @@ class ScoopPerson {
   // The internal model (kInternalModel): the own commands' effect, oldest first, from the step
   // of the filter's last observation on; the model's deflection and target lead per pose axis.
   std::deque<Own> own_;
-  std::array<double, kPoseDim> model_deflection_{};
-  std::array<double, kPoseDim> model_lead_{};       ///< the model's target minus its setpoint
-  std::array<double, kPoseDim> model_servo_{};      ///< the model's setpoint minus its pose
-  std::array<double, kPoseDim> servo_lag_s_{};      ///< of the robot's PD servo, kv / kp
-  std::array<double, kPoseDim> disturbance_var_{};  ///< of b, stationary
-  double disturbance_decay_ = 1.0;                  ///< of b per step
-  std::array<Chain, kPoseDim> chain_{};             ///< kOptimalControl
-  std::array<Cov5, kPoseDim> chain_step_{};         ///< the chain's linear step per axis
+  std::array<double, scoop::kPoseDim> model_deflection_{};
+  std::array<double, scoop::kPoseDim> model_lead_{};   ///< the model's target minus its setpoint
+  std::array<double, scoop::kPoseDim> model_servo_{};  ///< the model's setpoint minus its pose
+  std::array<double, scoop::kPoseDim> servo_lag_s_{};  ///< of the robot's PD servo, kv / kp
+  std::array<double, scoop::kPoseDim> disturbance_var_{};  ///< of b, stationary
+  double disturbance_decay_ = 1.0;                         ///< of b per step
+  std::array<Chain, scoop::kPoseDim> chain_{};             ///< kOptimalControl
+  std::array<Cov5, scoop::kPoseDim> chain_step_{};         ///< the chain's linear step per axis
   bool tracking_ = false;
   Percept present_;
   Vec commanded_, deflection_, goal_;
-  ReactiveScoopExpert::Decision decision_ = ReactiveScoopExpert::Decision::kTravel;
+  scoop::ReactiveScoopExpert::Decision decision_ = scoop::ReactiveScoopExpert::Decision::kTravel;
 };
 
 /// The person as the scooping robot's teacher (`person` in scoop-study and the studio): each
@@ -189,7 +190,7 @@ class ScoopPerson {
 /// reset() or restart(). The observation argument is not read: the person looks at the robot.
 class PersonTeacher final : public Expert {
  public:
-  PersonTeacher(const ScoopRobot& robot, PersonOptions options);
+  PersonTeacher(const scoop::ScoopRobot& robot, PersonOptions options);
   std::string name() const override { return "person"; }
   void reset() override;
   void act(const VecF& observation, Vec& action) override;
@@ -199,7 +200,7 @@ class PersonTeacher final : public Expert {
   const ScoopPerson& person() const { return person_; }
 
  private:
-  const ScoopRobot& robot_;
+  const scoop::ScoopRobot& robot_;
   ScoopPerson person_;
   Vec target_;  ///< normalised, target-pose actions only
   bool have_target_ = false;
@@ -207,6 +208,6 @@ class PersonTeacher final : public Expert {
 
 /// The speed at full deflection that makes a deflection of 1 move the target by rate_step() per
 /// control period (the robot's speed limits), per pose axis in m/s and rad/s.
-std::array<double, kPoseDim> speed_limits(const ScoopRobot& robot);
+std::array<double, scoop::kPoseDim> speed_limits(const scoop::ScoopRobot& robot);
 
-}  // namespace cubedagger::scoop
+}  // namespace cubedagger::teachers

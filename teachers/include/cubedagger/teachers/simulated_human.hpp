@@ -1,6 +1,6 @@
 #pragma once
-// A simulated human teacher: an InputDevice that replays a cubedagger::Expert through the same
-// input path as a SpaceMouse, with a reaction delay and Gaussian noise.
+// A simulated human teacher: an devices::InputDevice that replays a cubedagger::Expert through the
+// same input path as a SpaceMouse, with a reaction delay and Gaussian noise.
 //
 // The control loop calls observe() with the observation of every step. The expert acts on it at
 // once (on the caller's thread; experts are cheap and deterministic); the action becomes visible
@@ -19,7 +19,7 @@
 #include "cubedagger/random.hpp"
 #include "cubedagger/types.hpp"
 
-namespace cubedagger::devices {
+namespace cubedagger::teachers {
 
 struct SimulatedHumanOptions {
   /// Time between an observation and the moment the teacher's answer to it is visible (ms), >= 0.
@@ -40,7 +40,7 @@ struct SimulatedHumanOptions {
   int delay_in_periods(double period_s) const;
 };
 
-class SimulatedHuman final : public InputDevice {
+class SimulatedHuman final : public devices::InputDevice {
  public:
   /// `expert` is used on the thread that calls observe(). `action_dim` is the expert's action
   /// size; the first min(action_dim, 6) dimensions appear as axes, all of them in last_action().
@@ -50,8 +50,8 @@ class SimulatedHuman final : public InputDevice {
   std::string name() const override;
   void start() override;
   void stop() override;
-  InputState latest() const override;
-  DeviceStatus status() const override;
+  devices::InputState latest() const override;
+  devices::DeviceStatus status() const override;
 
   /// The current observation (call once per control step, before reading latest()).
   void observe(const VecF& observation);
@@ -108,7 +108,7 @@ struct SimulatedOperatorOptions {
   double control_period_s = 1.0 / 30.0;  ///< one observe() per period
 };
 
-class SimulatedOperator final : public InputDevice {
+class SimulatedOperator final : public devices::InputDevice {
  public:
   /// Throws std::invalid_argument for a null expert, action_dim outside 1..6 or bad options.
   SimulatedOperator(std::shared_ptr<Expert> expert, int action_dim,
@@ -116,8 +116,8 @@ class SimulatedOperator final : public InputDevice {
   std::string name() const override;
   void start() override;
   void stop() override;
-  InputState latest() const override;
-  DeviceStatus status() const override;
+  devices::InputState latest() const override;
+  devices::DeviceStatus status() const override;
 
   /// One control tick: the observation, and the target the device currently drives.
   void observe(const VecF& observation, const Vec& driven_target);
@@ -140,4 +140,4 @@ class SimulatedOperator final : public InputDevice {
   bool started_ = false;
 };
 
-}  // namespace cubedagger::devices
+}  // namespace cubedagger::teachers

@@ -131,7 +131,7 @@ std::unique_ptr<Expert> make_scoop_expert(ScoopExpertKind kind, const ScoopRobot
 
 /// A teacher that answers late yet anticipates, as a skilled person does: each label is meant to
 /// act `lookahead_steps` control periods after the state it is computed from (the reaction delay
-/// of devices::SimulatedHuman, which calls act() at observation time and releases the answer that
+/// of teachers::SimulatedHuman, which calls act() at observation time and releases the answer that
 /// much later). It copies the robot's state into a model of its own, replays on it the labels it
 /// gave in the last `lookahead_steps` calls (which the robot executes in those periods when the
 /// teacher is in control), and labels the predicted state with the inner expert. Where the robot
