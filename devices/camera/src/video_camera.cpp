@@ -160,6 +160,110 @@ bool VideoCamera::wait_ms(int ms) {
   return !wait_cv_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop_.load(); });
 }
 
+bool VideoCamera::open_capture(cv::VideoCapture& cap) const {
+  if (kind_ == Kind::kDevice) {
+    if (all_digits(source_)) return cap.open(std::stoi(source_), cv::CAP_V4L2);
+    return cap.open(source_, cv::CAP_V4L2);
+  }
+  // FFmpeg reads files and streams; the fallbacks are OpenCV's own MJPEG-in-AVI reader and
+  // GStreamer. CAP_ANY is avoided: it also tries image sequences and floods the log.
+  const int backends[2] = {cv::CAP_FFMPEG,
+                           kind_ == Kind::kFile ? cv::CAP_OPENCV_MJPEG : cv::CAP_GSTREAMER};
+  // Streams get FFmpeg's open and read time-outs so that a dead sender is noticed (and stop()
+  // returns) within stream_timeout_ms instead of FFmpeg's default of many seconds.
+  const std::vector<int> params =
+      kind_ == Kind::kUrl
+          ? std::vector<int>{cv::CAP_PROP_OPEN_TIMEOUT_MSEC, options_.stream_timeout_ms,
+                             cv::CAP_PROP_READ_TIMEOUT_MSEC, options_.stream_timeout_ms}
+          : std::vector<int>{};
+  for (int api : backends) {
+    if (cap.open(source_, api, params)) return true;
+  }
+  return false;
+}
+
+std::string VideoCamera::missing_file_message(bool ever_opened) const {
+  return ever_opened
+             ? "video file " + source_ +
+                   " vanished (deleted or moved): put it back or choose another source"
+             : "video file " + source_ + " does not exist: check the path or choose another source";
+}
+
+std::string VideoCamera::open_failure_message() const {
+  if (kind_ == Kind::kDevice) {
+    const std::string dev = all_digits(source_) ? "/dev/video" + source_ : source_;
+    return path_exists(dev) ? "cannot open camera " + dev +
+                                  " (V4L2): it may be in use by another program, or you may lack "
+                                  "permission (add yourself to group 'video')"
+                            : "no camera at " + dev + ": plug it in or choose another index";
+  }
+  if (kind_ == Kind::kUrl)
+    return "cannot open stream " + source_ +
+           ": check the URL, the network and that the sender is running";
+  return "cannot read video file " + source_ +
+         " as a video (unsupported codec, truncated or not a video)";
+}
+
+std::string VideoCamera::no_frames_message() const {
+  if (kind_ == Kind::kFile)
+    return "video file " + source_ +
+           " has no readable frames (empty, truncated or corrupt): replace it";
+  if (kind_ == Kind::kDevice)
+    return "camera " + source_ + " stopped delivering frames (unplugged?): reconnect it";
+  return "stream " + source_ + " stopped delivering frames: check the sender and the network";
+}
+
+double VideoCamera::configure(cv::VideoCapture& cap) const {
+  if (kind_ == Kind::kDevice) {
+    cap.set(cv::CAP_PROP_FRAME_WIDTH, options_.width);
+    cap.set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
+    cap.set(cv::CAP_PROP_FPS, options_.fps);
+  }
+  const double source_fps = cap.get(cv::CAP_PROP_FPS);
+  return source_fps > 0.0 && source_fps < 1000.0 ? source_fps : options_.fps;
+}
+
+bool VideoCamera::deliver_frames(cv::VideoCapture& cap, double source_fps, std::int64_t& index) {
+  const bool pace = kind_ == Kind::kFile && options_.pace_files;
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / source_fps));
+  bool got_frame = false;
+  auto due = std::chrono::steady_clock::now();
+  while (!stop_) {
+    cv::Mat raw;  // a fresh buffer per frame: the published one is never written again
+    if (!cap.read(raw) || raw.empty()) break;
+    const std::int64_t read_ns = now_ns();  // capture time of a device or stream frame
+    got_frame = true;
+    ++frames_read_;
+    cv::Mat img = to_bgr(raw, options_.width, options_.height);
+    if (pace) {
+      const auto now = std::chrono::steady_clock::now();
+      if (due > now) {
+        std::unique_lock<std::mutex> lock(wait_mutex_);
+        if (wait_cv_.wait_until(lock, due, [this] { return stop_.load(); })) break;
+      } else if (now - due > period) {
+        due = now;  // fell behind (machine busy): do not burst to catch up
+      }
+      due += period;
+    }
+    // Files: the frame "happens" when its turn comes in the file's pacing.
+    publish(img, pace ? now_ns() : read_ns, ++index);
+  }
+  return got_frame;
+}
+
+void VideoCamera::publish(const cv::Mat& img, std::int64_t stamp_ns, std::int64_t index) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  frame_.image = img;
+  frame_.index = index;
+  frame_.stamp_ns = stamp_ns;
+  last_frame_ns_ = stamp_ns;
+  recent_stamps_ns_.push_back(stamp_ns);
+  while (!recent_stamps_ns_.empty() && recent_stamps_ns_.front() < stamp_ns - 1'000'000'000)
+    recent_stamps_ns_.pop_front();
+  if (status_.health != Health::kOk) status_ = {Health::kOk, name() + " delivering frames"};
+}
+
 void VideoCamera::run() {
   int backoff_ms = options_.backoff_initial_ms;
   std::int64_t index = 0;
@@ -173,68 +277,20 @@ void VideoCamera::run() {
   };
 
   while (!stop_) {
-    const Health lost = ever_opened ? Health::kDisconnected : Health::kConnecting;
     if (kind_ == Kind::kFile && !path_exists(source_)) {
       if (!fail_and_wait(ever_opened ? Health::kDisconnected : Health::kFailed,
-                         ever_opened ? "video file " + source_ +
-                                           " vanished (deleted or moved): put it back or choose "
-                                           "another source"
-                                     : "video file " + source_ +
-                                           " does not exist: check the path or choose another "
-                                           "source"))
+                         missing_file_message(ever_opened)))
         break;
       continue;
     }
     cv::VideoCapture cap;
-    if (kind_ == Kind::kDevice) {
-      if (all_digits(source_))
-        cap.open(std::stoi(source_), cv::CAP_V4L2);
-      else
-        cap.open(source_, cv::CAP_V4L2);
-    } else {
-      // FFmpeg reads files and streams; the fallbacks are OpenCV's own MJPEG-in-AVI reader and
-      // GStreamer. CAP_ANY is avoided: it also tries image sequences and floods the log.
-      const int backends[2] = {cv::CAP_FFMPEG,
-                               kind_ == Kind::kFile ? cv::CAP_OPENCV_MJPEG : cv::CAP_GSTREAMER};
-      // Streams get FFmpeg's open and read time-outs so that a dead sender is noticed (and
-      // stop() returns) within stream_timeout_ms instead of FFmpeg's default of many seconds.
-      const std::vector<int> params =
-          kind_ == Kind::kUrl
-              ? std::vector<int>{cv::CAP_PROP_OPEN_TIMEOUT_MSEC, options_.stream_timeout_ms,
-                                 cv::CAP_PROP_READ_TIMEOUT_MSEC, options_.stream_timeout_ms}
-              : std::vector<int>{};
-      for (int api : backends) {
-        if (cap.open(source_, api, params)) break;
-      }
-    }
-    if (!cap.isOpened()) {
-      std::string what;
-      if (kind_ == Kind::kDevice) {
-        const std::string dev = all_digits(source_) ? "/dev/video" + source_ : source_;
-        what = path_exists(dev) ? "cannot open camera " + dev +
-                                      " (V4L2): it may be in use by another program, or you may "
-                                      "lack permission (add yourself to group 'video')"
-                                : "no camera at " + dev + ": plug it in or choose another index";
-      } else if (kind_ == Kind::kUrl) {
-        what = "cannot open stream " + source_ +
-               ": check the URL, the network and that the sender is running";
-      } else {
-        what = "cannot read video file " + source_ +
-               " as a video (unsupported codec, truncated or not a video)";
-      }
-      if (!fail_and_wait(lost, what)) break;
+    if (!open_capture(cap)) {
+      if (!fail_and_wait(ever_opened ? Health::kDisconnected : Health::kConnecting,
+                         open_failure_message()))
+        break;
       continue;
     }
-    if (kind_ == Kind::kDevice) {
-      cap.set(cv::CAP_PROP_FRAME_WIDTH, options_.width);
-      cap.set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
-      cap.set(cv::CAP_PROP_FPS, options_.fps);
-    }
-    double source_fps = cap.get(cv::CAP_PROP_FPS);
-    if (!(source_fps > 0.0 && source_fps < 1000.0)) source_fps = options_.fps;
-    const bool pace = kind_ == Kind::kFile && options_.pace_files;
-    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(1.0 / source_fps));
+    const double source_fps = configure(cap);
     ++opens_;
     if (!reopen_now) {
       char buf[96];
@@ -245,41 +301,11 @@ void VideoCamera::run() {
     ever_opened = true;
     reopen_now = false;
 
-    bool got_frame = false;
-    auto due = std::chrono::steady_clock::now();
-    while (!stop_) {
-      cv::Mat raw;  // a fresh buffer per frame: the published one is never written again
-      if (!cap.read(raw) || raw.empty()) break;
-      const std::int64_t read_ns = now_ns();  // capture time of a device or stream frame
-      got_frame = true;
-      ++frames_read_;
-      cv::Mat img = to_bgr(raw, options_.width, options_.height);
-      if (pace) {
-        const auto now = std::chrono::steady_clock::now();
-        if (due > now) {
-          std::unique_lock<std::mutex> lock(wait_mutex_);
-          if (wait_cv_.wait_until(lock, due, [this] { return stop_.load(); })) break;
-        } else if (now - due > period) {
-          due = now;  // fell behind (machine busy): do not burst to catch up
-        }
-        due += period;
-      }
-      // Files: the frame "happens" when its turn comes in the file's pacing.
-      const std::int64_t t = pace ? now_ns() : read_ns;
-      std::lock_guard<std::mutex> lock(mutex_);
-      frame_.image = img;
-      frame_.index = ++index;
-      frame_.stamp_ns = t;
-      last_frame_ns_ = t;
-      recent_stamps_ns_.push_back(t);
-      while (!recent_stamps_ns_.empty() && recent_stamps_ns_.front() < t - 1'000'000'000)
-        recent_stamps_ns_.pop_front();
-      if (status_.health != Health::kOk) status_ = {Health::kOk, name() + " delivering frames"};
-    }
+    const bool got_frame = deliver_frames(cap, source_fps, index);
     cap.release();
     if (stop_) break;
+    if (got_frame) backoff_ms = options_.backoff_initial_ms;
     if (kind_ == Kind::kFile && got_frame) {
-      backoff_ms = options_.backoff_initial_ms;
       if (options_.loop) {
         reopen_now = true;  // end of file: play it again (reopened by path to notice deletion)
         continue;
@@ -290,16 +316,7 @@ void VideoCamera::run() {
       wait_cv_.wait(lock, [this] { return stop_.load(); });
       break;
     }
-    if (got_frame) backoff_ms = options_.backoff_initial_ms;
-    std::string what;
-    if (kind_ == Kind::kFile)
-      what = "video file " + source_ +
-             " has no readable frames (empty, truncated or corrupt): replace it";
-    else if (kind_ == Kind::kDevice)
-      what = "camera " + source_ + " stopped delivering frames (unplugged?): reconnect it";
-    else
-      what = "stream " + source_ + " stopped delivering frames: check the sender and the network";
-    if (!fail_and_wait(Health::kDisconnected, what)) break;
+    if (!fail_and_wait(Health::kDisconnected, no_frames_message())) break;
   }
 }
 

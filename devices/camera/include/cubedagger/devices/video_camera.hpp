@@ -14,6 +14,10 @@
 
 #include "cubedagger/devices/camera.hpp"
 
+namespace cv {
+class VideoCapture;
+}
+
 namespace cubedagger::devices {
 
 struct VideoCameraOptions {
@@ -58,6 +62,14 @@ class VideoCamera final : public Camera {
 
  private:
   void run();
+  bool open_capture(cv::VideoCapture& cap) const;
+  double configure(cv::VideoCapture& cap) const;  // the frame rate to pace by, in Hz
+  /// Reads and publishes frames until the source ends or stop(); true if one was read.
+  bool deliver_frames(cv::VideoCapture& cap, double source_fps, std::int64_t& index);
+  void publish(const cv::Mat& img, std::int64_t stamp_ns, std::int64_t index);
+  std::string missing_file_message(bool ever_opened) const;
+  std::string open_failure_message() const;
+  std::string no_frames_message() const;
   void set_status(Health h, std::string message);
   bool wait_ms(int ms);  // false if stop() was requested meanwhile
 
