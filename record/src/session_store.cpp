@@ -338,145 +338,167 @@ SessionStore::SessionStore(const std::string& path, OpenMode mode, OpenCheck che
   }
 }
 
-void SessionStore::open_and_validate() {
-  const std::string& path = path_;
-  const OpenMode mode = mode_;
-  bool is_dir = false;
-  long long size = 0;
-  const bool exists = file_exists(path, &is_dir, &size);
+namespace {
+
+[[noreturn]] void throw_empty_session(const std::string& path) {
+  throw SessionError(SessionErrorKind::kNotASession,
+                     "session file '" + path +
+                         "' is empty (the recording stopped before its first commit). There is "
+                         "nothing to read.");
+}
+
+/// Refuses a folder, a missing file to read, and a file that is not an SQLite database, before
+/// SQLite sees any of them.
+void check_file_kind(const std::string& path, bool read_only, bool exists, bool is_dir,
+                     long long size) {
   if (exists && is_dir)
     throw SessionError(SessionErrorKind::kNotASession,
                        "session file '" + path + "' is a folder. Give the path of a file.");
-  if (!exists && mode == OpenMode::kReadOnly)
+  if (!exists && read_only)
     throw SessionError(SessionErrorKind::kNotFound,
                        "session file '" + path + "' does not exist. Check the path.");
-  if (exists && size > 0) {
-    char header[16] = {};
-    std::ifstream in(path, std::ios::binary);
-    if (!in)
-      throw SessionError(SessionErrorKind::kReadOnly, "cannot read session file '" + path +
-                                                          "': " + std::strerror(errno) +
-                                                          ". Check its permissions.");
-    in.read(header, sizeof header);
-    if (in.gcount() != sizeof header || std::memcmp(header, "SQLite format 3", 16) != 0)
-      throw SessionError(SessionErrorKind::kNotASession,
-                         "'" + path +
-                             "' is not a CubeDAgger session file (it is not an SQLite database). "
-                             "It was left untouched; choose a session file written by CubeDAgger "
-                             "Studio.");
+  if (!exists || size <= 0) return;
+  char header[16] = {};
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw SessionError(SessionErrorKind::kReadOnly, "cannot read session file '" + path +
+                                                        "': " + std::strerror(errno) +
+                                                        ". Check its permissions.");
+  in.read(header, sizeof header);
+  if (in.gcount() != sizeof header || std::memcmp(header, "SQLite format 3", 16) != 0)
+    throw SessionError(SessionErrorKind::kNotASession,
+                       "'" + path +
+                           "' is not a CubeDAgger session file (it is not an SQLite database). "
+                           "It was left untouched; choose a session file written by CubeDAgger "
+                           "Studio.");
+}
+
+/// SQLite reports a failed create by its read-only fallback (ENOENT): ask the folder first.
+void check_creatable(const std::string& path) {
+  const std::string folder = folder_of(path);
+  if (::access(folder.c_str(), F_OK) != 0)
+    throw make_session_error(SQLITE_CANTOPEN | (ENOENT << 16), path, "cannot create session file",
+                             std::strerror(ENOENT));
+  if (::access(folder.c_str(), W_OK) != 0) {
+    const int err = errno;
+    throw make_session_error(SQLITE_CANTOPEN | (err << 16), path, "cannot create session file",
+                             std::strerror(err));
   }
+}
+
+}  // namespace
+
+void SessionStore::open_and_validate() {
+  bool is_dir = false;
+  long long size = 0;
+  const bool exists = file_exists(path_, &is_dir, &size);
+  const bool read_only = mode_ == OpenMode::kReadOnly;
+  check_file_kind(path_, read_only, exists, is_dir, size);
 
   // Validate on a read-only connection first, so that a file we refuse is never written (a
   // read-write connection could checkpoint a WAL into it on close).
   bool empty_database = !exists || size == 0;
-  bool validated = false;
-  for (int attempt = 0; !empty_database && !validated && attempt < 2; ++attempt) {
-    int rc =
-        sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr);
-    if (rc != SQLITE_OK) {
-      sqlite3_close_v2(db_);
-      db_ = nullptr;
-      if (mode == OpenMode::kReadOnly) {
-        // A crashed WAL file in a folder we cannot write may not open read-only the usual way:
-        // read it as immutable (the unreadable WAL is then ignored).
-        std::string uri = "file:" + path + "?immutable=1";
-        rc = sqlite3_open_v2(uri.c_str(), &db_,
-                             SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
-        if (rc != SQLITE_OK) fail(rc, "cannot open session file");
-      }
-    }
-    if (!db_) break;
-    {
-      sqlite3_extended_result_codes(db_, 1);
-      sqlite3_busy_timeout(db_, 5000);
-      // interrupt(): every statement from then on fails, not only the one running.
-      sqlite3_progress_handler(
-          db_, 10000,
-          [](void* self) -> int {
-            return static_cast<const SessionStore*>(self)->interrupted_.load() ? 1 : 0;
-          },
-          this);
-      try {
-        empty_database = !check_existing();
-      } catch (const SessionError& e) {
-        const bool hot_journal = sqlite3_extended_errcode(db_) == SQLITE_READONLY_ROLLBACK ||
-                                 (e.kind() == SessionErrorKind::kReadOnly &&
-                                  ::access((path + "-journal").c_str(), F_OK) == 0);
-        const std::string folder = folder_of(path);
-        if (hot_journal) {
-          sqlite3_close_v2(db_);
-          db_ = nullptr;
-          std::string detail;
-          if (attempt == 0 && ::access(folder.c_str(), W_OK) == 0 &&
-              ::access(path.c_str(), W_OK) == 0) {
-            const int undo = undo_interrupted_write(path, &detail);
-            if (undo == SQLITE_OK) continue;  // validate again, now without the journal
-            throw make_session_error(undo, path,
-                                     "cannot undo the interrupted write in session file", detail);
-          }
-          throw SessionError(SessionErrorKind::kReadOnly,
-                             "session file '" + path +
-                                 "' holds an unfinished write of an interrupted recording in '" +
-                                 path + "-journal', and the file or its folder '" + folder +
-                                 "' is read-only, so SQLite cannot undo that write there. Copy "
-                                 "the file together with its -journal file to a writable folder "
-                                 "and open the copy (or make the folder writable); nothing was "
-                                 "changed.");
-        }
-        // A crashed recording's log (-wal) without its index (-shm) in a folder that cannot be
-        // written: SQLite cannot build the index there, and reading without the log would lose
-        // the last commits. Say so instead of SQLite's "unable to open".
-        if (e.kind() != SessionErrorKind::kCorrupt &&
-            ::access((path + "-wal").c_str(), F_OK) == 0 &&
-            ::access((path + "-shm").c_str(), F_OK) != 0 && ::access(folder.c_str(), W_OK) != 0)
-          throw SessionError(SessionErrorKind::kReadOnly,
-                             "session file '" + path +
-                                 "' holds the last commits of an interrupted recording in '" +
-                                 path + "-wal', and its folder '" + folder +
-                                 "' is read-only, so SQLite cannot open that log there. Copy the "
-                                 "file together with its -wal file to a writable folder and open "
-                                 "the copy (or make the folder writable); nothing was changed.");
-        throw;
-      }
-      validated = true;
-      if (empty_database && mode == OpenMode::kReadOnly)
-        throw SessionError(SessionErrorKind::kNotASession,
-                           "session file '" + path +
-                               "' is empty (the recording stopped before its first commit). "
-                               "There is nothing to read.");
-      if (mode == OpenMode::kReadOnly) return;
-      if (!empty_database && version_ < kOldestWritableSchemaVersion) refuse_older_format();
-      sqlite3_close_v2(db_);
-      db_ = nullptr;
-    }
+  const bool validated = !empty_database && validate_read_only(empty_database);
+  if (validated) {
+    if (empty_database && read_only) throw_empty_session(path_);
+    if (read_only) return;
+    if (!empty_database && version_ < kOldestWritableSchemaVersion) refuse_older_format();
+    sqlite3_close_v2(db_);
+    db_ = nullptr;
   }
+  if (read_only) throw_empty_session(path_);  // only an empty file gets here
+  if (!exists) check_creatable(path_);
+  open_for_writing(exists, empty_database, validated);
+}
 
-  if (mode == OpenMode::kReadOnly)  // only an empty file gets here
-    throw SessionError(SessionErrorKind::kNotASession,
-                       "session file '" + path +
-                           "' is empty (the recording stopped before its first commit). There is "
-                           "nothing to read.");
-  if (!exists) {
-    // SQLite reports a failed create by its read-only fallback (ENOENT): ask the folder first.
-    const std::string folder = folder_of(path);
-    if (::access(folder.c_str(), F_OK) != 0)
-      throw make_session_error(SQLITE_CANTOPEN | (ENOENT << 16), path, "cannot create session file",
-                               std::strerror(ENOENT));
-    if (::access(folder.c_str(), W_OK) != 0) {
-      const int err = errno;
-      throw make_session_error(SQLITE_CANTOPEN | (err << 16), path, "cannot create session file",
-                               std::strerror(err));
+bool SessionStore::validate_read_only(bool& empty_database) {
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (!open_read_only()) return false;
+    sqlite3_extended_result_codes(db_, 1);
+    sqlite3_busy_timeout(db_, 5000);
+    // interrupt(): every statement from then on fails, not only the one running.
+    sqlite3_progress_handler(
+        db_, 10000,
+        [](void* self) -> int {
+          return static_cast<const SessionStore*>(self)->interrupted_.load() ? 1 : 0;
+        },
+        this);
+    try {
+      empty_database = !check_existing();
+    } catch (const SessionError& e) {
+      if (undo_interrupted_write_or_explain(e, attempt)) continue;  // validate again
+      throw;
     }
+    return true;
   }
+  return false;
+}
+
+bool SessionStore::open_read_only() {
+  int rc =
+      sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc == SQLITE_OK) return true;
+  sqlite3_close_v2(db_);
+  db_ = nullptr;
+  if (mode_ != OpenMode::kReadOnly) return false;  // the read-write open will say why
+  // A crashed WAL file in a folder we cannot write may not open read-only the usual way: read it
+  // as immutable (the unreadable WAL is then ignored).
+  const std::string uri = "file:" + path_ + "?immutable=1";
+  rc = sqlite3_open_v2(uri.c_str(), &db_,
+                       SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc != SQLITE_OK) fail(rc, "cannot open session file");
+  return true;
+}
+
+bool SessionStore::undo_interrupted_write_or_explain(const SessionError& e, int attempt) {
+  const std::string& path = path_;
+  const bool hot_journal =
+      sqlite3_extended_errcode(db_) == SQLITE_READONLY_ROLLBACK ||
+      (e.kind() == SessionErrorKind::kReadOnly && ::access((path + "-journal").c_str(), F_OK) == 0);
+  const std::string folder = folder_of(path);
+  if (hot_journal) {
+    sqlite3_close_v2(db_);
+    db_ = nullptr;
+    std::string detail;
+    if (attempt == 0 && ::access(folder.c_str(), W_OK) == 0 && ::access(path.c_str(), W_OK) == 0) {
+      const int undo = undo_interrupted_write(path, &detail);
+      if (undo == SQLITE_OK) return true;
+      throw make_session_error(undo, path, "cannot undo the interrupted write in session file",
+                               detail);
+    }
+    throw SessionError(SessionErrorKind::kReadOnly,
+                       "session file '" + path +
+                           "' holds an unfinished write of an interrupted recording in '" + path +
+                           "-journal', and the file or its folder '" + folder +
+                           "' is read-only, so SQLite cannot undo that write there. Copy the "
+                           "file together with its -journal file to a writable folder and open "
+                           "the copy (or make the folder writable); nothing was changed.");
+  }
+  // A crashed recording's log (-wal) without its index (-shm) in a folder that cannot be
+  // written: SQLite cannot build the index there, and reading without the log would lose the
+  // last commits. Say so instead of SQLite's "unable to open".
+  if (e.kind() != SessionErrorKind::kCorrupt && ::access((path + "-wal").c_str(), F_OK) == 0 &&
+      ::access((path + "-shm").c_str(), F_OK) != 0 && ::access(folder.c_str(), W_OK) != 0)
+    throw SessionError(SessionErrorKind::kReadOnly,
+                       "session file '" + path +
+                           "' holds the last commits of an interrupted recording in '" + path +
+                           "-wal', and its folder '" + folder +
+                           "' is read-only, so SQLite cannot open that log there. Copy the file "
+                           "together with its -wal file to a writable folder and open the copy "
+                           "(or make the folder writable); nothing was changed.");
+  return false;
+}
+
+void SessionStore::open_for_writing(bool exists, bool empty_database, bool validated) {
   take_writer_lock();
   int rc =
-      sqlite3_open_v2(path.c_str(), &db_,
+      sqlite3_open_v2(path_.c_str(), &db_,
                       SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) fail(rc, exists ? "cannot open session file" : "cannot create session file");
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, 5000);
   if (sqlite3_db_readonly(db_, "main") == 1)
-    throw make_session_error(SQLITE_READONLY, path, "cannot record to session file", "");
+    throw make_session_error(SQLITE_READONLY, path_, "cannot record to session file", "");
   if (!empty_database && !validated) empty_database = !check_existing();
   if (!empty_database && version_ < kOldestWritableSchemaVersion) refuse_older_format();
   if (empty_database) version_ = kSessionSchemaVersion;

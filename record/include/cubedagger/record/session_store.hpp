@@ -212,6 +212,15 @@ class SessionStore {
 
  private:
   void open_and_validate();
+  /// Checks the existing file on a read-only connection, undoing an interrupted write first if
+  /// it can; false if the read-only open failed (the read-write open then says why).
+  bool validate_read_only(bool& empty_database);
+  bool open_read_only();
+  /// After check_existing() refused the file: true if an interrupted write was undone (check
+  /// again); throws a message naming the fix for a journal or log that cannot be replayed here;
+  /// false for any other refusal.
+  bool undo_interrupted_write_or_explain(const SessionError& e, int attempt);
+  void open_for_writing(bool exists, bool empty_database, bool validated);
   void take_writer_lock();
   [[noreturn]] void refuse_older_format() const;
   void release(bool remove_lock) noexcept;
