@@ -1,6 +1,7 @@
 # The robot link: the authenticated UDP target stream and the robot's state stream back (packet
 # coding, the link key, the sender, the receiver's rule, the robot side shared by the robot
-# programs, the robot profile) and LinkedRobot, the environment a program teaches over the link.
+# programs with their link options and their loop, the robot profile) and LinkedRobot, the
+# environment a program teaches over the link.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -10,6 +11,8 @@ add_library(cubedagger_link STATIC
   src/receiver_logic.cpp
   src/link_key.cpp
   src/robot_side.cpp
+  src/robot_options.cpp
+  src/robot_loop.cpp
   src/robot_profile.cpp
   src/linked_robot.cpp
 )

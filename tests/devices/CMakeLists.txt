@@ -21,6 +21,8 @@ target_compile_definitions(test_robot_link PRIVATE
   CUBEDAGGER_ROBOT_RECEIVER="$<TARGET_FILE:cubedagger-robot-receiver>"
   CUBEDAGGER_PROFILE_DIR="${PROJECT_SOURCE_DIR}/resources/profiles")
 add_dependencies(test_robot_link cubedagger-robot-receiver)
+cubedagger_add_test(test_robot_loop SOURCES test_robot_loop.cpp
+  LIBS cubedagger::link LABELS devices TIMEOUT 60)
 
 # The robot link's figures of docs/devices.md: authentication cost, attacks, state feedback.
 add_executable(cubedagger-link-measure measure_link.cpp)

@@ -15,11 +15,18 @@
 namespace cubedagger::devices::link {
 namespace {
 
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+class SteadyRobotClock : public RobotClock {
+ public:
+  std::int64_t now_ns() override {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+  void wait_readable(int fd, int timeout_ms) override {
+    pollfd p{fd, POLLIN, 0};
+    if (timeout_ms > 0) ::poll(&p, 1, timeout_ms);
+  }
+};
 
 bool is_loopback(const std::string& addr) {
   in_addr a{};
@@ -30,6 +37,11 @@ unsigned long long ull(std::uint64_t v) { return static_cast<unsigned long long>
 long long ll(std::int64_t v) { return static_cast<long long>(v); }
 
 }  // namespace
+
+RobotClock& steady_robot_clock() {
+  static SteadyRobotClock clock;
+  return clock;
+}
 
 void check_robot_side_options(const RobotSideOptions& o) {
   if (o.key.insecure() && !o.insecure)
@@ -43,7 +55,9 @@ void check_robot_side_options(const RobotSideOptions& o) {
 }
 
 RobotSide::RobotSide(const RobotSideOptions& options)
-    : options_(options), logic_(options.rule, options.insecure ? LinkKey() : options.key) {
+    : options_(options),
+      clock_source_(options.clock ? options.clock : &steady_robot_clock()),
+      logic_(options.rule, options.insecure ? LinkKey() : options.key) {
   check_robot_side_options(options_);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -70,8 +84,7 @@ RobotSide::~RobotSide() {
 }
 
 RobotState RobotSide::pump(int timeout_ms) {
-  pollfd p{fd_, POLLIN, 0};
-  if (timeout_ms > 0) ::poll(&p, 1, timeout_ms);
+  clock_source_->wait_readable(fd_, timeout_ms);
   std::uint8_t buf[2048];
   for (;;) {
     sockaddr_in from{};
@@ -237,6 +250,20 @@ std::string RobotSide::summary_words() const {
                 ll(c.invalid), ll(c.stale), ll(c.jumps), ll(c.sessions), ll(c.holds), ll(c.stops),
                 ll(c.releases), ll(reports_sent_), to_string(logic_.state()));
   return buf;
+}
+
+void RobotSide::log_header(const std::string& program, const std::string& extra_words) const {
+  if (!options_.log) return;
+  std::fprintf(options_.log, "# %s protocol=%u port=%d hold_ms=%g stop_ms=%g%s key=%s\n",
+               program.c_str(), unsigned(kVersion), port_, options_.rule.hold_after_ms,
+               options_.rule.stop_after_ms, extra_words.c_str(),
+               options_.insecure ? "insecure" : "file");
+}
+
+void RobotSide::log_summary(const std::string& extra_words) const {
+  if (!options_.log) return;
+  std::fprintf(options_.log, "t_ms=%.3f event=summary %s%s\n", t_ms(now_ns()),
+               summary_words().c_str(), extra_words.c_str());
 }
 
 std::string RobotSide::summary_sentence() const {

@@ -14,6 +14,20 @@
 
 namespace cubedagger::devices::link {
 
+/// The robot side's time: its steady clock and its wait for a datagram. The real one
+/// (steady_robot_clock) reads CLOCK_MONOTONIC and polls the socket; a test's may move its time
+/// by the wait instead.
+class RobotClock {
+ public:
+  virtual ~RobotClock() = default;
+  /// Nanoseconds on the robot's steady clock.
+  virtual std::int64_t now_ns() = 0;
+  /// Waits up to `timeout_ms` (ms) for a datagram on the socket `fd`; at once when one is there.
+  virtual void wait_readable(int fd, int timeout_ms) = 0;
+};
+/// CLOCK_MONOTONIC (std::chrono::steady_clock) and poll(2).
+RobotClock& steady_robot_clock();
+
 struct RobotSideOptions {
   std::string bind = "127.0.0.1";  ///< numeric IPv4 address
   int port = 0;                    ///< 0: any free port
@@ -22,7 +36,8 @@ struct RobotSideOptions {
   LinkKey key;
   bool insecure = false;
   ReceiverLogic::Rule rule;
-  FILE* log = nullptr;  ///< nullptr: no log
+  FILE* log = nullptr;          ///< nullptr: no log
+  RobotClock* clock = nullptr;  ///< nullptr: steady_robot_clock()
 };
 
 /// Refuses options a robot must not run with: std::invalid_argument naming the option and the
@@ -39,6 +54,8 @@ class RobotSide {
   RobotSide& operator=(const RobotSide&) = delete;
 
   int port() const { return port_; }
+  /// The robot side's clock (ns), the one its log and its rule read.
+  std::int64_t now_ns() const { return clock_source_->now_ns(); }
   /// Waits up to `timeout_ms` for a datagram, takes every one that arrived (logging each), then
   /// applies the rule at the current time. Returns the state after it.
   RobotState pump(int timeout_ms);
@@ -57,6 +74,11 @@ class RobotSide {
   double t_ms(std::int64_t now_ns) const { return double(now_ns - t0_) * 1e-6; }
   /// The counters as key=value words ("datagrams=... accepted=... ... state=...").
   std::string summary_words() const;
+  /// The log's first line: "# PROGRAM protocol=... port=... hold_ms=... stop_ms=...<extra_words>
+  /// key=file|insecure" (nothing without a log).
+  void log_header(const std::string& program, const std::string& extra_words = "") const;
+  /// The log's last line: "t_ms=... event=summary <summary_words()><extra_words>".
+  void log_summary(const std::string& extra_words = "") const;
   /// The counters in a sentence, for standard output at the end.
   std::string summary_sentence() const;
   std::int64_t reports_sent() const { return reports_sent_; }
@@ -70,6 +92,7 @@ class RobotSide {
   void send_state(const sockaddr_in& to, const std::array<double, 6>& pose, std::int64_t stamp);
 
   RobotSideOptions options_;
+  RobotClock* clock_source_;
   ReceiverLogic logic_;
   int fd_ = -1;
   int port_ = 0;
