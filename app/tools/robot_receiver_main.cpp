@@ -15,63 +15,27 @@
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
-#include <chrono>
-#include <csignal>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <stdexcept>
+#include <optional>
 #include <string>
 
-#include "cubedagger/devices/robot_profile.hpp"
+#include "cubedagger/devices/robot_loop.hpp"
+#include "cubedagger/devices/robot_options.hpp"
 #include "cubedagger/devices/robot_side.hpp"
 #include "cubedagger/options/options.hpp"
 
 using namespace cubedagger::devices::link;
+using cubedagger::options::ArgParser;
+using cubedagger::options::UsageError;
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
-
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-int receive(const cubedagger::options::ArgParser& p);
-
-bool parse_number(const std::string& s, double& out) {
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(s.c_str(), &end);
-  return errno == 0 && end != s.c_str() && *end == '\0';
-}
-
-bool parse_limits(const std::string& s, TargetLimits& out) {
-  std::array<double, 12> v{};
-  std::size_t start = 0;
-  for (int i = 0; i < 12; ++i) {
-    const std::size_t comma = s.find(',', start);
-    if ((comma == std::string::npos) != (i == 11)) return false;
-    const std::string item =
-        s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!parse_number(item, v[std::size_t(i)])) return false;
-    start = comma + 1;
-  }
-  for (std::size_t i = 0; i < 6; ++i) {
-    out.lower[i] = v[i];
-    out.upper[i] = v[i + 6];
-  }
-  return true;
-}
+int receive(const ArgParser& p);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  cubedagger::options::ArgParser p(
+  ArgParser p(
       "cubedagger-robot-receiver",
       "The reference robot side of the robot link: receives the target stream, refuses every\n"
       "datagram not authenticated with the link key, logs every datagram, detects gaps,\n"
@@ -103,46 +67,64 @@ int main(int argc, char** argv) {
 
 namespace {
 
-// The options into the robot side's; UsageError for every mistake.
-RobotSideOptions robot_side_options(const cubedagger::options::ArgParser& p) {
-  using cubedagger::options::UsageError;
-  RobotSideOptions o;
+// The link options from the command line; UsageError for every mistake.
+RobotSideSetup link_setup(const ArgParser& p) {
   if (!p.has("port")) throw UsageError("missing option --port");
   if (!p.has("log")) throw UsageError("missing option --log");
-  o.port = int(p.get_int("port", 0, 65535));
-  o.bind = p.get("bind");
-  o.insecure = p.flag_set("insecure");
-  if (p.has("key-file")) {
-    if (o.insecure) throw UsageError("--insecure and --key-file exclude each other: choose one");
-    o.key = LinkKey::load(p.get("key-file"));  // runtime_error naming the fix: exit 1
-  }
-  o.rule.hold_after_ms = p.get_double("hold-ms", 0, 1e9);
-  o.rule.stop_after_ms = p.get_double("stop-ms", 0, 1e9);
-  if (p.has("profile")) {
-    if (p.has("limits"))
-      throw UsageError(
-          "--profile and --limits exclude each other: the "
-          "profile's workspace is the limits");
-    RobotProfile::load(p.get("profile")).apply(o.rule);  // runtime_error naming the fix: exit 1
-  }
-  if (const std::string limits = p.get("limits"); !limits.empty()) {
-    if (!parse_limits(limits, o.rule.limits))
-      throw UsageError("--limits needs 12 comma-separated numbers, got '" + limits + "'");
-    try {
-      o.rule.limits.validate();
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(e.what());
-    }
-  }
-  if (!(o.rule.hold_after_ms > 0) || !(o.rule.stop_after_ms > o.rule.hold_after_ms))
-    throw UsageError("need 0 < --hold-ms < --stop-ms");
+  LinkArguments a;
+  a.port = int(p.get_int("port", 0, 65535));
+  a.bind = p.get("bind");
+  a.insecure = p.flag_set("insecure");
+  if (p.has("key-file")) a.key_file = p.get("key-file");
+  a.hold_ms = p.get_double("hold-ms", 0, 1e9);
+  a.stop_ms = p.get_double("stop-ms", 0, 1e9);
+  if (p.has("profile")) a.profile = p.get("profile");
+  if (p.has("limits")) a.limits = p.get("limits");
   try {
-    check_robot_side_options(o);
-  } catch (const std::invalid_argument& e) {
+    return robot_side_setup(a);  // runtime_error for a key or profile naming the fix: exit 1
+  } catch (const LinkUsageError& e) {
     throw UsageError(e.what());
   }
-  return o;
 }
+
+// The model robot: it moves to its target at the profile's speeds (without a profile it is where
+// its target is; before the first one nowhere known), and stays where it was when it stops.
+class ModelRobot {
+ public:
+  ModelRobot(RobotSide& side, const std::optional<RobotProfile>& profile) : side_(side) {
+    speed_.fill(1e9);
+    if (profile) {
+      measured_ = profile->home;
+      speed_ = profile->max_speed;
+      known_ = true;
+    }
+    last_move_ = side_.now_ns();
+  }
+
+  // After every pump: towards the target while tracking or holding one.
+  void move(RobotState s, std::int64_t t) {
+    const double dt = double(t - last_move_) * 1e-9;
+    last_move_ = t;
+    if ((s != RobotState::kTracking && s != RobotState::kHolding) || side_.logic().standing())
+      return;
+    const auto& target = side_.logic().commanded();
+    for (std::size_t i = 0; i < 6; ++i) {
+      const double d = known_ ? speed_[i] * dt : 1e9;
+      measured_[i] = std::clamp(target[i], measured_[i] - d, measured_[i] + d);
+    }
+    known_ = true;
+  }
+
+  // The measured pose to the sender (before the first target, if known, as the first answer).
+  void report(std::int64_t t) { side_.report(measured_, t, known_); }
+
+ private:
+  RobotSide& side_;
+  std::array<double, 6> measured_{};
+  std::array<double, 6> speed_{};
+  bool known_ = false;
+  std::int64_t last_move_ = 0;
+};
 
 int make_key(const std::string& path) {
   LinkKey::make_file(path);
@@ -153,75 +135,26 @@ int make_key(const std::string& path) {
   return 0;
 }
 
-int receive(const cubedagger::options::ArgParser& p) {
+int receive(const ArgParser& p) {
   if (p.has("make-key")) return make_key(p.get("make-key"));
-  RobotSideOptions o = robot_side_options(p);
-  const std::string log_path = p.get("log");
+  RobotSideSetup setup = link_setup(p);
   const double duration_s = p.get_double("duration", 0, 1e9);
   const double rate_hz = p.get_double("rate", 1, 1000);
-
-  FILE* log = log_path == "-" ? stdout : std::fopen(log_path.c_str(), "w");
-  if (!log) {
-    std::fprintf(stderr, "cannot write the log %s: %s\n", log_path.c_str(), std::strerror(errno));
-    return 1;
-  }
-  std::setvbuf(log, nullptr, _IOLBF, 0);  // whole lines, readable while it runs
-  o.log = log;
-  RobotSide side(o);  // runtime_error "cannot listen on ...": exit 1
-
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-
-  std::fprintf(log,
-               "# cubedagger-robot-receiver protocol=%u port=%d hold_ms=%g stop_ms=%g key=%s\n",
-               unsigned(kVersion), side.port(), o.rule.hold_after_ms, o.rule.stop_after_ms,
-               o.insecure ? "insecure" : "file");
-  std::printf("listening on %s:%d\n", o.bind.c_str(), side.port());
+  const RobotLog log(p.get("log"));
+  setup.side.log = log.file();
+  RobotSide side(setup.side);  // runtime_error "cannot listen on ...": exit 1
+  const auto& stop = stop_on_signals();
+  side.log_header("cubedagger-robot-receiver");
+  std::printf("listening on %s:%d\n", setup.side.bind.c_str(), side.port());
   std::fflush(stdout);
 
-  // The model robot: it moves to its target at the profile's speeds (without a profile it is
-  // where its target is; before the first one nowhere known), and stays where it was when it
-  // stops.
-  std::array<double, 6> measured{};
-  bool known = false;
-  std::array<double, 6> speed{};
-  speed.fill(1e9);
-  if (p.has("profile")) {
-    const RobotProfile profile = RobotProfile::load(p.get("profile"));
-    measured = profile.home;
-    speed = profile.max_speed;
-    known = true;
-  }
-  std::int64_t last_move = now_ns();
-  side.report(measured, last_move, known);  // what the first answer to a sender says
-  const auto period_ns = std::int64_t(1e9 / rate_hz);
-  const std::int64_t t0 = now_ns();
-  std::int64_t next_report = t0;
-  while (!g_stop) {
-    if (duration_s > 0 && double(now_ns() - t0) * 1e-9 >= duration_s) break;
-    const RobotState s = side.pump(2);  // the rule is applied at least every 2 ms
-    const std::int64_t t = now_ns();
-    const double dt = double(t - last_move) * 1e-9;
-    last_move = t;
-    if ((s == RobotState::kTracking || s == RobotState::kHolding) && !side.logic().standing()) {
-      const auto& target = side.logic().commanded();
-      for (std::size_t i = 0; i < 6; ++i) {
-        const double d = known ? speed[i] * dt : 1e9;
-        measured[i] = std::clamp(target[i], measured[i] - d, measured[i] + d);
-      }
-      known = true;
-    }
-    if (t >= next_report) {
-      side.report(measured, t, known);
-      next_report += period_ns;
-      if (next_report < t) next_report = t + period_ns;  // overrun: no burst
-    }
-  }
-  std::fprintf(log, "t_ms=%.3f event=summary %s\n", side.t_ms(now_ns()),
-               side.summary_words().c_str());
-  if (log != stdout) std::fclose(log);
+  ModelRobot robot(side, setup.profile);
+  robot.report(side.now_ns());  // what the first answer to a sender says
+  RobotLoop loop(side, rate_hz);
+  loop.after_pump = [&](RobotState s, std::int64_t t) { robot.move(s, t); };
+  loop.control_step = [&](std::int64_t t) { robot.report(t); };
+  loop.run(duration_s, stop);
+  side.log_summary();
   std::printf("%s\n", side.summary_sentence().c_str());
   return 0;
 }
