@@ -22,223 +22,69 @@
 
 #include <pthread.h>
 #include <sched.h>
-#include <time.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <csignal>
+#include <cstdint>
 #include <cstdio>
-#include <cstring>
-#include <memory>
 #include <optional>
 #include <string>
-#include <vector>
 
-#include "cubedagger/devices/robot_profile.hpp"
+#include "camera_stream.hpp"
+#include "cubedagger/devices/robot_loop.hpp"
+#include "cubedagger/devices/robot_options.hpp"
 #include "cubedagger/devices/robot_side.hpp"
 #include "cubedagger/options/options.hpp"
 #include "cubedagger/scoop/scoop_robot.hpp"
-#include "cubedagger/scoop/sim_camera.hpp"
-#include "mjpeg_server.hpp"
+#include "scoop_control.hpp"
 
 using namespace cubedagger;
 using namespace cubedagger::devices::link;
+using cubedagger::options::ArgParser;
+using cubedagger::options::UsageError;
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
-
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return std::int64_t(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-
 struct ServerOptions {
-  RobotSideOptions side;
-  std::optional<RobotProfile> profile;
+  RobotSideSetup link;
   int camera_port = 0;
   std::string log_path;
   std::uint64_t seed = 0;
   double duration_s = 0;
 };
 
-// "L0,..,L5,U0,..,U5": the lower bounds of x y z rx ry rz, then the upper ones.
-TargetLimits parse_limits(const std::string& text) {
-  using cubedagger::options::UsageError;
-  TargetLimits limits;
-  std::vector<double> v;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = text.find(',', start);
-    double x = 0;
-    if (!cubedagger::options::parse_double(text.substr(start, comma - start), x)) break;
-    v.push_back(x);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  if (v.size() != 12)
-    throw UsageError("--limits needs 12 comma-separated numbers, got '" + text + "'");
-  for (std::size_t i = 0; i < 6; ++i) {
-    limits.lower[i] = v[i];
-    limits.upper[i] = v[i + 6];
-  }
-  try {
-    limits.validate();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
-  return limits;
-}
-
-ServerOptions parse_options(const cubedagger::options::ArgParser& p) {
-  using cubedagger::options::UsageError;
+ServerOptions parse_options(const ArgParser& p) {
   ServerOptions o;
-  o.side.port = int(p.get_int("port", 0, 65535));
+  LinkArguments a;
+  a.port = int(p.get_int("port", 0, 65535));
   o.camera_port = int(p.get_int("camera-port", 0, 65535));
   o.log_path = p.get("log");
-  o.side.bind = p.get("bind");
+  a.bind = p.get("bind");
   o.seed = static_cast<std::uint64_t>(p.get_int("seed", 0, 1LL << 62));
   o.duration_s = p.get_double("duration", 0, 1e9);
-  o.side.rule.hold_after_ms = p.get_double("hold-ms", 0, 1e9);
-  o.side.rule.stop_after_ms = p.get_double("stop-ms", 0, 1e9);
-  if (!(o.side.rule.hold_after_ms > 0) || !(o.side.rule.stop_after_ms > o.side.rule.hold_after_ms))
-    throw UsageError("need 0 < --hold-ms < --stop-ms");
-  if (p.has("profile")) {
-    if (p.has("limits"))
-      throw UsageError(
-          "--profile and --limits exclude each other: the profile's workspace is "
-          "the limits");
-    o.profile = RobotProfile::load(p.get("profile"));  // runtime_error naming the fix: exit 1
-    o.profile->apply(o.side.rule);
-  }
-  if (p.has("limits")) o.side.rule.limits = parse_limits(p.get("limits"));
-  o.side.insecure = p.flag_set("insecure");
-  if (p.has("key-file")) {
-    if (o.side.insecure) throw UsageError("--insecure and --key-file exclude each other");
-    o.side.key = LinkKey::load(p.get("key-file"));
-  }
+  a.hold_ms = p.get_double("hold-ms", 0, 1e9);
+  a.stop_ms = p.get_double("stop-ms", 0, 1e9);
+  if (p.has("profile")) a.profile = p.get("profile");
+  if (p.has("limits")) a.limits = p.get("limits");
+  a.insecure = p.flag_set("insecure");
+  if (p.has("key-file")) a.key_file = p.get("key-file");
   try {
-    check_robot_side_options(o.side);
-  } catch (const std::invalid_argument& e) {
+    o.link = robot_side_setup(a);  // runtime_error for a key or profile naming the fix: exit 1
+  } catch (const LinkUsageError& e) {
     throw UsageError(e.what());
   }
   return o;
 }
 
-FILE* open_log(const std::string& path) {
-  if (path.empty()) return nullptr;
-  if (path == "-") return stdout;
-  FILE* log = std::fopen(path.c_str(), "w");
-  if (!log) throw std::runtime_error("cannot write the log " + path + ": " + std::strerror(errno));
-  std::setvbuf(log, nullptr, _IOLBF, 0);
-  return log;
-}
-
-// The measured torso pose, "x,y,z,rx,ry,rz" (m, rad), as the log reports it.
-std::string pose_text(const scoop::ScoopRobot& robot) {
-  const Vec p = robot.torso_pose();
-  char buf[128];
-  std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f,%.4f,%.4f", p[0], p[1], p[2], p[3], p[4],
-                p[5]);
-  return buf;
-}
-
-std::array<double, 6> pose_array(const Vec& v) {
-  std::array<double, 6> a{};
-  for (int i = 0; i < 6; ++i) a[std::size_t(i)] = v[i];
-  return a;
-}
-
-// What the robot does with the link's state, one 30 Hz step at a time.
-class ScoopControl {
- public:
-  ScoopControl(scoop::ScoopRobot& robot, RobotSide& side, FILE* log, std::uint64_t seed)
-      : robot_(robot), side_(side), log_(log), seed_(seed) {
-    robot_.reset(seed_, obs_);
-    hold_ = robot_.to_normalised(robot_.torso_pose());
-    side_.state_note = [this] { return " pose=" + pose_text(robot_); };
-    side_.on_state = [this](RobotState from, RobotState to, std::int64_t t) {
-      on_state(from, to, t);
-    };
+// The robot moves no faster than the profile allows (its setpoint's rate limit).
+scoop::ScoopConfig robot_config(const std::optional<RobotProfile>& profile) {
+  scoop::ScoopConfig config;
+  config.episode_steps = 1 << 30;  // the studio ends its episodes; the robot just runs
+  if (profile) {
+    const auto& v = profile->max_speed;
+    config.max_linear_speed_m_s = std::min({config.max_linear_speed_m_s, v[0], v[1], v[2]});
+    config.max_angular_speed_rad_s = std::min({config.max_angular_speed_rad_s, v[3], v[4], v[5]});
   }
-
-  // One control step: track the newest target, hold the last one, or stand where stopped; then
-  // report the measured pose.
-  void step() {
-    const RobotState state = side_.logic().state();
-    const bool stand = side_.logic().standing() || state == RobotState::kWaiting ||
-                       state == RobotState::kStopped || state == RobotState::kProtectiveStop;
-    Vec action = hold_;
-    if (!stand) {
-      const auto& target = side_.logic().commanded();
-      Vec physical(scoop::kPoseDim);
-      for (int i = 0; i < scoop::kPoseDim; ++i) physical[i] = target[std::size_t(i)];
-      action = robot_.to_normalised(physical);
-    }
-    try {
-      robot_.step(action.cwiseMax(-1.0).cwiseMin(1.0), obs_);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "cubedagger-scoop-server: %s; the scene starts over\n", e.what());
-      robot_.reset(seed_ + std::uint64_t(++episode_), obs_);
-    }
-    ++steps_;
-    if (state == RobotState::kTracking) ++episode_steps_;
-    side_.report(pose_array(robot_.torso_pose()), now_ns());
-  }
-
-  std::int64_t steps() const { return steps_; }
-  std::int64_t episodes() const { return episode_ + 1; }
-
- private:
-  void on_state(RobotState, RobotState to, std::int64_t t) {
-    if (to == RobotState::kStopped || to == RobotState::kProtectiveStop) {
-      // A safe stop holds the torso where it is now.
-      hold_ = robot_.to_normalised(robot_.torso_pose());
-      stopped_since_episode_ = true;
-    }
-    if (to == RobotState::kTracking && stopped_since_episode_ && episode_steps_ > 0) {
-      // Commands again after a stop: the next episode, with the balls set out anew.
-      if (log_)
-        std::fprintf(log_, "t_ms=%.3f event=episode index=%lld steps=%lld score=%d\n",
-                     side_.t_ms(t), static_cast<long long>(episode_),
-                     static_cast<long long>(episode_steps_), robot_.score());
-      ++episode_;
-      robot_.reset(seed_ + std::uint64_t(episode_), obs_);
-      hold_ = robot_.to_normalised(robot_.torso_pose());
-      episode_steps_ = 0;
-      stopped_since_episode_ = false;
-    }
-  }
-
-  scoop::ScoopRobot& robot_;
-  RobotSide& side_;
-  FILE* log_;
-  std::uint64_t seed_;
-  VecF obs_;
-  Vec hold_;
-  std::int64_t episode_ = 0, steps_ = 0, episode_steps_ = 0;
-  bool stopped_since_episode_ = false;
-};
-
-// Takes every datagram as it comes (the rule at least every 2 ms) and steps the robot at 30 Hz.
-void run(RobotSide& side, ScoopControl& control, double duration_s) {
-  const std::int64_t period_ns = 1'000'000'000LL / 30;
-  const std::int64_t t0 = now_ns();
-  std::int64_t next = t0;
-  while (!g_stop) {
-    if (duration_s > 0 && double(now_ns() - t0) * 1e-9 >= duration_s) break;
-    for (;;) {
-      const std::int64_t now = now_ns();
-      if (now >= next) break;
-      side.pump(int(std::min<std::int64_t>(2, (next - now) / 1'000'000 + 1)));
-    }
-    side.pump(0);
-    next += period_ns;
-    if (next < now_ns()) next = now_ns() + period_ns;  // overrun: no burst
-    control.step();
-  }
+  return config;
 }
 
 // A robot's control thread runs at real-time priority where it may, so that the hold and stop
@@ -249,65 +95,51 @@ bool try_realtime() {
   return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
 }
 
-int serve(const cubedagger::options::ArgParser& p) {
-  ServerOptions o = parse_options(p);
-  FILE* log = open_log(o.log_path);
-  o.side.log = log;
-  RobotSide side(o.side);
-  std::string error;
-  int http_port = 0;
-  const int http = robot_server::listen_tcp(o.side.bind, o.camera_port, http_port, error);
-  if (http < 0) throw std::runtime_error(error);
-  scoop::ScoopConfig config;
-  config.episode_steps = 1 << 30;  // the studio ends its episodes; the robot just runs
-  if (o.profile) {
-    // The robot moves no faster than the profile allows (its setpoint's rate limit).
-    const auto& v = o.profile->max_speed;
-    config.max_linear_speed_m_s = std::min({config.max_linear_speed_m_s, v[0], v[1], v[2]});
-    config.max_angular_speed_rad_s = std::min({config.max_angular_speed_rad_s, v[3], v[4], v[5]});
-  }
-  scoop::ScoopRobot robot(config);
-  scoop::SimCamera camera(robot);
-  camera.start();
-  robot_server::MjpegServer stream(http, camera);
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  const bool realtime = try_realtime();
-  if (log)
-    std::fprintf(log,
-                 "# cubedagger-scoop-server protocol=%u port=%d hold_ms=%g stop_ms=%g realtime=%d "
-                 "key=%s\n",
-                 unsigned(kVersion), side.port(), o.side.rule.hold_after_ms,
-                 o.side.rule.stop_after_ms, realtime ? 1 : 0,
-                 o.side.insecure ? "insecure" : "file");
-  ScoopControl control(robot, side, log, o.seed);
-  std::printf("listening on %s:%d camera http://%s:%d/\n", o.side.bind.c_str(), side.port(),
-              o.side.bind.c_str(), http_port);
-  std::fflush(stdout);
-  run(side, control, o.duration_s);
-  if (log) {
-    std::fprintf(log,
-                 "t_ms=%.3f event=summary %s episodes=%lld steps=%lld frames_streamed=%lld "
-                 "pose=%s\n",
-                 side.t_ms(now_ns()), side.summary_words().c_str(),
-                 static_cast<long long>(control.episodes()),
-                 static_cast<long long>(control.steps()),
-                 static_cast<long long>(stream.frames_sent()), pose_text(robot).c_str());
-    if (log != stdout) std::fclose(log);
-  }
+// The log's summary line and standard output's sentence, at the end.
+void write_summary(const RobotSide& side, const robot_server::ScoopControl& control,
+                   const robot_server::CameraStream& stream, const scoop::ScoopRobot& robot) {
+  char words[256];
+  std::snprintf(words, sizeof words, " episodes=%lld steps=%lld frames_streamed=%lld pose=%s",
+                static_cast<long long>(control.episodes()), static_cast<long long>(control.steps()),
+                static_cast<long long>(stream.frames_sent()),
+                robot_server::pose_text(robot).c_str());
+  side.log_summary(words);
   std::printf("%s; %lld steps; %lld camera frames streamed\n", side.summary_sentence().c_str(),
               static_cast<long long>(control.steps()),
               static_cast<long long>(stream.frames_sent()));
-  camera.stop();
+}
+
+// The targets come over the link (RobotSide, ScoopControl: UDP in, the measured pose back), the
+// camera goes out on its own port (CameraStream: MJPEG over HTTP); one loop steps the robot.
+int serve(const ArgParser& p) {
+  const ServerOptions o = parse_options(p);
+  const RobotLog log(o.log_path);
+  RobotSideOptions side_options = o.link.side;
+  side_options.log = log.file();
+  RobotSide side(side_options);
+  scoop::ScoopRobot robot(robot_config(o.link.profile));
+  robot_server::CameraStream stream(robot, side_options.bind, o.camera_port);
+  const auto& stop = stop_on_signals();
+  const bool realtime = try_realtime();
+  side.log_header("cubedagger-scoop-server", " realtime=" + std::to_string(realtime ? 1 : 0));
+  robot_server::ScoopControl control(robot, side, log.file(), o.seed);
+  const std::string& bind = side_options.bind;
+  std::printf("listening on %s:%d camera http://%s:%d/\n", bind.c_str(), side.port(), bind.c_str(),
+              stream.port());
+  std::fflush(stdout);
+
+  RobotLoop loop(side, 30);  // datagrams as they come, the robot stepped at 30 Hz
+  loop.control_step = [&](std::int64_t) { control.step(); };
+  loop.run(o.duration_s, stop);
+  write_summary(side, control, stream, robot);
+  stream.stop();
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  cubedagger::options::ArgParser p(
+  ArgParser p(
       "cubedagger-scoop-server",
       "The simulated scooping robot behind the robot link, in a process of its own: receives\n"
       "the authenticated target stream over UDP, holds the last target after --hold-ms without\n"
