@@ -39,7 +39,7 @@ const cv::Mat& test_frame() {
       scoop::ScoopRobot robot(scoop_config());
       VecF obs;
       robot.reset(1, obs);
-      scoop::OffscreenRenderer renderer(robot.model(), 640, 480);
+      scoop::CameraRenderer renderer(robot.model(), 640, 480);
       scoop::PhysicsSnapshot snap;
       robot.wait_snapshot(snap, -1, 0);
       cv::Mat img;
@@ -128,7 +128,7 @@ void BM_CameraRender(benchmark::State& state) {
   scoop::ScoopRobot robot(scoop_config());
   VecF obs;
   robot.reset(1, obs);
-  scoop::OffscreenRenderer renderer(robot.model(), 640, 480);
+  scoop::CameraRenderer renderer(robot.model(), 640, 480);
   scoop::PhysicsSnapshot snap;
   robot.wait_snapshot(snap, -1, 0);
   cv::Mat img;

@@ -30,11 +30,10 @@ target_compile_definitions(cubedagger_studio PRIVATE
 if(TARGET cubedagger::sim)
   target_sources(cubedagger_studio PRIVATE src/scene_painter.cpp)
 endif()
-# The 3-D scene view: MuJoCo's renderer through EGL, as the scooping robot's camera.
-find_package(OpenGL COMPONENTS OpenGL EGL)
-if(TARGET cubedagger::sim AND TARGET OpenGL::EGL AND TARGET OpenGL::OpenGL)
+# The 3-D scene view: the simulated world's offscreen renderer (EGL), as the scooping robot's
+# camera.
+if(TARGET cubedagger::scoop)
   target_sources(cubedagger_studio PRIVATE src/scene_renderer.hpp src/scene_renderer.cpp)
-  target_link_libraries(cubedagger_studio PRIVATE OpenGL::EGL OpenGL::OpenGL)
   target_compile_definitions(cubedagger_studio PUBLIC CUBEDAGGER_STUDIO_HAS_SCENE3D=1)
 endif()
 if(TARGET cubedagger::scoop AND TARGET cubedagger::link AND TARGET cubedagger::camera)

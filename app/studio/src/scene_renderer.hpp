@@ -1,6 +1,7 @@
 #pragma once
-// The 3-D scene view: MuJoCo's own renderer on a thread of its own (an EGL context, MuJoCo's
-// offscreen framebuffer, llvmpipe where there is no GPU), fed with the newest physics state
+// The 3-D scene view: the simulated world's offscreen renderer (scoop::OffscreenRenderer: an EGL
+// context, MuJoCo's offscreen framebuffer, llvmpipe where there is no GPU) on a thread of its
+// own, fed with the newest physics state
 // (qpos) the loop publishes, and a free camera the operator orbits with the mouse as in MuJoCo's
 // simulate. The GUI thread only hands over the state and the mouse motion and draws the newest
 // finished image; the control loop never waits for it.
@@ -10,12 +11,18 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
 struct mjModel_;
+struct mjvCamera_;
+
+namespace cubedagger::scoop {
+class OffscreenRenderer;
+}
 
 namespace cubedagger::studio {
 
@@ -56,9 +63,13 @@ class SceneRenderer {
   Stats stats() const;
 
  private:
+  struct Work;
   void run();
+  std::unique_ptr<scoop::OffscreenRenderer> start_renderer();
+  bool wait_for_work(Work& work, mjvCamera_& camera);
+  void publish(QImage image, double render_ms, double cpu_s);
 
-  mjModel_* model_ = nullptr;  // the renderer's own copy
+  std::shared_ptr<mjModel_> model_;  // the renderer's own copy
   int track_body_ = -1;
   double distance_ = 1.5;
   double min_period_s_ = 1.0 / 30;

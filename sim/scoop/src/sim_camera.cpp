@@ -44,10 +44,10 @@ void SimCamera::stop() {
 }
 
 void SimCamera::run() {
-  std::unique_ptr<OffscreenRenderer> renderer;
+  std::unique_ptr<CameraRenderer> renderer;
   try {
-    renderer = std::make_unique<OffscreenRenderer>(robot_.model(), config_.width, config_.height,
-                                                   config_.camera);
+    renderer = std::make_unique<CameraRenderer>(robot_.model(), config_.width, config_.height,
+                                                config_.camera);
   } catch (const std::exception& e) {
     std::lock_guard<std::mutex> lock(mutex_);
     status_ = {devices::Health::kFailed, e.what()};
