@@ -1,5 +1,5 @@
-# cubedagger-studio: the operator GUI. The studio library (session factory, offscreen runner) is
-# shared by the executable and the GUI tests.
+# cubedagger-studio: the operator GUI. The studio library (session factory, options, unattended
+# runner, replay command, scene view) is shared by the executable and the GUI tests.
 if(NOT CUBEDAGGER_BUILD_GUI)
   return()
 endif()
@@ -7,8 +7,11 @@ find_package(Qt6 REQUIRED COMPONENTS Widgets)
 add_library(cubedagger_studio STATIC
   src/studio_factory.hpp
   src/studio_factory.cpp
-  src/offscreen.hpp
-  src/offscreen.cpp
+  src/studio_options.hpp
+  src/studio_options.cpp
+  src/unattended_run.hpp
+  src/unattended_run.cpp
+  src/replay_command.hpp
   src/replay_command.cpp
   src/scene_painter.hpp
 )

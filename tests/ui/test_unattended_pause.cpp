@@ -12,7 +12,7 @@
 
 #include "cubedagger/record/session_store.hpp"
 #include "fake_spacenavd.hpp"
-#include "offscreen.hpp"
+#include "unattended_run.hpp"
 
 using namespace cubedagger;
 

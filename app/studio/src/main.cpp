@@ -11,8 +11,10 @@
 #include <cstdlib>
 #include <memory>
 
-#include "offscreen.hpp"
+#include "replay_command.hpp"
 #include "studio_factory.hpp"
+#include "studio_options.hpp"
+#include "unattended_run.hpp"
 
 int main(int argc, char** argv) {
   // The options are read before any window system is touched: --help, --version and a bad

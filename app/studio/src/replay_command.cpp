@@ -1,10 +1,10 @@
 // cubedagger-studio --replay FILE: the replay window on its own.
+#include "replay_command.hpp"
 
 #include <QApplication>
 #include <QMessageBox>
 #include <cstdio>
 
-#include "offscreen.hpp"
 #ifdef CUBEDAGGER_UI_HAS_REPLAY
 #include "cubedagger/ui/replay_window.hpp"
 #endif

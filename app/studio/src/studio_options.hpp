@@ -1,13 +1,13 @@
 #pragma once
-// Command-line options of cubedagger-studio, and the unattended runs: a whole session with the
-// simulated expert driving (--offscreen), periodic screenshots, and the timing measurement.
+// Command-line options of cubedagger-studio: one QCommandLineParser table for parsing and for
+// --help, and the session settings they put over the saved ones.
 
 #include <QString>
 #include <QStringList>
 #include <cstdint>
 #include <optional>
 
-#include "cubedagger/ui/main_window.hpp"
+#include "cubedagger/ui/session_settings.hpp"
 
 namespace cubedagger::studio {
 
@@ -45,20 +45,5 @@ bool has_qt_option(const QStringList& args);
 /// The session settings `saved` with every option given on the command line put over them. An
 /// unknown method keeps its name and the saved thresholds: starting the session then reports it.
 ui::SessionSettings with_command_line(ui::SessionSettings saved, const StudioOptions& options);
-
-/// Unattended run in an existing window: starts the session, runs it to its end (or for
-/// --measure seconds), writes screenshots, prints the summary to stdout. Returns the exit code.
-/// How long an unattended run may take before it fails: --timeout, or four times the planned
-/// session's length at 30 Hz (teaching episodes and evaluations of `episode_steps` steps), at
-/// least 1800 s.
-double unattended_timeout_s(const StudioOptions& options, int episode_steps);
-
-int run_unattended(ui::MainWindow& window, const StudioOptions& options);
-
-/// --replay FILE: the replay window alone (no session, no devices). A file that cannot be
-/// replayed is named with the problem and the fix on stderr (and in a message box when someone
-/// is there to read it); exit code 1. Unattended (--offscreen) it opens, seeks to the last step,
-/// prints what it read and ends.
-int run_replay(const StudioOptions& options, bool unattended);
 
 }  // namespace cubedagger::studio
