@@ -1,5 +1,5 @@
 // The session sub-commands: `cubedagger inspect`, `replay`, `export` and `import` on recorded
-// session files (devices/record).
+// session files (record/).
 
 #include <cstdio>
 #include <iostream>

@@ -10,7 +10,7 @@
 //   cubedagger-scoop-server --port P (--key-file KEY | --insecure) [--camera-port Q]
 //                           [--bind ADDR] [--log FILE] [--seed N] [--duration S] [--hold-ms MS]
 //                           [--stop-ms MS]
-// (the project's option parser, devices/options: --name value or --name=value, --help).
+// (the project's option parser, app/options: --name value or --name=value, --help).
 //
 // It prints "listening on ADDR:PORT camera http://ADDR:Q/" once ready (port 0: any free port)
 // and a summary at the end (after --duration, SIGINT or SIGTERM). The log has the robot side's

@@ -84,7 +84,7 @@ void PersonOptions::validate() const {
 }
 
 int PersonOptions::delay_steps(double period_s) const {
-  // The same rounding as devices::SimulatedHuman: up to whole periods, exact multiples kept.
+  // The same rounding as SimulatedHuman: up to whole periods, exact multiples kept.
   return std::max(0, int(std::ceil((delay_ms * 1e-3 - 1e-9) / period_s)));
 }
 

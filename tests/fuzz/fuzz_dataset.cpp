@@ -1,4 +1,4 @@
-// Dataset files (devices/session/src/dataset_io.cpp, decode_dataset). The first byte chooses:
+// Dataset files (session/src/dataset_io.cpp, decode_dataset). The first byte chooses:
 // odd, the rest is a whole file; even, the rest is a body wrapped in the magic and a valid CRC.
 
 #include <cstring>

@@ -1,4 +1,4 @@
-// robomimic HDF5 import (devices/record/src/robomimic.cpp). import_robomimic reads the file in a
+// robomimic HDF5 import (record/src/robomimic.cpp). import_robomimic reads the file in a
 // worker process first (HDF5 itself crashes on some malformed files), then here: this process
 // must never crash, whatever the file.
 

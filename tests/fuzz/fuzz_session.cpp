@@ -1,4 +1,4 @@
-// Session files (devices/record: SessionStore and what reads it): the input is the file. Opening
+// Session files (record/: SessionStore and what reads it): the input is the file. Opening
 // validates it; then everything a user's command reads is read: the summary (inspect), every
 // step of every episode (export, replay), the engine's configuration (resume) and the newest
 // policy snapshot.

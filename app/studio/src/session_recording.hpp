@@ -1,5 +1,5 @@
 #pragma once
-// Recording of a studio session into a session file (devices/record): every step, the episode
+// Recording of a studio session into a session file (record/): every step, the episode
 // boundaries and outcomes, the engine configuration of each episode and a policy snapshot (with
 // the optimiser state) whenever training published a new policy, so that the file can be resumed
 // in the studio or by `cubedagger run --resume`. Recording can be switched on and off while the

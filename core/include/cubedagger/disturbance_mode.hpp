@@ -1,5 +1,5 @@
 #pragma once
-// How the robustness evaluation's disturbance acts on an action entry (devices/sim's
+// How the robustness evaluation's disturbance acts on an action entry (sim/tasks'
 // apply_disturbance; the paper does not say which, so both are implemented and measured). Its
 // names are in the one table (cubedagger/names.hpp).
 

@@ -4,7 +4,7 @@
 // action sources) and of the named multiplier learning-rate scales: what the command line, the
 // studio, the logs and the session files write and read.
 // Reading matches ignoring case. Older spellings found in files are mapped by their readers
-// (devices/record: session_config.cpp), not here.
+// (record/src/session_config.cpp), not here.
 
 #include <optional>
 #include <span>
