@@ -125,6 +125,12 @@ struct PolicyTrainer::Impl {
   MatF head_w;  // 2A x n_H: lambda and delta head weights stacked
   TrainStats stats;
 
+  void forward(const EnsemblePolicy& p, const MatF& states, bool controlled);
+  /// The losses and their gradients with respect to the head outputs (mean over the batch), into
+  /// d_out, d_heads and stats; returns the total loss.
+  double losses(const EnsemblePolicy& p, const LossConfig& loss, const MatF& actions);
+  void backward(const EnsemblePolicy& p, bool controlled);
+
   void resize(const EnsemblePolicy& p, int B) {
     const PolicyConfig& c = p.config();
     const int H = static_cast<int>(c.hidden.size());
@@ -192,156 +198,216 @@ PolicyTrainer::~PolicyTrainer() = default;
 
 const TrainStats& PolicyTrainer::last_stats() const { return impl_->stats; }
 
-double PolicyTrainer::loss_and_gradient(const MatF& states, const MatF& actions, VecF* gradient) {
-  const PolicyConfig& c = policy_.config();
-  const int B = static_cast<int>(states.rows());
-  const int S = c.state_dim, A = c.action_dim, K = c.heads, KA = K * A;
-  const int H = static_cast<int>(c.hidden.size());
-  if (B == 0) throw std::invalid_argument("training batch is empty");
-  if (states.cols() != S || actions.cols() != A || actions.rows() != B)
+namespace {
+
+void check_batch(const PolicyConfig& c, const MatF& states, const MatF& actions) {
+  const int S = c.state_dim, A = c.action_dim;
+  if (states.rows() == 0) throw std::invalid_argument("training batch is empty");
+  if (states.cols() != S || actions.cols() != A || actions.rows() != states.rows())
     throw std::invalid_argument("training batch is " + std::to_string(states.rows()) + " x " +
                                 std::to_string(states.cols()) + " states and " +
                                 std::to_string(actions.rows()) + " x " +
                                 std::to_string(actions.cols()) + " actions; the policy needs B x " +
                                 std::to_string(S) + " and B x " + std::to_string(A));
-  Impl& m = *impl_;
-  m.resize(policy_, B);
-  auto& L = policy_.layers();
-  const bool ctrl = loss_.controlled;
+}
 
-  // Forward.
-  m.x = (states.rowwise() - policy_.input_mean().transpose()).array().rowwise() *
-        policy_.input_inv_std().transpose().array();
-  for (int l = 0; l < H; ++l) {
-    const auto li = static_cast<std::size_t>(l);
-    const MatF& in = l == 0 ? m.x : m.a[li - 1];
-    m.z[li].noalias() = in * L[li].weight.transpose();
-    m.z[li].rowwise() += L[li].bias.transpose();
-    activate(c.activation, m.z[li], m.a[li]);
-  }
-  const MatF& feat = m.a[static_cast<std::size_t>(H - 1)];
-  const auto& Lo = L[static_cast<std::size_t>(H)];
-  m.out.noalias() = feat * Lo.weight.transpose();
-  m.out.rowwise() += Lo.bias.transpose();
-  if (ctrl) {
-    const auto& Ll = L[static_cast<std::size_t>(H + 1)];
-    const auto& Ld = L[static_cast<std::size_t>(H + 2)];
-    m.head_w.resize(2 * A, feat.cols());
-    m.head_w.topRows(A) = Ll.weight;
-    m.head_w.bottomRows(A) = Ld.weight;
-    m.heads.noalias() = feat * m.head_w.transpose();
-    m.heads.leftCols(A).rowwise() += Ll.bias.transpose();
-    m.heads.rightCols(A).rowwise() += Ld.bias.transpose();
-  }
-
-  // Losses and their gradients with respect to the head outputs (mean over the batch).
-  const double inv_b = 1.0 / B;
-  const float inv_bf = static_cast<float>(inv_b);
-  const float ls_min = c.log_scale_min, ls_max = c.log_scale_max;
-  const double sigma_bar = loss_.sigma_bar, eps = loss_.eps;
-  const float beta = static_cast<float>(loss_.nll_beta);
-  const double Dm = loss_.domain(), e_bar = loss_.e_bar_fraction * Dm;
-  const double g_lo = std::log(2.0 * eps), g_hi = std::log1p(eps);
+/// Sums of one batch's losses, over its samples in order.
+struct LossSums {
   double nll = 0, constraint = 0, lambda_loss = 0, delta_loss = 0, g_sum = 0;
   std::int64_t violations = 0;
-  for (int s = 0; s < B; ++s) {
-    const float* o = m.out.data() + static_cast<Eigen::Index>(s) * 2 * KA;
-    float* d = m.d_out.data() + static_cast<Eigen::Index>(s) * 2 * KA;
-    const float* act = actions.data() + static_cast<Eigen::Index>(s) * A;
-    for (int j = 0; j < KA; ++j) {
-      const float a_i = act[j % A];
-      const float mu = o[j];
-      const float raw = o[KA + j];
-      const float ls = std::clamp(raw, ls_min, ls_max);
-      const float inv_sigma = std::exp(-ls);
-      const float zz = (a_i - mu) * inv_sigma;
-      nll += double(ls) + 0.5 * double(zz) * double(zz) + kHalfLog2Pi;
-      // beta-NLL: sigma^(2 beta) as a constant weight (exactly 1 for the paper's beta = 0).
-      const float w = beta > 0 ? std::exp(2.0f * beta * ls) * inv_bf : inv_bf;
-      d[j] = -zz * inv_sigma * w;
-      d[KA + j] = (raw > ls_min && raw < ls_max) ? (1.0f - zz * zz) * w : 0.0f;
-    }
-    if (!ctrl) continue;
-    const float* hd = m.heads.data() + static_cast<Eigen::Index>(s) * 2 * A;
-    float* dh = m.d_heads.data() + static_cast<Eigen::Index>(s) * 2 * A;
-    for (int i = 0; i < A; ++i) {
-      int kmax = 0;
-      float dev = -1.0f;
-      for (int k = 0; k < K; ++k) {
-        const float dk = std::abs(act[i] - o[k * A + i]);
-        if (dk > dev) {
-          dev = dk;
-          kmax = k;
-        }
-      }
-      const double g = std::log(double(dev) / sigma_bar + eps);
-      const double lambda = hd[i];
-      const double raw = hd[A + i];
-      const double sig = 1.0 / (1.0 + std::exp(-raw));
-      const double delta = Dm * sig;
-      const double e = g_lo + delta - g;
-      constraint += -lambda * g;
-      lambda_loss += -lambda * e;
-      const double coef = std::abs(e) > e_bar ? (e > 0 ? 1.0 : (e < 0 ? -1.0 : 0.0)) : lambda;
-      delta_loss += delta * coef;
-      g_sum += g;
-      violations += (g < g_lo || g > g_hi) ? 1 : 0;
-      // -lambda g: only the argmax head's mean receives the gradient; lambda is constant.
-      const float diff = act[i] - o[kmax * A + i];
-      const float sgn = diff > 0 ? 1.0f : (diff < 0 ? -1.0f : 0.0f);
-      d[kmax * A + i] += static_cast<float>(lambda * sgn / (double(dev) + eps * sigma_bar) * inv_b);
-      dh[i] = static_cast<float>(-e * inv_b);  // d(-lambda e)/d lambda
-      dh[A + i] = static_cast<float>(coef * Dm * sig * (1.0 - sig) * inv_b);  // d(delta c)/d raw
-    }
-  }
-  TrainStats& st = m.stats;
-  st.nll = nll * inv_b;
-  st.constraint = constraint * inv_b;
-  st.lambda_loss = lambda_loss * inv_b;
-  st.delta_loss = delta_loss * inv_b;
-  st.g_mean = ctrl ? g_sum / (double(B) * A) : 0.0;
-  st.violation = ctrl ? double(violations) / (double(B) * A) : 0.0;
-  st.samples = B;
-  const double total = st.nll + st.constraint + st.lambda_loss + st.delta_loss;
+};
 
-  {
-    // Backward. Gradients are written straight into the flat buffer.
-    float* g = m.grad.data();
-    auto wmap = [&](std::size_t layer) {
-      const auto& W = L[layer].weight;
-      return Eigen::Map<MatF>(g + m.offset[layer], W.rows(), W.cols());
-    };
-    auto bmap = [&](std::size_t layer) {
-      const auto& W = L[layer].weight;
-      return Eigen::Map<VecF>(g + m.offset[layer] + W.size(), L[layer].bias.size());
-    };
-    const auto ho = static_cast<std::size_t>(H);
-    wmap(ho).noalias() = m.d_out.transpose() * feat;
-    bmap(ho) = m.d_out.colwise().sum().transpose();
-    if (ctrl) {
-      wmap(ho + 1).noalias() = m.d_heads.leftCols(A).transpose() * feat;
-      bmap(ho + 1) = m.d_heads.leftCols(A).colwise().sum().transpose();
-      wmap(ho + 2).noalias() = m.d_heads.rightCols(A).transpose() * feat;
-      bmap(ho + 2) = m.d_heads.rightCols(A).colwise().sum().transpose();
-    } else {
-      wmap(ho + 1).setZero();
-      bmap(ho + 1).setZero();
-      wmap(ho + 2).setZero();
-      bmap(ho + 2).setZero();
-    }
-    // Trunk: the lambda and delta heads stop their gradient here, only the K heads flow back.
-    m.d_a[ho - 1].noalias() = m.d_out * Lo.weight;
-    for (int l = H - 1; l >= 0; --l) {
-      const auto li = static_cast<std::size_t>(l);
-      MatF& dz = m.d_a[li];
-      backprop_activation(c.activation, m.z[li], m.a[li], dz);
-      const MatF& in = l == 0 ? m.x : m.a[li - 1];
-      wmap(li).noalias() = dz.transpose() * in;
-      bmap(li) = dz.colwise().sum().transpose();
-      if (l > 0) m.d_a[li - 1].noalias() = dz * L[li].weight;  // no gradient wrt the input
-    }
-    if (gradient != nullptr) *gradient = m.grad;
+/// The constants of the loss for one batch.
+struct LossTerms {
+  double inv_b;
+  float inv_bf;
+  float ls_min, ls_max;
+  double sigma_bar, eps;
+  float beta;
+  double Dm, e_bar;
+  double g_lo, g_hi;
+
+  LossTerms(const PolicyConfig& c, const LossConfig& loss, int B)
+      : inv_b(1.0 / B),
+        inv_bf(static_cast<float>(inv_b)),
+        ls_min(c.log_scale_min),
+        ls_max(c.log_scale_max),
+        sigma_bar(loss.sigma_bar),
+        eps(loss.eps),
+        beta(static_cast<float>(loss.nll_beta)),
+        Dm(loss.domain()),
+        e_bar(loss.e_bar_fraction * Dm),
+        g_lo(std::log(2.0 * eps)),
+        g_hi(std::log1p(eps)) {}
+};
+
+/// One sample's Gaussian negative log-likelihood over its K heads: o and d hold the 2KA head
+/// outputs and their gradient.
+void nll_row(const LossTerms& t, int KA, int A, const float* o, const float* act, float* d,
+             LossSums& sums) {
+  for (int j = 0; j < KA; ++j) {
+    const float a_i = act[j % A];
+    const float mu = o[j];
+    const float raw = o[KA + j];
+    const float ls = std::clamp(raw, t.ls_min, t.ls_max);
+    const float inv_sigma = std::exp(-ls);
+    const float zz = (a_i - mu) * inv_sigma;
+    sums.nll += double(ls) + 0.5 * double(zz) * double(zz) + kHalfLog2Pi;
+    // beta-NLL: sigma^(2 beta) as a constant weight (exactly 1 for the paper's beta = 0).
+    const float w = t.beta > 0 ? std::exp(2.0f * t.beta * ls) * t.inv_bf : t.inv_bf;
+    d[j] = -zz * inv_sigma * w;
+    d[KA + j] = (raw > t.ls_min && raw < t.ls_max) ? (1.0f - zz * zz) * w : 0.0f;
   }
+}
+
+/// One sample's controlled-uncertainty terms: the constraint -lambda g on the largest deviation
+/// of a head from the label, the multiplier's loss and the delta head's, with their gradients
+/// (into d for the heads' means, dh for the lambda and delta heads hd).
+void controlled_row(const LossTerms& t, int K, int A, const float* o, const float* act,
+                    const float* hd, float* d, float* dh, LossSums& sums) {
+  for (int i = 0; i < A; ++i) {
+    int kmax = 0;
+    float dev = -1.0f;
+    for (int k = 0; k < K; ++k) {
+      const float dk = std::abs(act[i] - o[k * A + i]);
+      if (dk > dev) {
+        dev = dk;
+        kmax = k;
+      }
+    }
+    const double g = std::log(double(dev) / t.sigma_bar + t.eps);
+    const double lambda = hd[i];
+    const double raw = hd[A + i];
+    const double sig = 1.0 / (1.0 + std::exp(-raw));
+    const double delta = t.Dm * sig;
+    const double e = t.g_lo + delta - g;
+    sums.constraint += -lambda * g;
+    sums.lambda_loss += -lambda * e;
+    const double coef = std::abs(e) > t.e_bar ? (e > 0 ? 1.0 : (e < 0 ? -1.0 : 0.0)) : lambda;
+    sums.delta_loss += delta * coef;
+    sums.g_sum += g;
+    sums.violations += (g < t.g_lo || g > t.g_hi) ? 1 : 0;
+    // -lambda g: only the argmax head's mean receives the gradient; lambda is constant.
+    const float diff = act[i] - o[kmax * A + i];
+    const float sgn = diff > 0 ? 1.0f : (diff < 0 ? -1.0f : 0.0f);
+    d[kmax * A + i] +=
+        static_cast<float>(lambda * sgn / (double(dev) + t.eps * t.sigma_bar) * t.inv_b);
+    dh[i] = static_cast<float>(-e * t.inv_b);  // d(-lambda e)/d lambda
+    dh[A + i] = static_cast<float>(coef * t.Dm * sig * (1.0 - sig) * t.inv_b);  // d(delta c)/d raw
+  }
+}
+
+}  // namespace
+
+void PolicyTrainer::Impl::forward(const EnsemblePolicy& p, const MatF& states, bool controlled) {
+  const PolicyConfig& c = p.config();
+  const int A = c.action_dim;
+  const int H = static_cast<int>(c.hidden.size());
+  const auto& L = p.layers();
+  x = (states.rowwise() - p.input_mean().transpose()).array().rowwise() *
+      p.input_inv_std().transpose().array();
+  for (int l = 0; l < H; ++l) {
+    const auto li = static_cast<std::size_t>(l);
+    const MatF& in = l == 0 ? x : a[li - 1];
+    z[li].noalias() = in * L[li].weight.transpose();
+    z[li].rowwise() += L[li].bias.transpose();
+    activate(c.activation, z[li], a[li]);
+  }
+  const MatF& feat = a[static_cast<std::size_t>(H - 1)];
+  const auto& Lo = L[static_cast<std::size_t>(H)];
+  out.noalias() = feat * Lo.weight.transpose();
+  out.rowwise() += Lo.bias.transpose();
+  if (!controlled) return;
+  const auto& Ll = L[static_cast<std::size_t>(H + 1)];
+  const auto& Ld = L[static_cast<std::size_t>(H + 2)];
+  head_w.resize(2 * A, feat.cols());
+  head_w.topRows(A) = Ll.weight;
+  head_w.bottomRows(A) = Ld.weight;
+  heads.noalias() = feat * head_w.transpose();
+  heads.leftCols(A).rowwise() += Ll.bias.transpose();
+  heads.rightCols(A).rowwise() += Ld.bias.transpose();
+}
+
+double PolicyTrainer::Impl::losses(const EnsemblePolicy& p, const LossConfig& loss,
+                                   const MatF& actions) {
+  const PolicyConfig& c = p.config();
+  const int B = static_cast<int>(actions.rows());
+  const int A = c.action_dim, K = c.heads, KA = K * A;
+  const bool ctrl = loss.controlled;
+  const LossTerms t(c, loss, B);
+  LossSums sums;
+  for (int s = 0; s < B; ++s) {
+    const float* o = out.data() + static_cast<Eigen::Index>(s) * 2 * KA;
+    float* d = d_out.data() + static_cast<Eigen::Index>(s) * 2 * KA;
+    const float* act = actions.data() + static_cast<Eigen::Index>(s) * A;
+    nll_row(t, KA, A, o, act, d, sums);
+    if (!ctrl) continue;
+    const float* hd = heads.data() + static_cast<Eigen::Index>(s) * 2 * A;
+    float* dh = d_heads.data() + static_cast<Eigen::Index>(s) * 2 * A;
+    controlled_row(t, K, A, o, act, hd, d, dh, sums);
+  }
+  TrainStats& st = stats;
+  st.nll = sums.nll * t.inv_b;
+  st.constraint = sums.constraint * t.inv_b;
+  st.lambda_loss = sums.lambda_loss * t.inv_b;
+  st.delta_loss = sums.delta_loss * t.inv_b;
+  st.g_mean = ctrl ? sums.g_sum / (double(B) * A) : 0.0;
+  st.violation = ctrl ? double(sums.violations) / (double(B) * A) : 0.0;
+  st.samples = B;
+  return st.nll + st.constraint + st.lambda_loss + st.delta_loss;
+}
+
+void PolicyTrainer::Impl::backward(const EnsemblePolicy& p, bool controlled) {
+  // Gradients are written straight into the flat buffer.
+  const PolicyConfig& c = p.config();
+  const int A = c.action_dim;
+  const int H = static_cast<int>(c.hidden.size());
+  const auto& L = p.layers();
+  const MatF& feat = a[static_cast<std::size_t>(H - 1)];
+  float* g = grad.data();
+  auto wmap = [&](std::size_t layer) {
+    const auto& W = L[layer].weight;
+    return Eigen::Map<MatF>(g + offset[layer], W.rows(), W.cols());
+  };
+  auto bmap = [&](std::size_t layer) {
+    const auto& W = L[layer].weight;
+    return Eigen::Map<VecF>(g + offset[layer] + W.size(), L[layer].bias.size());
+  };
+  const auto ho = static_cast<std::size_t>(H);
+  wmap(ho).noalias() = d_out.transpose() * feat;
+  bmap(ho) = d_out.colwise().sum().transpose();
+  if (controlled) {
+    wmap(ho + 1).noalias() = d_heads.leftCols(A).transpose() * feat;
+    bmap(ho + 1) = d_heads.leftCols(A).colwise().sum().transpose();
+    wmap(ho + 2).noalias() = d_heads.rightCols(A).transpose() * feat;
+    bmap(ho + 2) = d_heads.rightCols(A).colwise().sum().transpose();
+  } else {
+    wmap(ho + 1).setZero();
+    bmap(ho + 1).setZero();
+    wmap(ho + 2).setZero();
+    bmap(ho + 2).setZero();
+  }
+  // Trunk: the lambda and delta heads stop their gradient here, only the K heads flow back.
+  d_a[ho - 1].noalias() = d_out * L[ho].weight;
+  for (int l = H - 1; l >= 0; --l) {
+    const auto li = static_cast<std::size_t>(l);
+    MatF& dz = d_a[li];
+    backprop_activation(c.activation, z[li], a[li], dz);
+    const MatF& in = l == 0 ? x : a[li - 1];
+    wmap(li).noalias() = dz.transpose() * in;
+    bmap(li) = dz.colwise().sum().transpose();
+    if (l > 0) d_a[li - 1].noalias() = dz * L[li].weight;  // no gradient wrt the input
+  }
+}
+
+double PolicyTrainer::loss_and_gradient(const MatF& states, const MatF& actions, VecF* gradient) {
+  check_batch(policy_.config(), states, actions);
+  Impl& m = *impl_;
+  m.resize(policy_, static_cast<int>(states.rows()));
+  m.forward(policy_, states, loss_.controlled);
+  const double total = m.losses(policy_, loss_, actions);
+  m.backward(policy_, loss_.controlled);
+  if (gradient != nullptr) *gradient = m.grad;
   return total;
 }
 
