@@ -1,6 +1,11 @@
 # Recording: the session file, the real-time recorder, crash and fault behaviour, resume, replay
 # and the robomimic export.
 find_package(SQLite3 REQUIRED)
+# The recording tests' helpers (temporary folders, known steps, a session file with frames), for
+# the tests of the rooms that read sessions too.
+add_library(cubedagger_record_test_support INTERFACE)
+target_include_directories(cubedagger_record_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cubedagger_record_test_support INTERFACE cubedagger::record)
 cubedagger_add_test(test_session_store
   SOURCES test_session_store.cpp
   LIBS cubedagger::record SQLite::SQLite3

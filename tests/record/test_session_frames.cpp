@@ -17,6 +17,7 @@
 #include "cubedagger/record/session_replay.hpp"
 #include "cubedagger/record/session_store.hpp"
 #include "cubedagger/record/session_tools.hpp"
+#include "framed_session.hpp"
 #include "record_test_util.hpp"
 
 namespace cubedagger::record {
@@ -47,39 +48,15 @@ void exec_sql(const std::string& path, const std::string& sql) {
 
 // Episodes of `steps` known steps each, a frame every `every` steps of test_image(step).
 void write_session(const std::string& path, int episodes, int steps, int every) {
-  SessionStore store(path, OpenMode::kReadWrite);
-  FrameOptions o;
-  o.every_steps = every;
-  store.begin_transaction();
-  store.set_meta(kFrameOptionsKey, frame_options_json(o));
-  StepRecord r;
-  r.resize(kK, kA, kS);
-  for (int e = 0; e < episodes; ++e) {
-    EpisodeInfo info;
-    info.episode = e;
-    info.task = "pendulum";
-    info.method = "C3";
-    info.mode = e == episodes - 1 ? "deploy" : "teach";
-    info.state_dim = kS;
-    info.action_dim = kA;
-    info.heads = kK;
-    store.put_episode(info);
-    for (int s = 0; s < steps; ++s) {
-      test::fill_known_step(r, e, s);
-      store.put_step(r, test::known_reward(e, s), true, 0);
-      if (every > 0 && s % every == 0) {
-        FrameRow f;
-        f.episode = e;
-        f.step = s;
-        f.camera_frame = 1000 + s;
-        ASSERT_TRUE(encode_frame(test_image(s), o, f.jpeg, f.width, f.height));
-        store.put_frame(f);
-      }
-    }
-    store.end_episode(e, 0, "truncated", 2.0 * e);
-  }
-  store.commit();
-  store.close_clean();
+  test::FramedSession s(kK, kA, kS);
+  s.step = [](StepRecord& r, int e, int t) {
+    test::fill_known_step(r, e, t);
+    return test::known_reward(e, t);
+  };
+  s.image = [](int t) { return test_image(t); };
+  s.first_camera_frame = 1000;
+  s.score = [](int e) { return 2.0 * e; };
+  ASSERT_TRUE(test::write_framed_session(path, episodes, steps, every, s));
 }
 
 double mean_abs_difference(const cv::Mat& a, const cv::Mat& b) {

@@ -109,4 +109,5 @@ if(TARGET cubedagger::record)
     SOURCES test_replay.cpp
     ENV QT_QPA_PLATFORM=offscreen "CUBEDAGGER_STUDIO_EXE=$<TARGET_FILE:cubedagger-studio>"
     TIMEOUT 300)
+  target_link_libraries(test_ui_replay PRIVATE cubedagger_record_test_support)
 endif()

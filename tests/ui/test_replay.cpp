@@ -12,6 +12,7 @@
 #include "cubedagger/ui/dimension_strip.hpp"
 #include "cubedagger/ui/replay_window.hpp"
 #include "cubedagger/ui/weight_bars.hpp"
+#include "framed_session.hpp"
 
 using namespace cubedagger;
 
@@ -40,44 +41,21 @@ void fill(StepRecord& r, int e, int s) {
 // `episodes` episodes of `steps` steps (the last an agent-alone evaluation), a frame every
 // `every` steps (0: none), each a flat image whose grey level is the step.
 void write_session(const QString& file, int episodes, int steps, int every) {
-  record::SessionStore store(file.toStdString(), record::OpenMode::kReadWrite);
-  record::FrameOptions o;
-  o.every_steps = every;
-  store.begin_transaction();
-  store.set_meta(record::kFrameOptionsKey, record::frame_options_json(o));
-  StepRecord r;
-  r.resize(kK, kA, kS);
-  for (int e = 0; e < episodes; ++e) {
-    record::EpisodeInfo info;
-    info.episode = e;
-    info.task = "pendulum";
-    info.method = "C3";
-    info.mode = e == episodes - 1 ? "deploy" : "teach";
-    info.state_dim = kS;
-    info.action_dim = kA;
-    info.heads = kK;
-    store.put_episode(info);
-    for (int s = 0; s < steps; ++s) {
-      fill(r, e, s);
-      store.put_step(r, 1.0, true, 0);
-      if (every > 0 && s % every == 0) {
-        record::FrameRow f;
-        f.episode = e;
-        f.step = s;
-        f.camera_frame = 500 + s;
-        const cv::Mat image(240, 320, CV_8UC3, cv::Scalar(s, s, s));
-        QVERIFY(record::encode_frame(image, o, f.jpeg, f.width, f.height));
-        store.put_frame(f);
-      }
-    }
-    store.end_episode(e, 0, "truncated", 3.0 + e);
-  }
+  record::test::FramedSession s(kK, kA, kS);
+  s.step = [](StepRecord& r, int e, int t) {
+    fill(r, e, t);
+    return 1.0;
+  };
+  s.image = [](int t) { return cv::Mat(240, 320, CV_8UC3, cv::Scalar(t, t, t)); };
+  s.first_camera_frame = 500;
+  s.score = [](int e) { return 3.0 + e; };
   // The result the studio stores for its panel of evaluations, for the first episode only.
-  store.set_meta("episode_result/0",
-                 R"({"diff":0.125,"evaluation":false,"expert_share":0.75,"score":3.0,)"
-                 R"("steps":1,"stopped":false,"terminated":false})");
-  store.commit();
-  store.close_clean();
+  s.before_commit = [](record::SessionStore& store) {
+    store.set_meta("episode_result/0",
+                   R"({"diff":0.125,"evaluation":false,"expert_share":0.75,"score":3.0,)"
+                   R"("steps":1,"stopped":false,"terminated":false})");
+  };
+  QVERIFY(record::test::write_framed_session(file.toStdString(), episodes, steps, every, s));
 }
 
 }  // namespace
