@@ -52,6 +52,8 @@ void synthetic_expert(const float* s, double* a) {
 struct RunTotals {
   std::vector<double> diff;   // per episode, computed here from the engine's records
   std::vector<double> score;  // per episode
+  bool closed = false;        // the recorder closed with every step committed
+  std::string message;        // the recorder's status at its close
 };
 
 // `episodes` teaching episodes of `steps`, recorded; every 5th step has no expert, HG-DAgger's
@@ -101,19 +103,30 @@ RunTotals run(Engine& engine, Recorder& rec, int episodes, int steps, bool deplo
   return totals;
 }
 
+// run() into a new recording at `path`, closed at the end (as the engine's process ending would).
+RunTotals record_run(const std::string& path, Engine& engine, int episodes, int steps,
+                     bool deploy = false) {
+  Recorder rec(path, recorder_for(engine.config()));
+  RunTotals totals = run(engine, rec, episodes, steps, deploy);
+  totals.closed = rec.close();
+  totals.message = rec.status().message;
+  return totals;
+}
+
+// A session file in a fresh folder.
+struct SessionFile {
+  TempDir dir;
+  const std::string path = dir.file("s.cdsession");
+};
+
 class ReplayEveryMethod : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ReplayEveryMethod, ReproducesTheRecordedExecutedActions) {
-  TempDir dir;
-  const std::string path = dir.file("s.cdsession");
-  EngineConfig c = small_engine(GetParam());
-  Engine engine(c);
-  {
-    Recorder rec(path, recorder_for(c));
-    run(engine, rec, 3, 60, /*deploy=*/true);
-    ASSERT_TRUE(rec.close()) << rec.status().message;
-  }
-  SessionStore store(path, OpenMode::kReadOnly);
+  const SessionFile f;
+  Engine engine(small_engine(GetParam()));
+  const RunTotals recorded = record_run(f.path, engine, 3, 60, /*deploy=*/true);
+  ASSERT_TRUE(recorded.closed) << recorded.message;
+  SessionStore store(f.path, OpenMode::kReadOnly);
   ASSERT_EQ(store.episodes().size(), 4u);
   for (std::int64_t e = 0; e < 4; ++e) {
     ReplayResult res = replay_episode(store, e);
@@ -135,16 +148,11 @@ INSTANTIATE_TEST_SUITE_P(Methods, ReplayEveryMethod,
                          });
 
 TEST(Replay, DetectsATamperedExecutedAction) {
-  TempDir dir;
-  const std::string path = dir.file("s.cdsession");
-  EngineConfig c = small_engine("C3");
-  Engine engine(c);
-  {
-    Recorder rec(path, recorder_for(c));
-    run(engine, rec, 1, 30);
-  }
+  const SessionFile f;
+  Engine engine(small_engine("C3"));
+  record_run(f.path, engine, 1, 30);
   sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_open(f.path.c_str(), &db), SQLITE_OK);
   // Nudge the first executed dimension of step 7 by 1e-9.
   sqlite3_stmt* st = nullptr;
   ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT executed FROM steps WHERE episode=0 AND step=7", -1, &st,
@@ -163,7 +171,7 @@ TEST(Replay, DetectsATamperedExecutedAction) {
   sqlite3_finalize(st);
   sqlite3_close(db);
 
-  SessionStore store(path, OpenMode::kReadOnly);
+  SessionStore store(f.path, OpenMode::kReadOnly);
   ReplayResult res = replay_episode(store, 0);
   EXPECT_EQ(res.mismatches, 1);
   EXPECT_EQ(res.first_mismatch_step, 7);
@@ -171,15 +179,10 @@ TEST(Replay, DetectsATamperedExecutedAction) {
 }
 
 TEST(Replay, MissingEpisodeSaysHowToListThem) {
-  TempDir dir;
-  const std::string path = dir.file("s.cdsession");
-  EngineConfig c = small_engine("C3");
-  Engine engine(c);
-  {
-    Recorder rec(path, recorder_for(c));
-    run(engine, rec, 1, 5);
-  }
-  SessionStore store(path, OpenMode::kReadOnly);
+  const SessionFile f;
+  Engine engine(small_engine("C3"));
+  record_run(f.path, engine, 1, 5);
+  SessionStore store(f.path, OpenMode::kReadOnly);
   try {
     replay_episode(store, 9);
     FAIL();
@@ -190,16 +193,10 @@ TEST(Replay, MissingEpisodeSaysHowToListThem) {
 }
 
 TEST(Summary, CountsEpisodesStepsDiffAndScore) {
-  TempDir dir;
-  const std::string path = dir.file("s.cdsession");
-  EngineConfig c = small_engine("C3");
-  Engine engine(c);
-  RunTotals totals;
-  {
-    Recorder rec(path, recorder_for(c));
-    totals = run(engine, rec, 3, 50);
-  }
-  SessionStore store(path, OpenMode::kReadOnly);
+  const SessionFile f;
+  Engine engine(small_engine("C3"));
+  const RunTotals totals = record_run(f.path, engine, 3, 50);
+  SessionStore store(f.path, OpenMode::kReadOnly);
   SessionSummary s = summarize(store);
   ASSERT_EQ(s.episodes.size(), 3u);
   EXPECT_EQ(s.total_steps, 150);
@@ -221,14 +218,11 @@ TEST(Summary, CountsEpisodesStepsDiffAndScore) {
 }
 
 TEST(Resume, RestoresDatasetPolicyOptimiserAndEpisodeCounter) {
-  TempDir dir;
-  const std::string path = dir.file("s.cdsession");
+  const SessionFile f;
+  const std::string& path = f.path;
   EngineConfig c = small_engine("C2");  // no exploration noise: continuation is comparable
   Engine original(c);
-  {
-    Recorder rec(path, recorder_for(c));
-    run(original, rec, 2, 60);
-  }  // the "crash": everything but the file is gone
+  record_run(path, original, 2, 60);  // the "crash": everything but the file is gone
 
   SessionStore store(path, OpenMode::kReadOnly);
   EngineConfig stored = session_engine_config(store);
@@ -278,13 +272,11 @@ TEST(Resume, RestoresDatasetPolicyOptimiserAndEpisodeCounter) {
 }
 
 TEST(Resume, RefusesAnEngineOfOtherSizes) {
-  TempDir dir;
-  const std::string path = dir.file("s.cdsession");
-  EngineConfig c = small_engine("C3");
+  const SessionFile f;
+  const std::string& path = f.path;
   {
-    Engine engine(c);
-    Recorder rec(path, recorder_for(c));
-    run(engine, rec, 1, 10);
+    Engine engine(small_engine("C3"));
+    record_run(path, engine, 1, 10);
   }
   EngineConfig other = small_engine("C3");
   other.policy.state_dim = kS + 1;
