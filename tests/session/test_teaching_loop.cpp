@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -29,6 +30,15 @@ SessionParts tracking_parts(int steps = 40, int fail_at = -1) {
   p.environment = std::make_unique<test::TrackingTask>(steps, fail_at);
   p.teacher = std::make_unique<SimulatedExpertTeacher>(std::make_unique<test::TrackingExpert>());
   return p;
+}
+
+// A loop that runs `rate_hz` ticks a second of simulated time, as fast as it can (not paced to
+// the wall clock).
+LoopConfig unpaced(double rate_hz) {
+  LoopConfig lc;
+  lc.rate_hz = rate_hz;
+  lc.realtime = false;
+  return lc;
 }
 
 // Waits (polling the mailbox, as the GUI does) until `pred` holds for a snapshot.
@@ -103,10 +113,47 @@ SessionParts pose_parts(test::PoseTask** task, int steps = 1000000) {
   return p;
 }
 
+// The pose task taught by `teacher`.
+SessionParts pose_parts(test::PoseTask** task, std::unique_ptr<Teacher> teacher) {
+  SessionParts p = pose_parts(task);
+  p.teacher = std::move(teacher);
+  return p;
+}
+
+// A teacher on the first axis of `device`.
+std::unique_ptr<Teacher> device_teacher(std::shared_ptr<devices::InputDevice> device) {
+  return std::make_unique<DeviceTeacher>(std::move(device), AxisMap::identity(1));
+}
+
+// Waits for the pause that losing the teacher brings; null (the test then fails) if none came.
+std::shared_ptr<const Snapshot> paused_as_teacher_lost(const TeachingLoop& loop) {
+  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  if (lost) {
+    EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
+  }
+  return lost;
+}
+
+// 30 ticks after the teacher was lost: still held where the robot is; null if the loop stalled.
+std::shared_ptr<const Snapshot> held_after(const TeachingLoop& loop, const Snapshot& lost,
+                                           const test::PoseTask& task) {
+  auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > lost.tick + 30; });
+  if (!later) return later;
+  EXPECT_EQ(later->hold, HoldReason::kTeacherLost);
+  EXPECT_DOUBLE_EQ(later->command[0], task.last_action());
+  return later;
+}
+
+// Resumes, and waits until the loop is back in `phase` and has stepped on from `from`.
+bool resumed_into(TeachingLoop& loop, Phase phase, const Snapshot& from) {
+  loop.post(Command::kResume);
+  return bool(wait_for(loop, [&](const Snapshot& s) {
+    return s.phase == phase && s.episode_step > from.episode_step + 5;
+  }));
+}
+
 TEST(TeachingLoop, ProtectiveStopHoldsWhereTheRobotIsAndEndsTheEpisodeAsStopped) {
-  LoopConfig lc;
-  lc.rate_hz = 500;
-  lc.realtime = false;
+  LoopConfig lc = unpaced(500);
   test::PoseTask* task = nullptr;
   // EV1: the expert acts at first, so the robot moves to 0.6, far from the middle (0).
   TeachingLoop loop(pose_parts(&task), small_engine("EV1"), lc);
@@ -173,9 +220,7 @@ TEST(TeachingLoop, ProtectiveStopHoldsWhereTheRobotIsAndEndsTheEpisodeAsStopped)
 }
 
 TEST(TeachingLoop, AStoppedEpisodeDoesNotCountInAutoMode) {
-  LoopConfig lc;
-  lc.rate_hz = 2000;
-  lc.realtime = false;
+  LoopConfig lc = unpaced(2000);
   lc.auto_episodes = 2;
   TeachingLoop loop(tracking_parts(60), small_engine(), lc);
   loop.start();
@@ -203,9 +248,7 @@ TEST(TeachingLoop, AStoppedEpisodeDoesNotCountInAutoMode) {
 }
 
 TEST(TeachingLoop, PauseHoldsTheRobotWhileThePhysicsRuns) {
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
+  LoopConfig lc = unpaced(1000);
   test::PoseTask* task = nullptr;
   TeachingLoop loop(pose_parts(&task, 100000), small_engine(), lc);
   loop.start();
@@ -260,13 +303,8 @@ class SwitchableDevice final : public devices::InputDevice {
 TEST(TeachingLoop, LosingTheTeacherPausesAndHoldsAndTheAgentNeverTakesOver) {
   auto device = std::make_shared<SwitchableDevice>();
   test::PoseTask* task = nullptr;
-  SessionParts p = pose_parts(&task);
-  p.teacher = std::make_unique<DeviceTeacher>(device, AxisMap::identity(1));
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
   std::atomic<int> without_expert{0}, recorded{0};
-  TeachingLoop loop(std::move(p), small_engine(), lc);
+  TeachingLoop loop(pose_parts(&task, device_teacher(device)), small_engine(), unpaced(1000));
   loop.set_step_sink([&](const StepRecord& r, const Vec&, double) {
     ++recorded;
     if (!r.has_expert) ++without_expert;
@@ -275,19 +313,16 @@ TEST(TeachingLoop, LosingTheTeacherPausesAndHoldsAndTheAgentNeverTakesOver) {
   loop.post(Command::kStartEpisode);
   ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 20; }));
   device->connected = false;  // unplugged mid-episode
-  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  auto lost = paused_as_teacher_lost(loop);
   ASSERT_TRUE(lost);
-  EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
   EXPECT_NE(lost->pause_reason.find("teacher lost: device unplugged"), std::string::npos)
       << lost->pause_reason;
   const std::int64_t rows = loop.engine().dataset().size();
   const int recorded_then = recorded.load();
   const int physics_then = task->steps_taken();
-  auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > lost->tick + 30; });
-  ASSERT_TRUE(later);
   // The robot holds where it is (not at the middle, not where the agent would send it).
-  EXPECT_EQ(later->hold, HoldReason::kTeacherLost);
-  EXPECT_DOUBLE_EQ(later->command[0], task->last_action());
+  auto later = held_after(loop, *lost, *task);
+  ASSERT_TRUE(later);
   EXPECT_GT(task->x(), 0.3);
   EXPECT_GT(task->steps_taken(), physics_then + 20);
   EXPECT_EQ(loop.engine().dataset().size(), rows);
@@ -299,68 +334,71 @@ TEST(TeachingLoop, LosingTheTeacherPausesAndHoldsAndTheAgentNeverTakesOver) {
   EXPECT_EQ(still->phase, Phase::kPaused);
   EXPECT_NE(still->pause_reason.find("teacher lost"), std::string::npos);
   device->connected = true;
-  loop.post(Command::kResume);
-  ASSERT_TRUE(wait_for(loop, [&](const Snapshot& s) {
-    return s.phase == Phase::kTeaching && s.episode_step > still->episode_step + 5;
-  }));
+  ASSERT_TRUE(resumed_into(loop, Phase::kTeaching, *still));
   loop.stop();
   EXPECT_EQ(without_expert.load(), 0);  // no step without a teacher was ever recorded
 }
 
-// A teacher whose act() throws (a simulated teacher's own physics failing, a driver error).
-class ThrowingTeacher final : public Teacher {
+// A simulated expert's teacher that goes wrong while its switch is on: `faulty_act` answers in
+// its place (it may ask the expert first).
+class FaultyTeacher final : public Teacher {
  public:
-  explicit ThrowingTeacher(std::shared_ptr<std::atomic<bool>> fail)
-      : inner_(std::make_unique<test::TrackingExpert>()), fail_(std::move(fail)) {}
-  std::string name() const override { return "throwing teacher"; }
+  using Act = std::function<bool(Teacher& expert, const VecF&, Vec&, bool&)>;
+  FaultyTeacher(std::string name, std::unique_ptr<Expert> expert,
+                std::shared_ptr<std::atomic<bool>> on, Act faulty_act)
+      : name_(std::move(name)),
+        inner_(std::move(expert)),
+        on_(std::move(on)),
+        faulty_act_(std::move(faulty_act)) {}
+  std::string name() const override { return name_; }
   bool act(const VecF& observation, Vec& action, bool& gate) override {
-    if (fail_->load()) throw std::runtime_error("its model went unstable at t = 1.5 s");
+    if (on_->load()) return faulty_act_(inner_, observation, action, gate);
     return inner_.act(observation, action, gate);
   }
   devices::DeviceStatus status() const override { return inner_.status(); }
 
  private:
+  std::string name_;
   SimulatedExpertTeacher inner_;
-  std::shared_ptr<std::atomic<bool>> fail_;
+  std::shared_ptr<std::atomic<bool>> on_;
+  Act faulty_act_;
 };
+
+// A teacher whose act() throws (a simulated teacher's own physics failing, a driver error).
+std::unique_ptr<Teacher> throwing_teacher(std::shared_ptr<std::atomic<bool>> fail) {
+  return std::make_unique<FaultyTeacher>(
+      "throwing teacher", std::make_unique<test::TrackingExpert>(), std::move(fail),
+      [](Teacher&, const VecF&, Vec&, bool&) -> bool {
+        throw std::runtime_error("its model went unstable at t = 1.5 s");
+      });
+}
 
 TEST(TeachingLoop, ATeacherThatThrowsIsATeacherLostNotACrash) {
   auto fail = std::make_shared<std::atomic<bool>>(false);
   test::PoseTask* task = nullptr;
-  SessionParts p = pose_parts(&task);
-  p.teacher = std::make_unique<ThrowingTeacher>(fail);
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
   std::atomic<int> recorded{0};
-  TeachingLoop loop(std::move(p), small_engine(), lc);
+  TeachingLoop loop(pose_parts(&task, throwing_teacher(fail)), small_engine(), unpaced(1000));
   loop.set_step_sink([&](const StepRecord&, const Vec&, double) { ++recorded; });
   loop.start();
   loop.post(Command::kStartEpisode);
   ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 20; }));
   fail->store(true);
-  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  auto lost = paused_as_teacher_lost(loop);
   ASSERT_TRUE(lost);
-  EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
   EXPECT_NE(lost->pause_reason.find(
                 "teacher failed: throwing teacher: its model went unstable at t = 1.5 s"),
             std::string::npos)
       << lost->pause_reason;
   const std::int64_t rows = loop.engine().dataset().size();
   const int recorded_then = recorded.load();
-  auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > lost->tick + 30; });
-  ASSERT_TRUE(later);
   // The loop still runs and holds the robot where it is; nothing more is learned or recorded.
-  EXPECT_EQ(later->hold, HoldReason::kTeacherLost);
-  EXPECT_DOUBLE_EQ(later->command[0], task->last_action());
+  auto later = held_after(loop, *lost, *task);
+  ASSERT_TRUE(later);
   EXPECT_EQ(loop.engine().dataset().size(), rows);
   EXPECT_EQ(recorded.load(), recorded_then);
   // Once the teacher works again, resuming teaches on.
   fail->store(false);
-  loop.post(Command::kResume);
-  ASSERT_TRUE(wait_for(loop, [&](const Snapshot& s) {
-    return s.phase == Phase::kTeaching && s.episode_step > later->episode_step + 5;
-  }));
+  ASSERT_TRUE(resumed_into(loop, Phase::kTeaching, *later));
   loop.stop();
 }
 
@@ -369,40 +407,29 @@ TEST(TeachingLoop, ATeacherThatThrowsIsATeacherLostNotACrash) {
 TEST(TeachingLoop, AnAgentAloneRunPausesAndHoldsWhenTheOperatorIsLost) {
   auto device = std::make_shared<SwitchableDevice>();
   test::PoseTask* task = nullptr;
-  SessionParts p = pose_parts(&task);
-  p.teacher = std::make_unique<DeviceTeacher>(device, AxisMap::identity(1));
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
-  TeachingLoop loop(std::move(p), small_engine(), lc);
+  TeachingLoop loop(pose_parts(&task, device_teacher(device)), small_engine(), unpaced(1000));
   loop.start();
   loop.post(Command::kEvaluate);
   ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) {
     return s.phase == Phase::kEvaluating && s.episode_step > 20;
   }));
   device->connected = false;  // unplugged while the agent drives
-  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  auto lost = paused_as_teacher_lost(loop);
   ASSERT_TRUE(lost);
-  EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
   EXPECT_NE(lost->pause_reason.find("teacher lost: device unplugged"), std::string::npos)
       << lost->pause_reason;
   EXPECT_NE(lost->pause_reason.find("the agent acts alone only while the operator is present"),
             std::string::npos);
-  auto later = wait_for(loop, [&](const Snapshot& s) { return s.tick > lost->tick + 30; });
+  auto later = held_after(loop, *lost, *task);
   ASSERT_TRUE(later);
-  EXPECT_EQ(later->hold, HoldReason::kTeacherLost);
   EXPECT_EQ(later->episode_step, lost->episode_step);  // the agent is not stepped
-  EXPECT_DOUBLE_EQ(later->command[0], task->last_action());
   // Resuming while the operator is still away pauses again; back, the run goes on.
   loop.post(Command::kResume);
   auto still = wait_for(loop, [&](const Snapshot& s) { return s.tick > later->tick + 5; });
   ASSERT_TRUE(still);
   EXPECT_EQ(still->phase, Phase::kPaused);
   device->connected = true;
-  loop.post(Command::kResume);
-  ASSERT_TRUE(wait_for(loop, [&](const Snapshot& s) {
-    return s.phase == Phase::kEvaluating && s.episode_step > still->episode_step + 5;
-  }));
+  ASSERT_TRUE(resumed_into(loop, Phase::kEvaluating, *still));
   loop.stop();
   EXPECT_EQ(loop.engine().dataset().size(), 0);  // an agent-alone run records nothing
 }
@@ -410,12 +437,7 @@ TEST(TeachingLoop, AnAgentAloneRunPausesAndHoldsWhenTheOperatorIsLost) {
 TEST(TeachingLoop, AnAgentAloneRunWithoutTheOperatorNeverStarts) {
   auto device = std::make_shared<UnpluggedDevice>();
   test::PoseTask* task = nullptr;
-  SessionParts p = pose_parts(&task);
-  p.teacher = std::make_unique<DeviceTeacher>(device, AxisMap::identity(1));
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
-  TeachingLoop loop(std::move(p), small_engine(), lc);
+  TeachingLoop loop(pose_parts(&task, device_teacher(device)), small_engine(), unpaced(1000));
   loop.start();
   loop.post(Command::kEvaluate);
   auto s = wait_for(loop, [](const Snapshot& x) { return x.episode_held_ticks > 10; });
@@ -428,35 +450,23 @@ TEST(TeachingLoop, AnAgentAloneRunWithoutTheOperatorNeverStarts) {
 }
 
 // A teacher that answers NaN (a driver's bad decode, a simulated teacher's blown-up model).
-class NanTeacher final : public Teacher {
- public:
-  explicit NanTeacher(std::shared_ptr<std::atomic<bool>> nan)
-      : inner_(std::make_unique<test::PoseExpert>()), nan_(std::move(nan)) {}
-  std::string name() const override { return "nan teacher"; }
-  bool act(const VecF& observation, Vec& action, bool& gate) override {
-    const bool ok = inner_.act(observation, action, gate);
-    if (nan_->load()) action.setConstant(std::numeric_limits<double>::quiet_NaN());
-    return ok;
-  }
-  devices::DeviceStatus status() const override { return inner_.status(); }
-
- private:
-  SimulatedExpertTeacher inner_;
-  std::shared_ptr<std::atomic<bool>> nan_;
-};
+std::unique_ptr<Teacher> nan_teacher(std::shared_ptr<std::atomic<bool>> nan) {
+  return std::make_unique<FaultyTeacher>(
+      "nan teacher", std::make_unique<test::PoseExpert>(), std::move(nan),
+      [](Teacher& expert, const VecF& observation, Vec& action, bool& gate) {
+        const bool ok = expert.act(observation, action, gate);
+        action.setConstant(std::numeric_limits<double>::quiet_NaN());
+        return ok;
+      });
+}
 
 // A non-finite teacher action pauses as a teacher lost; it used to hand the step to the agent
 // (the engine's deployment rule on a step without an expert).
 TEST(TeachingLoop, ANonFiniteTeacherActionPausesAsATeacherLost) {
   auto nan = std::make_shared<std::atomic<bool>>(false);
   test::PoseTask* task = nullptr;
-  SessionParts p = pose_parts(&task);
-  p.teacher = std::make_unique<NanTeacher>(nan);
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
   std::atomic<int> without_expert{0};
-  TeachingLoop loop(std::move(p), small_engine("EV1"), lc);
+  TeachingLoop loop(pose_parts(&task, nan_teacher(nan)), small_engine("EV1"), unpaced(1000));
   loop.set_step_sink([&](const StepRecord& r, const Vec&, double) {
     if (!r.has_expert) ++without_expert;
   });
@@ -464,9 +474,8 @@ TEST(TeachingLoop, ANonFiniteTeacherActionPausesAsATeacherLost) {
   loop.post(Command::kStartEpisode);
   ASSERT_TRUE(wait_for(loop, [](const Snapshot& s) { return s.episode_step > 20; }));
   nan->store(true);
-  auto lost = wait_for(loop, [](const Snapshot& s) { return s.phase == Phase::kPaused; });
+  auto lost = paused_as_teacher_lost(loop);
   ASSERT_TRUE(lost);
-  EXPECT_EQ(lost->hold, HoldReason::kTeacherLost);
   EXPECT_NE(lost->pause_reason.find("nan teacher gave a non-finite action"), std::string::npos)
       << lost->pause_reason;
   const std::int64_t rows = loop.engine().dataset().size();
@@ -483,10 +492,8 @@ TEST(TeachingLoop, AnAbsentTeacherFromTheStartNeverLetsTheAgentAct) {
   auto device = std::make_shared<UnpluggedDevice>();
   SessionParts p;
   p.environment = std::make_unique<test::TrackingTask>(30);
-  p.teacher = std::make_unique<DeviceTeacher>(device, AxisMap::identity(1));
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
+  p.teacher = device_teacher(device);
+  LoopConfig lc = unpaced(1000);
   TeachingLoop loop(std::move(p), small_engine(), lc);
   loop.start();
   EXPECT_TRUE(device->started.load());
@@ -556,9 +563,7 @@ TEST(TeachingLoop, ALateRobotStateHolds) {
   auto age = std::make_shared<std::atomic<double>>(0.01);
   p.robot_state_age_s = [age] { return age->load(); };
   p.robot_state_max_age_s = 0.1;
-  LoopConfig lc;
-  lc.rate_hz = 1000;
-  lc.realtime = false;
+  LoopConfig lc = unpaced(1000);
   TeachingLoop loop(std::move(p), small_engine("EV1"), lc);
   loop.start();
   loop.post(Command::kStartEpisode);
@@ -616,9 +621,7 @@ TEST(TeachingLoop, PacedLoopReportsItsRateAndJitter) {
 }
 
 TEST(TeachingLoop, JobsRunBetweenEpisodesAndPolicyCopies) {
-  LoopConfig lc;
-  lc.rate_hz = 500;
-  lc.realtime = false;
+  LoopConfig lc = unpaced(500);
   TeachingLoop loop(tracking_parts(20), small_engine(), lc);
   loop.start();
   std::atomic<int> ran{0};
@@ -643,9 +646,7 @@ TEST(TeachingLoop, JobsRunBetweenEpisodesAndPolicyCopies) {
 // meanwhile and never waits for training (it used to: load_policy waited on the loop thread, and
 // a replace between two passes made the training thread throw).
 TEST(TeachingLoop, JobsThatNeedTrainingIdleWaitForTheEpochsWithoutBlockingTheLoop) {
-  LoopConfig lc;
-  lc.rate_hz = 500;
-  lc.realtime = false;
+  LoopConfig lc = unpaced(500);
   EngineConfig ec = small_engine();
   ec.epochs_per_episode = 3000;  // a while (about a second) of training after the episode
   TeachingLoop loop(tracking_parts(200), ec, lc);
