@@ -36,6 +36,23 @@ double run_episode(Environment& env, Expert* expert, std::uint64_t seed, int ste
   return score;
 }
 
+// A task and its expert, the task reset with `seed`: the expert drives it one step at a time.
+struct ExpertDriving {
+  explicit ExpertDriving(const std::string& task, std::uint64_t seed = 0)
+      : env(make_task(task)), expert(make_expert(task)) {
+    env->reset(seed, obs);
+  }
+  // The expert's action on the current observation, stepped.
+  Environment::StepResult step() {
+    expert->act(obs, a);
+    return env->step(a, obs);
+  }
+  std::unique_ptr<Environment> env;
+  std::unique_ptr<Expert> expert;
+  VecF obs;
+  Vec a;
+};
+
 class EveryTask : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryTask, ResetIsDeterministicPerSeed) {
@@ -125,17 +142,10 @@ TEST(Pendulum, RewardIsZeroUprightAndPenalisesAngleRateAndEffort) {
 }
 
 TEST(Pendulum, ExpertSwingsUpAndHolds) {
-  auto env = make_task("pendulum");
-  auto expert = make_expert("pendulum");
-  VecF obs;
-  env->reset(0, obs);
-  Vec a;
-  for (int t = 0; t < env->episode_steps(); ++t) {
-    expert->act(obs, a);
-    env->step(a, obs);
-  }
-  EXPECT_GT(obs[0], 0.99);           // upright at the end
-  EXPECT_LT(std::abs(obs[2]), 0.1);  // at rest
+  ExpertDriving run("pendulum");
+  for (int t = 0; t < run.env->episode_steps(); ++t) run.step();
+  EXPECT_GT(run.obs[0], 0.99);           // upright at the end
+  EXPECT_LT(std::abs(run.obs[2]), 0.1);  // at rest
 }
 
 }  // namespace
@@ -174,16 +184,10 @@ TEST(Pusher, RewardIsMinusDistancesAndEffort) {
 }
 
 TEST(Pusher, ExpertBringsTheObjectToTheGoal) {
-  auto env = make_task("pusher");
-  auto expert = make_expert("pusher");
-  VecF obs;
-  env->reset(0, obs);
+  ExpertDriving run("pusher");
+  const VecF& obs = run.obs;
   const double start = std::hypot(obs[17] - obs[20], obs[18] - obs[21]);
-  Vec a;
-  for (int t = 0; t < env->episode_steps(); ++t) {
-    expert->act(obs, a);
-    env->step(a, obs);
-  }
+  for (int t = 0; t < run.env->episode_steps(); ++t) run.step();
   const double end = std::hypot(obs[17] - obs[20], obs[18] - obs[21]);
   EXPECT_LT(end, 0.05) << "from " << start;
 }
@@ -191,11 +195,9 @@ TEST(Pusher, ExpertBringsTheObjectToTheGoal) {
 TEST(Pusher, ExpertReachTorquesDoNotDependOnTheObservedJointRates) {
   // Along an episode, the observed rates of the pan, lift, elbow and wrist-flex joints are
   // replaced by others: their actions stay the same (the roll joints' hold is a PD law).
-  auto env = make_task("pusher");
-  auto expert = make_expert("pusher");
-  VecF obs;
-  env->reset(5, obs);
-  Vec a, b;
+  ExpertDriving run("pusher", 5);
+  auto& [env, expert, obs, a] = run;
+  Vec b;
   Rng rng(11);
   for (int t = 0; t < env->episode_steps(); ++t) {
     expert->act(obs, a);
@@ -211,21 +213,17 @@ TEST(Pusher, ExpertReachTorquesDoNotDependOnTheObservedJointRates) {
 
 TEST(Pusher, ExpertScoresOnHeldApartSeeds) {
   // Seeds outside those of the study's baselines (1000...) and runs (0-20).
-  auto env = make_task("pusher");
-  auto expert = make_expert("pusher");
+  ExpertDriving run("pusher");
+  Environment& env = *run.env;
+  VecF& obs = run.obs;
   for (const std::uint64_t seed : {7001, 7002, 7003}) {
-    VecF obs;
-    env->reset(seed, obs);
+    env.reset(seed, obs);
     const Vec zero = Vec::Zero(7);
     double score = 0, zero_score = 0;
-    Vec a;
-    for (int t = 0; t < env->episode_steps(); ++t) {
-      expert->act(obs, a);
-      score += env->step(a, obs).reward;
-    }
+    for (int t = 0; t < env.episode_steps(); ++t) score += run.step().reward;
     const double end = std::hypot(obs[17] - obs[20], obs[18] - obs[21]);
-    env->reset(seed, obs);
-    for (int t = 0; t < env->episode_steps(); ++t) zero_score += env->step(zero, obs).reward;
+    env.reset(seed, obs);
+    for (int t = 0; t < env.episode_steps(); ++t) zero_score += env.step(zero, obs).reward;
     EXPECT_LT(end, 0.05) << "seed " << seed;
     // The zero action scores about -128 and the expert about -42 (docs/tasks.md).
     EXPECT_GT(score - zero_score, 50)
@@ -277,20 +275,15 @@ TEST(HalfCheetahHeadstand, AFallOffTheHeadEndsTheEpisode) {
 }
 
 TEST(HalfCheetahHeadstand, ExpertStandsOnItsHeadAndMovesForward) {
-  auto env = make_task("halfcheetah-headstand");
-  auto expert = make_expert("halfcheetah-headstand");
-  VecF obs;
-  env->reset(0, obs);
-  Vec a;
-  double head_down_steps = 0, x_start = as_mujoco(*env).data()->qpos[0];
+  ExpertDriving run("halfcheetah-headstand");
+  double head_down_steps = 0, x_start = as_mujoco(*run.env).data()->qpos[0];
   const int steps = 200;
   for (int t = 0; t < steps; ++t) {
-    expert->act(obs, a);
-    env->step(a, obs);
-    if (t >= 50 && std::sin(obs[1]) > 0.8) ++head_down_steps;  // pitch within ~37 deg of down
+    run.step();
+    if (t >= 50 && std::sin(run.obs[1]) > 0.8) ++head_down_steps;  // pitch within ~37 deg of down
   }
   EXPECT_GT(head_down_steps, 0.9 * (steps - 50));
-  EXPECT_GT(as_mujoco(*env).data()->qpos[0] - x_start, 3.0);  // m in 10 s
+  EXPECT_GT(as_mujoco(*run.env).data()->qpos[0] - x_start, 3.0);  // m in 10 s
 }
 
 TEST(HexaAnt, RewardTerminationAndPhase) {
@@ -333,19 +326,12 @@ TEST(HexaAnt, RewardTerminationAndPhase) {
 }
 
 TEST(HexaAnt, ExpertWalksForwardStraight) {
-  auto env = make_task("hexaant");
-  auto expert = make_expert("hexaant");
-  VecF obs;
-  env->reset(0, obs);
-  Vec a;
-  for (int t = 0; t < 200; ++t) {
-    expert->act(obs, a);
-    ASSERT_FALSE(env->step(a, obs).terminated) << "fell at step " << t;
-  }
-  const auto* d = as_mujoco(*env).data();
-  EXPECT_GT(d->qpos[0], 1.5);            // m in 10 s
-  EXPECT_LT(std::abs(d->qpos[1]), 0.5);  // little drift sideways
-  EXPECT_LT(std::abs(obs[12]), 0.3);     // heading stays near +x
+  ExpertDriving run("hexaant");
+  for (int t = 0; t < 200; ++t) ASSERT_FALSE(run.step().terminated) << "fell at step " << t;
+  const auto* d = as_mujoco(*run.env).data();
+  EXPECT_GT(d->qpos[0], 1.5);             // m in 10 s
+  EXPECT_LT(std::abs(d->qpos[1]), 0.5);   // little drift sideways
+  EXPECT_LT(std::abs(run.obs[12]), 0.3);  // heading stays near +x
 }
 
 }  // namespace
