@@ -80,14 +80,33 @@ class RealPathTest : public QObject {
     return p;
   }
 
+  // The robot server of a test, with its log and its link key in the test's folder.
+  struct RobotServer {
+    explicit RobotServer(const QTemporaryDir& dir)
+        : log(dir.filePath("robot.log")), key(make_key(dir)) {}
+    // Starts it (with `more` options); true once it listens.
+    bool start(const QStringList& more = {}) {
+      ready = start_robot(process, log, key, more);
+      return ready.hasMatch();
+    }
+    // Why it did not start.
+    QString failure() { return process.errorString() + process.readAllStandardError(); }
+    // Ends it as a user's Ctrl-C would; true once it exited.
+    bool stop() {
+      process.terminate();
+      return process.waitForFinished(20000);
+    }
+    const QString log, key;
+    QProcess process;
+    QRegularExpressionMatch ready;  ///< its "listening on" line: address, port, camera URL
+  };
+
  private slots:
   void teachesTheLinkedRobotThroughItsCameraStream() {
     QTemporaryDir dir;
-    const QString log = dir.filePath("robot.log");
-    const QString key = make_key(dir);
-    QProcess robot;
-    const auto m = start_robot(robot, log, key);
-    QVERIFY2(m.hasMatch(), qPrintable(robot.errorString() + robot.readAllStandardError()));
+    RobotServer robot(dir);
+    QVERIFY2(robot.start(), qPrintable(robot.failure()));
+    const QRegularExpressionMatch& m = robot.ready;
 
     QProcess studio;
     studio.start(env("CUBEDAGGER_STUDIO_EXE"), {"--offscreen",
@@ -98,7 +117,7 @@ class RealPathTest : public QObject {
                                                 "--robot",
                                                 m.captured(1) + ":" + m.captured(2),
                                                 "--key-file",
-                                                key,
+                                                robot.key,
                                                 "--camera",
                                                 m.captured(3),
                                                 "--teacher",
@@ -119,7 +138,7 @@ class RealPathTest : public QObject {
                                                 "150"});
     QVERIFY(studio.waitForStarted(10000));
     // Once the robot tracks the stream, freeze the studio for a second.
-    QTRY_VERIFY_WITH_TIMEOUT(read_file(log).contains("to=tracking"), 60000);
+    QTRY_VERIFY_WITH_TIMEOUT(read_file(robot.log).contains("to=tracking"), 60000);
     QTest::qWait(1200);
     QCOMPARE(::kill(pid_t(studio.processId()), SIGSTOP), 0);
     QTest::qWait(1000);
@@ -132,9 +151,8 @@ class RealPathTest : public QObject {
     const auto rows = QRegularExpression("dataset ([0-9]+) rows").match(out);
     QVERIFY2(rows.hasMatch() && rows.captured(1).toInt() > 100, qPrintable(out));
 
-    robot.terminate();
-    QVERIFY(robot.waitForFinished(20000));
-    const QString text = read_file(log);
+    QVERIFY(robot.stop());
+    const QString text = read_file(robot.log);
     // Robot side: hold at 100 ms and stop at 500 ms after the last datagram (the rule is applied
     // every 2 ms; a loaded machine may wake the robot's thread a little late).
     // The freeze: a hold followed by a stop on the time-out (not by the end of the stream).
@@ -226,11 +244,9 @@ class RealPathTest : public QObject {
   // not move it to the home pose or the middle of the range (which the action zero would be).
   void aProtectiveStopOverTheLinkHoldsTheRobotWhereItIs() {
     QTemporaryDir dir;
-    const QString log = dir.filePath("robot.log");
-    const QString key = make_key(dir);
-    QProcess robot;
-    const auto m = start_robot(robot, log, key);
-    QVERIFY2(m.hasMatch(), qPrintable(robot.errorString() + robot.readAllStandardError()));
+    RobotServer robot(dir);
+    QVERIFY2(robot.start(), qPrintable(robot.failure()));
+    const QRegularExpressionMatch& m = robot.ready;
 
     std::unique_ptr<session::TeachingLoop> loop;
     {
@@ -238,7 +254,7 @@ class RealPathTest : public QObject {
       devices::link::LinkedRobotConfig lc;
       lc.host = m.captured(1).toStdString();
       lc.port = m.captured(2).toInt();
-      lc.key_file = key.toStdString();
+      lc.key_file = robot.key.toStdString();
       lc.lower = sim.pose_lower();
       lc.upper = sim.pose_upper();
       VecF obs;
@@ -287,9 +303,8 @@ class RealPathTest : public QObject {
     loop->stop();
     loop.reset();  // the link's end of stream
     QTest::qWait(300);
-    robot.terminate();
-    QVERIFY(robot.waitForFinished(20000));
-    const QString text = read_file(log);
+    QVERIFY(robot.stop());
+    const QString text = read_file(robot.log);
 
     QString stop_line, summary_line;
     bool tracked_after_stop = false;
@@ -318,22 +333,20 @@ class RealPathTest : public QObject {
   // from where the robot is, releases the latched stop, and goes home only when asked.
   void theRobotReportsItsStateAndTheStopLatchesUntilReleased() {
     QTemporaryDir dir;
-    const QString log = dir.filePath("robot.log");
-    const QString key = make_key(dir);
+    RobotServer robot(dir);
     // Both ends read the robot's profile: the server enforces its box, step and speeds, the
     // studio keeps its targets within them.
     const QString profile_path = env("CUBEDAGGER_PROFILE_DIR") + "/scoop-sim.json";
     const auto profile = devices::link::RobotProfile::load(profile_path.toStdString());
-    QProcess robot;
-    const auto m = start_robot(robot, log, key, {"--profile", profile_path});
-    QVERIFY2(m.hasMatch(), qPrintable(robot.errorString() + robot.readAllStandardError()));
+    QVERIFY2(robot.start({"--profile", profile_path}), qPrintable(robot.failure()));
+    const QRegularExpressionMatch& m = robot.ready;
     scoop::ScoopRobot sim;
     devices::link::LinkedRobotConfig lc;
     lc.workspace = profile.workspace;
     lc.max_step = profile.max_step;
     lc.host = m.captured(1).toStdString();
     lc.port = m.captured(2).toInt();
-    lc.key_file = key.toStdString();
+    lc.key_file = robot.key.toStdString();
     lc.lower = sim.pose_lower();
     lc.upper = sim.pose_upper();
     lc.observe_measured = true;
@@ -419,9 +432,8 @@ class RealPathTest : public QObject {
       QCOMPARE(other.report()->packet.state, devices::link::RobotState::kProtectiveStop);
     }
     QVERIFY2(std::abs(x() - home[0]) < 0.02, linked.status().message.c_str());
-    robot.terminate();
-    QVERIFY(robot.waitForFinished(20000));
-    const QString text = read_file(log);
+    QVERIFY(robot.stop());
+    const QString text = read_file(robot.log);
     QVERIFY2(text.contains("event=release"), qPrintable(text.right(2000)));
     QVERIFY2(text.contains(QRegularExpression("event=summary .* sessions=2 ")),
              qPrintable(text.right(2000)));
