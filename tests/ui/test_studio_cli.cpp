@@ -11,6 +11,30 @@ class StudioCliTest : public QObject {
  private:
   QString exe() const { return qEnvironmentVariable("CUBEDAGGER_STUDIO_EXE"); }
 
+  // The options of a short unattended offscreen session of `task`, its settings in `dir`:
+  // `episodes` episodes of `steps` steps, no evaluation, free running, a policy of `heads` heads
+  // of `hidden` units.
+  static QStringList short_session(const QTemporaryDir& dir, const QString& task, int episodes,
+                                   int steps, int heads, const QString& hidden) {
+    return {"--offscreen",
+            "--settings",
+            dir.filePath("s.ini"),
+            "--task",
+            task,
+            "--episodes",
+            QString::number(episodes),
+            "--evaluate-every",
+            "0",
+            "--rate",
+            "0",
+            "--steps",
+            QString::number(steps),
+            "--heads",
+            QString::number(heads),
+            "--hidden",
+            hidden};
+  }
+
  private slots:
   void offscreenSessionPrintsASummary() {
     QTemporaryDir dir;
@@ -53,9 +77,7 @@ class StudioCliTest : public QObject {
     QTemporaryDir dir;
     const QString file = dir.filePath("session.cdsession");
     QProcess p;
-    p.start(exe(), {"--offscreen", "--settings", dir.filePath("s.ini"), "--task", "pendulum",
-                    "--episodes", "1", "--evaluate-every", "0", "--rate", "0", "--steps", "30",
-                    "--heads", "4", "--hidden", "8", "--record", file});
+    p.start(exe(), short_session(dir, "pendulum", 1, 30, 4, "8") + QStringList{"--record", file});
     QVERIFY(p.waitForFinished(90000));
     QVERIFY2(p.exitCode() == 0, qPrintable(p.readAllStandardOutput() + p.readAllStandardError()));
     QVERIFY2(QFileInfo(file).size() > 30 * 100,
@@ -129,27 +151,8 @@ class StudioCliTest : public QObject {
     env.insert("LC_ALL", "de_DE.UTF-8");
     QProcess p;
     p.setProcessEnvironment(env);
-    p.start(exe(), {"--offscreen",
-                    "--settings",
-                    dir.filePath("s.ini"),
-                    "--task",
-                    "pendulum",
-                    "--episodes",
-                    "1",
-                    "--evaluate-every",
-                    "0",
-                    "--rate",
-                    "0",
-                    "--steps",
-                    "20",
-                    "--heads",
-                    "2",
-                    "--hidden",
-                    "8",
-                    "--nll-beta",
-                    "0.5",
-                    "--screenshot-every",
-                    "0.5"});
+    p.start(exe(), short_session(dir, "pendulum", 1, 20, 2, "8") +
+                       QStringList{"--nll-beta", "0.5", "--screenshot-every", "0.5"});
     QVERIFY(p.waitForFinished(90000));
     const QString out = QString::fromUtf8(p.readAllStandardOutput());
     QVERIFY2(p.exitCode() == 0, qPrintable(out + p.readAllStandardError()));
@@ -174,14 +177,8 @@ class StudioCliTest : public QObject {
     QTemporaryDir dir;
     const QString file = dir.filePath("gui.cdsession");
     QProcess p;
-    p.start(exe(), {"--offscreen", "--settings", dir.filePath("s.ini"),
-                    "--task",      "pendulum",   "--method",
-                    "C3",          "--seed",     "3",
-                    "--episodes",  "2",          "--evaluate-every",
-                    "0",           "--rate",     "0",
-                    "--steps",     "40",         "--heads",
-                    "4",           "--hidden",   "8",
-                    "--record",    file});
+    p.start(exe(), short_session(dir, "pendulum", 2, 40, 4, "8") +
+                       QStringList{"--method", "C3", "--seed", "3", "--record", file});
     QVERIFY(p.waitForFinished(90000));
     QVERIFY2(p.exitCode() == 0, qPrintable(p.readAllStandardOutput() + p.readAllStandardError()));
     const QString cli = qEnvironmentVariable("CUBEDAGGER_CLI_EXE");
@@ -198,25 +195,8 @@ class StudioCliTest : public QObject {
     // Its defaults are the marked departures; each can be set back to the paper's.
     for (const bool papers : {false, true}) {
       QTemporaryDir dir;
-      QStringList args = {"--offscreen",
-                          "--settings",
-                          dir.filePath("s.ini"),
-                          "--task",
-                          "scoop",
-                          "--episodes",
-                          "1",
-                          "--evaluate-every",
-                          "0",
-                          "--rate",
-                          "0",
-                          "--steps",
-                          "30",
-                          "--heads",
-                          "2",
-                          "--hidden",
-                          "8",
-                          "--scene-fps",
-                          "0"};
+      QStringList args = short_session(dir, "scoop", 1, 30, 2, "8") << "--scene-fps"
+                                                                    << "0";
       if (papers)
         args << "--action"
              << "target"
