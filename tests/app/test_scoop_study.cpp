@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <set>
 #include <vector>
@@ -83,18 +84,24 @@ TEST(ScoopStudy, TrainingFitsTheTeachersActions) {
   EXPECT_EQ(r.episodes.back().rows, 4 * 240);
 }
 
-// A study of one trial of `condition`: one teaching episode of `steps` steps, then one test.
-ScoopStudyOptions one_episode_study(const fs::path& dir, const std::string& condition, int steps) {
-  fs::remove_all(dir);
+// The short protocol cut to one teaching episode of `steps` steps, then `final_tests` tests.
+ScoopStudyOptions one_episode(int steps, int final_tests) {
   ScoopStudyOptions o = short_protocol();
-  o.out = dir;
-  o.conditions = {condition};
-  o.trials = 1;
   o.episodes = 1;
   o.steps = steps;
   o.test_every = 0;
-  o.final_tests = 1;
+  o.final_tests = final_tests;
   o.test_untrained = false;
+  return o;
+}
+
+// A study of one trial of `condition`: one teaching episode of `steps` steps, then one test.
+ScoopStudyOptions one_episode_study(const fs::path& dir, const std::string& condition, int steps) {
+  fs::remove_all(dir);
+  ScoopStudyOptions o = one_episode(steps, 1);
+  o.out = dir;
+  o.conditions = {condition};
+  o.trials = 1;
   return o;
 }
 
@@ -206,16 +213,15 @@ TEST(ScoopStudy, ReportKeepsTheControlTestsApartFromTheFinalTests) {
 // The agent alone, on held-apart seeds, scoops more than the untrained agent (docs/learning.md:
 // 4 balls in these 4 final tests against 0 untrained, about 15 s).
 TEST(ScoopStudy, TrainedAgentAloneScoopsMoreThanTheUntrainedOne) {
-  ScoopStudyOptions o;
-  o.state = ScoopState::kPrivileged;
+  ScoopStudyOptions o = short_protocol();
+  const ScoopStudyOptions papers;  // the paper's learning rate and input normalisation
+  o.lr = papers.lr;
+  o.normalization = papers.normalization;
   o.episodes = 10;
   o.steps = 900;
   o.test_every = 0;
   o.final_tests = 4;
-  o.test_untrained = true;
   o.hidden = {512, 256};
-  o.heads = 4;
-  o.progress = false;
   const ScoopTrialResult r = run_scoop_trial(o, "BC", "expert", 0);
   ASSERT_EQ(r.tests.size(), 5u);
   ASSERT_EQ(r.tests[0].after_episode, 0);
@@ -307,38 +313,42 @@ TEST(ScoopStudy, LadderConditionsAndSigmaBarReachTheEngine) {
 // One teaching episode of `steps` steps on a state with the camera (160 x 120), then `final_tests`
 // tests.
 ScoopStudyOptions one_camera_episode(ScoopState state, int steps, int final_tests) {
-  ScoopStudyOptions o = short_protocol();
+  ScoopStudyOptions o = one_episode(steps, final_tests);
   o.state = state;
   o.camera_width = 160;
   o.camera_height = 120;
-  o.episodes = 1;
-  o.steps = steps;
-  o.test_every = 0;
-  o.final_tests = final_tests;
-  o.test_untrained = false;
   return o;
 }
 
-TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
-  scoop::VisualScoopConfig sighted_cfg;
-  sighted_cfg.camera_width = 160;
-  sighted_cfg.camera_height = 120;
-  std::unique_ptr<scoop::VisualScoopEnvironment> sighted;
+// The camera's scene at 160 x 120, `adjust`ed; null, with the reason in `why`, where no EGL
+// display can be made.
+std::unique_ptr<scoop::VisualScoopEnvironment> small_camera_scene(
+    std::string& why, const std::function<void(scoop::VisualScoopConfig&)>& adjust = {}) {
+  scoop::VisualScoopConfig cfg;
+  cfg.camera_width = 160;
+  cfg.camera_height = 120;
+  if (adjust) adjust(cfg);
   try {
-    sighted = std::make_unique<scoop::VisualScoopEnvironment>(sighted_cfg);
+    return std::make_unique<scoop::VisualScoopEnvironment>(cfg);
   } catch (const std::exception& e) {
-    GTEST_SKIP() << "no EGL display can be made here: " << e.what();
+    why = e.what();
+    return nullptr;
   }
-  scoop::VisualScoopConfig blind_cfg = sighted_cfg;
-  blind_cfg.blind = true;
-  scoop::VisualScoopEnvironment blind(blind_cfg);
+}
+
+TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
+  std::string why;
+  const auto sighted = small_camera_scene(why);
+  if (!sighted) GTEST_SKIP() << "no EGL display can be made here: " << why;
+  const auto blind = small_camera_scene(why, [](scoop::VisualScoopConfig& c) { c.blind = true; });
+  ASSERT_TRUE(blind) << why;
   VecF s, b;
   sighted->reset(3, s);
-  blind.reset(3, b);
+  blind->reset(3, b);
   Vec a = Vec::Zero(6);
   for (int t = 0; t < 5; ++t) {
     sighted->step(a, s);
-    blind.step(a, b);
+    blind->step(a, b);
   }
   ASSERT_EQ(b.size(), 902);
   EXPECT_EQ(b.segment(6, 384).cwiseAbs().maxCoeff(), 0.0f);
@@ -353,16 +363,10 @@ TEST(ScoopStudy, BlindRungZeroesTheCameraFeatures) {
 }
 
 TEST(ScoopStudy, VisualBallsRungAppendsTheBallsPositions) {
-  scoop::VisualScoopConfig cfg;
-  cfg.camera_width = 160;
-  cfg.camera_height = 120;
-  cfg.with_ball_positions = true;
-  std::unique_ptr<scoop::VisualScoopEnvironment> env;
-  try {
-    env = std::make_unique<scoop::VisualScoopEnvironment>(cfg);
-  } catch (const std::exception& e) {
-    GTEST_SKIP() << "no EGL display can be made here: " << e.what();
-  }
+  std::string why;
+  const auto env =
+      small_camera_scene(why, [](scoop::VisualScoopConfig& c) { c.with_ball_positions = true; });
+  if (!env) GTEST_SKIP() << "no EGL display can be made here: " << why;
   EXPECT_EQ(env->observation_dim(), 911);
   VecF s;
   env->reset(5, s);
@@ -417,16 +421,12 @@ TEST(ScoopStudy, BlindFinalTestsRepeatEachFinalTestWithTheFeaturesZeroed) {
 // The in-distribution controls' plumbing: features from elsewhere replace the frame's in the
 // state and in the reservoir's input.
 TEST(ScoopStudy, AFeatureSourceReplacesTheFramesFeaturesInTheStateAndTheReservoir) {
-  scoop::VisualScoopConfig cfg;
-  cfg.camera_width = 160;
-  cfg.camera_height = 120;
-  std::unique_ptr<scoop::VisualScoopEnvironment> a;
-  try {
-    a = std::make_unique<scoop::VisualScoopEnvironment>(cfg);
-  } catch (const std::exception& e) {
-    GTEST_SKIP() << "no EGL display can be made here: " << e.what();
-  }
-  scoop::VisualScoopEnvironment b(cfg);
+  std::string why;
+  const auto a = small_camera_scene(why);
+  if (!a) GTEST_SKIP() << "no EGL display can be made here: " << why;
+  const auto owned_b = small_camera_scene(why);
+  ASSERT_TRUE(owned_b) << why;
+  scoop::VisualScoopEnvironment& b = *owned_b;
   // b runs another seed (other balls) but sees a's features, step by step.
   std::vector<VecF> seen;
   b.set_feature_source([&](std::int64_t step) { return &seen[std::size_t(step)]; });
