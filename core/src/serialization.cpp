@@ -136,7 +136,16 @@ std::vector<std::uint8_t> encode_policy(const PolicyFile& file) {
   return std::move(out.bytes);
 }
 
-PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::string& origin) {
+namespace {
+
+// The payload a policy file's envelope holds.
+struct Payload {
+  const std::uint8_t* data;
+  std::size_t size;
+};
+
+// Checks the envelope (magic, header, version, exact length, CRC-32) and returns its payload.
+Payload open_envelope(const std::vector<std::uint8_t>& bytes, const std::string& origin) {
   const std::string where = "policy file '" + origin + "'";
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0)
     throw std::runtime_error(where +
@@ -174,11 +183,11 @@ PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::stri
     throw std::runtime_error(where +
                              " is corrupted (checksum mismatch); the file was damaged on "
                              "disk or in transfer: use another copy or retrain");
+  return {payload, static_cast<std::size_t>(payload_size)};
+}
 
-  Reader r(payload, static_cast<std::size_t>(payload_size), origin);
-  PolicyFile f;
-  f.method = r.get_string();
-  f.episodes = r.get<std::int64_t>();
+// The policy's configuration fields, in payload order.
+PolicyConfig read_config(Reader& r) {
   PolicyConfig c;
   c.state_dim = r.get<std::int32_t>();
   c.action_dim = r.get<std::int32_t>();
@@ -192,10 +201,13 @@ PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::stri
   c.activation = static_cast<Activation>(act);
   c.log_scale_min = r.get<float>();
   c.log_scale_max = r.get<float>();
-  const float slack = r.get<float>();
-  // Bound every size before allocating anything: each dimension, then the exact number of floats
-  // the configuration needs against the bytes that are left (so a policy never allocates more
-  // than its file holds).
+  return c;
+}
+
+// Bound every size before allocating anything: each dimension, then the exact number of floats
+// the configuration needs against the bytes that are left (so a policy never allocates more
+// than its file holds); then the configuration's own checks.
+void check_config_sizes(const Reader& r, const PolicyConfig& c) {
   auto dim_ok = [](std::int64_t v) { return v > 0 && v <= kMaxPolicyDim; };
   if (!dim_ok(c.state_dim) || !dim_ok(c.action_dim) || !dim_ok(c.heads))
     r.corrupt("implausible sizes: state_dim " + std::to_string(c.state_dim) + ", action_dim " +
@@ -205,33 +217,37 @@ PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::stri
     if (!dim_ok(c.hidden[i]))
       r.corrupt("hidden layer " + std::to_string(i) + " has an implausible size " +
                 std::to_string(c.hidden[i]));
-  {
-    // In double: exact up to 2^53, far above any size that passes the test below.
-    const double S = c.state_dim, A = c.action_dim, K = c.heads;
-    double floats = 2 * S, fan_in = S;
-    for (int h : c.hidden) {
-      floats += double(h) * fan_in + h;
-      fan_in = h;
-    }
-    floats += 2 * K * A * (fan_in + 1) + 2 * A * (fan_in + 1);
-    const double layer_headers = 4.0 + 8.0 * double(c.hidden.size() + 3);
-    if (floats * sizeof(float) + layer_headers > double(r.remaining()))
-      r.corrupt("its sizes need " + std::to_string(floats) + " parameters, more than the " +
-                std::to_string(r.remaining()) + " bytes that follow hold");
+  // In double: exact up to 2^53, far above any size that passes the test below.
+  const double S = c.state_dim, A = c.action_dim, K = c.heads;
+  double floats = 2 * S, fan_in = S;
+  for (int h : c.hidden) {
+    floats += double(h) * fan_in + h;
+    fan_in = h;
   }
+  floats += 2 * K * A * (fan_in + 1) + 2 * A * (fan_in + 1);
+  const double layer_headers = 4.0 + 8.0 * double(c.hidden.size() + 3);
+  if (floats * sizeof(float) + layer_headers > double(r.remaining()))
+    r.corrupt("its sizes need " + std::to_string(floats) + " parameters, more than the " +
+              std::to_string(r.remaining()) + " bytes that follow hold");
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
     r.corrupt(e.what());
   }
-  f.policy = EnsemblePolicy(c, 0);
-  VecF mean(c.state_dim), inv_std(c.state_dim);
-  r.get_floats(mean.data(), static_cast<std::size_t>(c.state_dim));
-  r.get_floats(inv_std.data(), static_cast<std::size_t>(c.state_dim));
-  f.policy.set_input_normalization(mean, inv_std);
-  f.policy.set_slack_domain(slack);
+}
+
+// The input normalisation's mean and inverse standard deviation.
+void read_input_normalization(Reader& r, EnsemblePolicy& policy, int state_dim) {
+  VecF mean(state_dim), inv_std(state_dim);
+  r.get_floats(mean.data(), static_cast<std::size_t>(state_dim));
+  r.get_floats(inv_std.data(), static_cast<std::size_t>(state_dim));
+  policy.set_input_normalization(mean, inv_std);
+}
+
+// Each layer's weights and biases, its stored shape checked against the configuration's.
+void read_layers(Reader& r, EnsemblePolicy& policy) {
   const auto n_layers = r.get<std::uint32_t>();
-  auto& layers = f.policy.layers();
+  auto& layers = policy.layers();
   if (n_layers != layers.size())
     r.corrupt("it stores " + std::to_string(n_layers) + " layers, its configuration needs " +
               std::to_string(layers.size()));
@@ -246,10 +262,33 @@ PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::stri
     r.get_floats(layers[i].weight.data(), static_cast<std::size_t>(layers[i].weight.size()));
     r.get_floats(layers[i].bias.data(), static_cast<std::size_t>(layers[i].bias.size()));
   }
+}
+
+// The optimiser state, the payload's last field.
+std::vector<double> read_optimizer_state(Reader& r) {
   const auto n_opt = r.get<std::uint64_t>();
   if (n_opt > r.remaining() / sizeof(double)) r.corrupt("the optimiser state runs past the end");
-  f.optimizer_state.resize(static_cast<std::size_t>(n_opt));
-  for (auto& v : f.optimizer_state) v = r.get<double>();
+  std::vector<double> state(static_cast<std::size_t>(n_opt));
+  for (auto& v : state) v = r.get<double>();
+  return state;
+}
+
+}  // namespace
+
+PolicyFile decode_policy(const std::vector<std::uint8_t>& bytes, const std::string& origin) {
+  const Payload payload = open_envelope(bytes, origin);
+  Reader r(payload.data, payload.size, origin);
+  PolicyFile f;
+  f.method = r.get_string();
+  f.episodes = r.get<std::int64_t>();
+  const PolicyConfig c = read_config(r);
+  const float slack = r.get<float>();
+  check_config_sizes(r, c);
+  f.policy = EnsemblePolicy(c, 0);
+  read_input_normalization(r, f.policy, c.state_dim);
+  f.policy.set_slack_domain(slack);
+  read_layers(r, f.policy);
+  f.optimizer_state = read_optimizer_state(r);
   if (r.remaining() != 0)
     r.corrupt(std::to_string(r.remaining()) + " bytes are left over after the last field");
   return f;

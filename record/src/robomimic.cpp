@@ -617,29 +617,40 @@ std::int64_t demo_number(const std::string& name) {
 
 namespace {
 
-ImportedDemos import_in_process(const std::string& path) {
-  quiet_hdf5();
+// The file, opened read-only, and its 'data' group.
+struct OpenedFile {
+  H5Id file;
+  H5Id data;
+};
+
+OpenedFile open_data_group(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0)
     throw SessionError(SessionErrorKind::kNotFound,
                        "robomimic file '" + path + "' does not exist. Check the path.");
   if (H5Fis_hdf5(path.c_str()) <= 0) bad_file(path, "it is not an HDF5 file");
-  H5Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) bad_file(path, "HDF5 cannot open it (damaged or unreadable)");
-  if (!exists(file, "data")) bad_file(path, "it has no 'data' group");
-  H5Id data(H5Gopen2(file, "data", H5P_DEFAULT), H5Gclose);
-  if (!data.valid()) bad_file(path, "'data' is not a group");
+  OpenedFile f;
+  f.file = H5Id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!f.file.valid()) bad_file(path, "HDF5 cannot open it (damaged or unreadable)");
+  if (!exists(f.file, "data")) bad_file(path, "it has no 'data' group");
+  f.data = H5Id(H5Gopen2(f.file, "data", H5P_DEFAULT), H5Gclose);
+  if (!f.data.valid()) bad_file(path, "'data' is not a group");
+  return f;
+}
 
-  ImportedDemos out;
-  out.path = path;
+// data.attrs['env_args'] as JSON (an empty object when absent).
+Json read_env_args(const std::string& path, hid_t data) {
   const std::string env = read_string_attr(data, "env_args");
-  if (!env.empty()) {
-    try {
-      out.env_args = json_parse(env, path + " data.attrs['env_args']");
-    } catch (const std::exception& e) {
-      bad_file(path, e.what());
-    }
+  if (env.empty()) return Json::object();
+  try {
+    return json_parse(env, path + " data.attrs['env_args']");
+  } catch (const std::exception& e) {
+    bad_file(path, e.what());
   }
+}
+
+// The demo_N groups of 'data', in demo-number order.
+std::vector<std::string> demo_names(const std::string& path, hid_t data) {
   std::vector<std::string> names;
   for (const std::string& m : members(data))
     if (m.rfind("demo", 0) == 0) names.push_back(m);
@@ -647,97 +658,143 @@ ImportedDemos import_in_process(const std::string& path) {
     return demo_number(a) < demo_number(b);
   });
   if (names.empty()) bad_file(path, "'data' holds no demo_N groups");
+  return names;
+}
 
-  for (const std::string& name : names) {
-    const std::string where = "data/" + name;
-    H5Id demo(H5Gopen2(data, name.c_str(), H5P_DEFAULT), H5Gclose);
-    if (!demo.valid()) bad_file(path, "'" + where + "' is not a group");
-    for (const char* need : {"obs", "actions"})
-      if (!exists(demo, need)) bad_file(path, "'" + where + "' has no '" + need + "'");
-    Demo d;
-    d.name = name;
-    std::vector<hsize_t> shape;
-    d.actions = read_all<double>(path, demo, "actions", H5T_NATIVE_DOUBLE, &shape);
-    if (shape.size() != 2) bad_file(path, "'" + where + "/actions' is not a 2-D array");
-    d.samples = std::int64_t(shape[0]);
-    if (shape[1] < 1 || shape[1] > kMaxImportWidth)
-      bad_file(path, "'" + where + "/actions' has " + std::to_string(shape[1]) + " columns");
-    const int A = int(shape[1]);
-    const auto rows = hsize_t(d.samples);
+// One demo group being read: the file's path, the group's name within it, and its handle.
+struct DemoGroup {
+  const std::string& path;
+  std::string where;  // "data/demo_N"
+  hid_t demo;
+};
 
-    // Observations: obs/state, else every obs/ dataset side by side in name order.
-    H5Id obs(H5Gopen2(demo, "obs", H5P_DEFAULT), H5Gclose);
-    if (!obs.valid()) bad_file(path, "'" + where + "/obs' is not a group");
-    std::vector<std::string> keys;
-    if (exists(obs, "state"))
-      keys = {"state"};
-    else
-      keys = members(obs);
-    if (keys.empty()) bad_file(path, "'" + where + "/obs' holds no observation");
-    std::vector<std::vector<float>> parts;
-    std::vector<int> widths;
-    int S = 0;
-    for (const std::string& k : keys) {
-      parts.push_back(read_all<float>(path, obs, k, H5T_NATIVE_FLOAT, &shape));
-      if (shape.empty() || shape[0] != rows)
-        bad_file(path, "'" + where + "/obs/" + k + "' has " +
-                           (shape.empty() ? std::string("no") : std::to_string(shape[0])) +
-                           " rows, 'actions' has " + std::to_string(rows));
-      hsize_t w = 1;
-      for (std::size_t i = 1; i < shape.size(); ++i) w *= shape[i];  // bounded by read_all
-      if (w < 1 || w + hsize_t(S) > kMaxImportWidth)
-        bad_file(path, "'" + where + "/obs' has more than " + std::to_string(kMaxImportWidth) +
-                           " state dimensions (or an empty key '" + k + "')");
-      widths.push_back(int(w));
-      S += int(w);
-    }
-    d.states.resize(std::size_t(rows) * std::size_t(S));
-    for (hsize_t r = 0; r < rows; ++r) {
-      int off = 0;
-      for (std::size_t k = 0; k < parts.size(); ++k) {
-        std::copy_n(parts[k].data() + r * hsize_t(widths[k]), widths[k],
-                    d.states.data() + r * hsize_t(S) + hsize_t(off));
-        off += widths[k];
-      }
-    }
-    if (out.demos.empty()) {
-      out.state_dim = S;
-      out.action_dim = A;
-      out.obs_keys = keys;
-    } else if (S != out.state_dim || A != out.action_dim) {
-      bad_file(path, "'" + where + "' has " + std::to_string(S) + " state and " +
-                         std::to_string(A) + " action dimensions, the first demo " +
-                         std::to_string(out.state_dim) + " and " + std::to_string(out.action_dim));
-    }
-    auto read_rows = [&](const char* key, auto& vec, hid_t mem, std::size_t width,
-                         auto fill_value) {
-      if (!exists(demo, key)) {
-        vec.assign(std::size_t(rows) * width, fill_value);
-        return false;
-      }
-      using T = typename std::decay_t<decltype(vec)>::value_type;
-      vec = read_all<T>(path, demo, key, mem, &shape);
-      if (vec.size() != std::size_t(rows) * width)
-        bad_file(path, "'" + where + "/" + key + "' has " + std::to_string(vec.size()) +
-                           " values, expected " + std::to_string(std::size_t(rows) * width));
-      return true;
-    };
-    read_rows("rewards", d.rewards, H5T_NATIVE_DOUBLE, 1, 0.0);
-    read_rows("dones", d.dones, H5T_NATIVE_INT64, 1, std::int64_t(0));
-    if (!exists(demo, "dones") && rows > 0) d.dones.back() = 1;
-    if (!read_rows("executed_actions", d.executed, H5T_NATIVE_DOUBLE, std::size_t(A), 0.0))
-      d.executed = d.actions;
-    read_rows("has_expert", d.has_expert, H5T_NATIVE_UINT8, 1, std::uint8_t(1));
-    for (const char* key : {"method", "mode", "outcome"}) {
-      std::string v = read_string_attr(demo, key);
-      if (!v.empty()) d.attributes[key] = v;
-    }
-    double v = 0;
-    if (read_number_attr(demo, "score", &v)) d.attributes["score"] = json_value(v);
-    if (read_number_attr(demo, "cubedagger_episode", &v))
-      d.attributes["cubedagger_episode"] = json_value(v);
-    out.demos.push_back(std::move(d));
+// actions into d (and d.samples); returns the action width.
+int read_actions(const DemoGroup& g, Demo& d) {
+  std::vector<hsize_t> shape;
+  d.actions = read_all<double>(g.path, g.demo, "actions", H5T_NATIVE_DOUBLE, &shape);
+  if (shape.size() != 2) bad_file(g.path, "'" + g.where + "/actions' is not a 2-D array");
+  d.samples = std::int64_t(shape[0]);
+  if (shape[1] < 1 || shape[1] > kMaxImportWidth)
+    bad_file(g.path, "'" + g.where + "/actions' has " + std::to_string(shape[1]) + " columns");
+  return int(shape[1]);
+}
+
+// Observations: obs/state, else every obs/ dataset side by side in name order. Fills d.states
+// (d.samples rows), sets *state_dim and returns the keys read.
+std::vector<std::string> read_states(const DemoGroup& g, Demo& d, int* state_dim) {
+  const std::string& path = g.path;
+  const std::string& where = g.where;
+  const auto rows = hsize_t(d.samples);
+  H5Id obs(H5Gopen2(g.demo, "obs", H5P_DEFAULT), H5Gclose);
+  if (!obs.valid()) bad_file(path, "'" + where + "/obs' is not a group");
+  std::vector<std::string> keys;
+  if (exists(obs, "state"))
+    keys = {"state"};
+  else
+    keys = members(obs);
+  if (keys.empty()) bad_file(path, "'" + where + "/obs' holds no observation");
+  std::vector<std::vector<float>> parts;
+  std::vector<int> widths;
+  std::vector<hsize_t> shape;
+  int S = 0;
+  for (const std::string& k : keys) {
+    parts.push_back(read_all<float>(path, obs, k, H5T_NATIVE_FLOAT, &shape));
+    if (shape.empty() || shape[0] != rows)
+      bad_file(path, "'" + where + "/obs/" + k + "' has " +
+                         (shape.empty() ? std::string("no") : std::to_string(shape[0])) +
+                         " rows, 'actions' has " + std::to_string(rows));
+    hsize_t w = 1;
+    for (std::size_t i = 1; i < shape.size(); ++i) w *= shape[i];  // bounded by read_all
+    if (w < 1 || w + hsize_t(S) > kMaxImportWidth)
+      bad_file(path, "'" + where + "/obs' has more than " + std::to_string(kMaxImportWidth) +
+                         " state dimensions (or an empty key '" + k + "')");
+    widths.push_back(int(w));
+    S += int(w);
   }
+  d.states.resize(std::size_t(rows) * std::size_t(S));
+  for (hsize_t r = 0; r < rows; ++r) {
+    int off = 0;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      std::copy_n(parts[k].data() + r * hsize_t(widths[k]), widths[k],
+                  d.states.data() + r * hsize_t(S) + hsize_t(off));
+      off += widths[k];
+    }
+  }
+  *state_dim = S;
+  return keys;
+}
+
+// The optional per-sample datasets (rewards, dones, executed_actions, has_expert), with their
+// defaults where absent.
+void read_optional_rows(const DemoGroup& g, Demo& d, int A) {
+  const auto rows = hsize_t(d.samples);
+  std::vector<hsize_t> shape;
+  auto read_rows = [&](const char* key, auto& vec, hid_t mem, std::size_t width, auto fill_value) {
+    if (!exists(g.demo, key)) {
+      vec.assign(std::size_t(rows) * width, fill_value);
+      return false;
+    }
+    using T = typename std::decay_t<decltype(vec)>::value_type;
+    vec = read_all<T>(g.path, g.demo, key, mem, &shape);
+    if (vec.size() != std::size_t(rows) * width)
+      bad_file(g.path, "'" + g.where + "/" + key + "' has " + std::to_string(vec.size()) +
+                           " values, expected " + std::to_string(std::size_t(rows) * width));
+    return true;
+  };
+  read_rows("rewards", d.rewards, H5T_NATIVE_DOUBLE, 1, 0.0);
+  read_rows("dones", d.dones, H5T_NATIVE_INT64, 1, std::int64_t(0));
+  if (!exists(g.demo, "dones") && rows > 0) d.dones.back() = 1;
+  if (!read_rows("executed_actions", d.executed, H5T_NATIVE_DOUBLE, std::size_t(A), 0.0))
+    d.executed = d.actions;
+  read_rows("has_expert", d.has_expert, H5T_NATIVE_UINT8, 1, std::uint8_t(1));
+}
+
+// method, mode, outcome, score and cubedagger_episode, where the demo has them.
+void read_demo_attributes(hid_t demo, Demo& d) {
+  for (const char* key : {"method", "mode", "outcome"}) {
+    std::string v = read_string_attr(demo, key);
+    if (!v.empty()) d.attributes[key] = v;
+  }
+  double v = 0;
+  if (read_number_attr(demo, "score", &v)) d.attributes["score"] = json_value(v);
+  if (read_number_attr(demo, "cubedagger_episode", &v))
+    d.attributes["cubedagger_episode"] = json_value(v);
+}
+
+// One demo group into out.demos; the first sets out's sizes, the others must match them.
+void read_demo(const std::string& path, hid_t data, const std::string& name, ImportedDemos& out) {
+  const std::string where = "data/" + name;
+  H5Id demo(H5Gopen2(data, name.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!demo.valid()) bad_file(path, "'" + where + "' is not a group");
+  for (const char* need : {"obs", "actions"})
+    if (!exists(demo, need)) bad_file(path, "'" + where + "' has no '" + need + "'");
+  const DemoGroup g{path, where, demo};
+  Demo d;
+  d.name = name;
+  const int A = read_actions(g, d);
+  int S = 0;
+  std::vector<std::string> keys = read_states(g, d, &S);
+  if (out.demos.empty()) {
+    out.state_dim = S;
+    out.action_dim = A;
+    out.obs_keys = keys;
+  } else if (S != out.state_dim || A != out.action_dim) {
+    bad_file(path, "'" + where + "' has " + std::to_string(S) + " state and " + std::to_string(A) +
+                       " action dimensions, the first demo " + std::to_string(out.state_dim) +
+                       " and " + std::to_string(out.action_dim));
+  }
+  read_optional_rows(g, d, A);
+  read_demo_attributes(demo, d);
+  out.demos.push_back(std::move(d));
+}
+
+ImportedDemos import_in_process(const std::string& path) {
+  quiet_hdf5();
+  const OpenedFile f = open_data_group(path);
+  ImportedDemos out;
+  out.path = path;
+  out.env_args = read_env_args(path, f.data);
+  for (const std::string& name : demo_names(path, f.data)) read_demo(path, f.data, name, out);
   return out;
 }
 
