@@ -91,75 +91,79 @@ Json engine_config_json(const EngineConfig& c) {
           {"seed", std::to_string(c.seed)}};
 }
 
-EngineConfig engine_config_from_json(const Json& j) {
-  json_object(j, "engine configuration");
-  EngineConfig c;
-  if (j.contains("method")) {
-    const Json& m = j["method"];
-    json_object(m, "method");
-    if (m.contains("name")) c.method = MethodConfig::by_name(json_string(m["name"], "method.name"));
-    if (m.contains("rule"))
-      c.method.rule = name_from<RuleKind>(json_string(m["rule"], "method.rule"), "method.rule");
-    read(m, "controlled", c.method.controlled, "method");
-    if (m.contains("noise"))
-      c.method.noise =
-          name_from<NoiseKind>(json_string(m["noise"], "method.noise"), "method.noise");
-    read(m, "delta_bar", c.method.delta_bar, "method");
-    read(m, "sigma_bar", c.method.sigma_bar, "method");
-    read(m, "noise_time_constant_s", c.method.noise_time_constant_s, "method");
-    read(m, "dagger_beta0", c.method.dagger_beta0, "method");
-    read(m, "dagger_decay", c.method.dagger_decay, "method");
-    try {
-      if (m.contains("gate_norm"))
-        c.method.gate_norm = gate_norm_from(json_string(m["gate_norm"], "method.gate_norm"));
-      if (m.contains("deployment"))
-        c.method.deployment = deployment_from(json_string(m["deployment"], "method.deployment"));
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string("method: ") + e.what());
-    }
+namespace {
+
+// The "method" object: a named method, then any field it overrides.
+void read_method(const Json& m, MethodConfig& method) {
+  json_object(m, "method");
+  if (m.contains("name")) method = MethodConfig::by_name(json_string(m["name"], "method.name"));
+  if (m.contains("rule"))
+    method.rule = name_from<RuleKind>(json_string(m["rule"], "method.rule"), "method.rule");
+  read(m, "controlled", method.controlled, "method");
+  if (m.contains("noise"))
+    method.noise = name_from<NoiseKind>(json_string(m["noise"], "method.noise"), "method.noise");
+  read(m, "delta_bar", method.delta_bar, "method");
+  read(m, "sigma_bar", method.sigma_bar, "method");
+  read(m, "noise_time_constant_s", method.noise_time_constant_s, "method");
+  read(m, "dagger_beta0", method.dagger_beta0, "method");
+  read(m, "dagger_decay", method.dagger_decay, "method");
+  try {
+    if (m.contains("gate_norm"))
+      method.gate_norm = gate_norm_from(json_string(m["gate_norm"], "method.gate_norm"));
+    if (m.contains("deployment"))
+      method.deployment = deployment_from(json_string(m["deployment"], "method.deployment"));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("method: ") + e.what());
   }
-  if (j.contains("policy")) {
-    const Json& p = j["policy"];
-    json_object(p, "policy");
-    read(p, "state_dim", c.policy.state_dim, "policy");
-    read(p, "action_dim", c.policy.action_dim, "policy");
-    read(p, "heads", c.policy.heads, "policy");
-    if (p.contains("activation"))
-      c.policy.activation = name_from<Activation>(json_string(p["activation"], "policy.activation"),
-                                                  "policy.activation");
-    read(p, "log_scale_min", c.policy.log_scale_min, "policy");
-    read(p, "log_scale_max", c.policy.log_scale_max, "policy");
-    if (p.contains("hidden")) {
-      c.policy.hidden.clear();
-      for (const Json& h : json_array(p["hidden"], "policy.hidden"))
-        c.policy.hidden.push_back(int(json_int(h, "policy.hidden[]")));
-    }
+}
+
+// The "policy" object: the network's sizes and activation.
+void read_policy(const Json& p, PolicyConfig& policy) {
+  json_object(p, "policy");
+  read(p, "state_dim", policy.state_dim, "policy");
+  read(p, "action_dim", policy.action_dim, "policy");
+  read(p, "heads", policy.heads, "policy");
+  if (p.contains("activation"))
+    policy.activation = name_from<Activation>(json_string(p["activation"], "policy.activation"),
+                                              "policy.activation");
+  read(p, "log_scale_min", policy.log_scale_min, "policy");
+  read(p, "log_scale_max", policy.log_scale_max, "policy");
+  if (p.contains("hidden")) {
+    policy.hidden.clear();
+    for (const Json& h : json_array(p["hidden"], "policy.hidden"))
+      policy.hidden.push_back(int(json_int(h, "policy.hidden[]")));
   }
-  if (j.contains("optimizer")) {
-    const Json& o = j["optimizer"];
-    json_object(o, "optimizer");
-    if (o.contains("kind"))
-      c.optimizer.kind =
-          name_from<OptimizerKind>(json_string(o["kind"], "optimizer.kind"), "optimizer.kind");
-    read(o, "lr", c.optimizer.lr, "optimizer");
-    read(o, "beta1", c.optimizer.beta1, "optimizer");
-    read(o, "beta2", c.optimizer.beta2, "optimizer");
-    read(o, "eps", c.optimizer.eps, "optimizer");
-    read(o, "k_dof", c.optimizer.k_dof, "optimizer");
-    read(o, "beta_dof", c.optimizer.beta_dof, "optimizer");
-    // Sessions written before the bias correction was stored used the paper's step correction.
-    c.optimizer.bias_correction = BiasCorrection::kStep;
-    if (o.contains("bias_correction"))
-      c.optimizer.bias_correction =
-          name_from<BiasCorrection>(json_string(o["bias_correction"], "optimizer.bias_correction"),
-                                    "optimizer.bias_correction");
-  }
-  if (j.contains("consensus")) {
-    const Json& k = j["consensus"];
-    json_object(k, "consensus");
-    read(k, "itp_budget", c.consensus.itp_budget, "consensus");
-    read(k, "p_max", c.consensus.p_max, "consensus");
-  }
+}
+
+// The "optimizer" object.
+void read_optimizer(const Json& o, OptimizerConfig& optimizer) {
+  json_object(o, "optimizer");
+  if (o.contains("kind"))
+    optimizer.kind =
+        name_from<OptimizerKind>(json_string(o["kind"], "optimizer.kind"), "optimizer.kind");
+  read(o, "lr", optimizer.lr, "optimizer");
+  read(o, "beta1", optimizer.beta1, "optimizer");
+  read(o, "beta2", optimizer.beta2, "optimizer");
+  read(o, "eps", optimizer.eps, "optimizer");
+  read(o, "k_dof", optimizer.k_dof, "optimizer");
+  read(o, "beta_dof", optimizer.beta_dof, "optimizer");
+  // Sessions written before the bias correction was stored used the paper's step correction.
+  optimizer.bias_correction = BiasCorrection::kStep;
+  if (o.contains("bias_correction"))
+    optimizer.bias_correction =
+        name_from<BiasCorrection>(json_string(o["bias_correction"], "optimizer.bias_correction"),
+                                  "optimizer.bias_correction");
+}
+
+// The "consensus" object.
+void read_consensus(const Json& k, ConsensusConfig& consensus) {
+  json_object(k, "consensus");
+  read(k, "itp_budget", consensus.itp_budget, "consensus");
+  read(k, "p_max", consensus.p_max, "consensus");
+}
+
+// The top-level numbers and modes beside the four objects.
+void read_engine_fields(const Json& j, EngineConfig& c) {
   read(j, "control_period_s", c.control_period_s, "configuration");
   read(j, "eps", c.eps, "configuration");
   read(j, "multiplier_lr_scale", c.multiplier_lr_scale, "configuration");
@@ -184,24 +188,38 @@ EngineConfig engine_config_from_json(const Json& j) {
     else
       throw std::runtime_error("training: unknown mode '" + t + "'");
   }
-  if (j.contains("seed")) {
-    const Json& s = j["seed"];
-    if (s.is_string()) {
-      const std::string& text = s.get_ref<const std::string&>();
-      std::size_t used = 0;
-      try {
-        c.seed = std::stoull(text, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != text.size())
-        throw std::runtime_error("seed: expected a decimal integer, found '" + text + "'");
-    } else if (s.is_number_unsigned()) {
-      c.seed = s.get<std::uint64_t>();
-    } else {
-      c.seed = std::uint64_t(json_int(s, "seed"));
+}
+
+// The seed: a decimal string (as written), or a number from older or hand-written files.
+std::uint64_t read_seed(const Json& s) {
+  if (s.is_string()) {
+    const std::string& text = s.get_ref<const std::string&>();
+    std::size_t used = 0;
+    std::uint64_t seed = 0;
+    try {
+      seed = std::stoull(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
     }
+    if (used == 0 || used != text.size())
+      throw std::runtime_error("seed: expected a decimal integer, found '" + text + "'");
+    return seed;
   }
+  if (s.is_number_unsigned()) return s.get<std::uint64_t>();
+  return std::uint64_t(json_int(s, "seed"));
+}
+
+}  // namespace
+
+EngineConfig engine_config_from_json(const Json& j) {
+  json_object(j, "engine configuration");
+  EngineConfig c;
+  if (j.contains("method")) read_method(j["method"], c.method);
+  if (j.contains("policy")) read_policy(j["policy"], c.policy);
+  if (j.contains("optimizer")) read_optimizer(j["optimizer"], c.optimizer);
+  if (j.contains("consensus")) read_consensus(j["consensus"], c.consensus);
+  read_engine_fields(j, c);
+  if (j.contains("seed")) c.seed = read_seed(j["seed"]);
   return c;
 }
 

@@ -10,6 +10,8 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <string_view>
 
 #include "cubedagger/serialization.hpp"
@@ -1298,28 +1300,147 @@ std::string SessionStore::integrity_check(bool quick) const {
   return out;
 }
 
+namespace {
+
+// The problems verify() reports: the first ten found.
+class Problems {
+ public:
+  void add(const std::string& p) {
+    if (list_.size() < 10) list_.push_back(p);
+  }
+  bool empty() const { return list_.empty(); }
+  const std::string& front() const { return list_.front(); }
+  /// "ok", or the problems joined by "; ".
+  std::string text() const {
+    if (list_.empty()) return "ok";
+    std::string out;
+    for (const std::string& p : list_) out += (out.empty() ? "" : "; ") + p;
+    return out;
+  }
+
+ private:
+  std::vector<std::string> list_;
+};
+
+// A row of a checked query: the statement, the checksum of its columns and the stored one.
+using RowCheck = std::function<void(sqlite3_stmt*, std::uint32_t, std::uint32_t)>;
+// Runs `sql` and calls `row` for each row, hashing its first `columns` columns.
+using CheckedQuery = std::function<void(const std::string& sql, int columns, const RowCheck& row)>;
+// The single number a count query returns (none when it returns no row).
+using CountQuery = std::function<std::optional<std::int64_t>(const std::string& sql)>;
+
+// SQLite's structure, and the header's format against the one the meta table recorded (which has
+// a checksum): a changed header would otherwise read a format-3 file as format 2 or 1, without
+// its frames' (or any) checksums.
+void check_structure(const SessionStore& store, Problems& problems) {
+  const std::string structure = store.integrity_check(false);
+  if (structure != "ok") problems.add("integrity_check: " + structure);
+  const int version = store.schema_version();
+  const std::string recorded_version = store.meta("schema_version");
+  if (recorded_version != std::to_string(version))
+    problems.add("the file's header says session format " + std::to_string(version) +
+                 ", its meta table " + (recorded_version.empty() ? "none" : recorded_version) +
+                 " (the header was changed)");
+}
+
+// Each table's row count against the count the meta table recorded.
+void check_row_counts(const SessionStore& store, bool has_frames, const CountQuery& count,
+                      Problems& problems) {
+  for (const char* table : {"episodes", "policies", "frames"}) {
+    if (std::string_view(table) == "frames" && !has_frames) continue;
+    const std::string stored = store.meta(std::string(table) + "_rows");
+    const std::optional<std::int64_t> rows = count(std::string("SELECT count(*) FROM ") + table);
+    if (!rows) continue;
+    const std::string n = std::to_string(*rows);
+    if (n != stored)
+      problems.add(std::string(table) + ": " + n + " rows, the file recorded " +
+                   (stored.empty() ? std::string("none") : stored) +
+                   " (rows were deleted or added)");
+  }
+}
+
+// An episode's row: its number, and the step count and chain of step checksums it recorded.
+struct RecordedEpisode {
+  std::int64_t episode;
+  std::int64_t steps;
+  std::uint32_t chain;
+};
+
+// Every episode row's checksum; returns the episodes with what they recorded of their steps.
+std::vector<RecordedEpisode> check_episodes(const CheckedQuery& checked, Problems& problems) {
+  std::vector<RecordedEpisode> episodes;
+  checked(std::string("SELECT ") + kEpisodeChecked + ", crc FROM episodes ORDER BY episode",
+          kEpisodeCheckedCount, [&](sqlite3_stmt* st, auto got, auto want) {
+            const std::int64_t e = sqlite3_column_int64(st, 0);
+            if (got != want) problems.add("episode " + std::to_string(e) + " fails its checksum");
+            episodes.push_back({e, sqlite3_column_int64(st, 15),
+                                static_cast<std::uint32_t>(sqlite3_column_int64(st, 16))});
+          });
+  return episodes;
+}
+
+// An episode's steps: each one's checksum, then their count and chain against the episode's.
+void check_steps(const CheckedQuery& checked, const RecordedEpisode& want, Problems& problems) {
+  const std::int64_t e = want.episode;
+  std::int64_t count = 0;
+  std::uint32_t chain = 0;
+  checked(std::string("SELECT ") + kStepColumns +
+              ", crc FROM steps WHERE episode = " + std::to_string(e) + " ORDER BY step",
+          kStepColumnCount, [&](sqlite3_stmt* st, auto got, auto stored) {
+            if (got != stored)
+              problems.add("step " + std::to_string(sqlite3_column_int64(st, 1)) + " of episode " +
+                           std::to_string(e) + " fails its checksum");
+            chain = crc32(&chain, sizeof chain, stored);
+            ++count;
+          });
+  if (count != want.steps)
+    problems.add("episode " + std::to_string(e) + " holds " + std::to_string(count) +
+                 " steps, it recorded " + std::to_string(want.steps) +
+                 " (steps were deleted or added)");
+  else if (chain != want.chain)
+    problems.add("episode " + std::to_string(e) +
+                 ": its steps' chain of checksums differs (steps were replaced or reordered)");
+}
+
+// Each meta row's checksum.
+void check_meta_rows(const CheckedQuery& checked, Problems& problems) {
+  checked("SELECT key, value, crc FROM meta", 2, [&](sqlite3_stmt* st, auto got, auto want) {
+    if (got != want) problems.add("meta '" + column_text(st, 0) + "' fails its checksum");
+  });
+}
+
+// Each policy snapshot's checksum.
+void check_policies(const CheckedQuery& checked, Problems& problems) {
+  checked("SELECT id, episodes, policy_version, unix_s, bytes, crc FROM policies", 5,
+          [&](sqlite3_stmt* st, auto got, auto want) {
+            if (got != want)
+              problems.add("policy snapshot " + std::to_string(sqlite3_column_int64(st, 0)) +
+                           " fails its checksum");
+          });
+}
+
+// Each camera frame's checksum (format 3).
+void check_frames(const CheckedQuery& checked, Problems& problems) {
+  checked("SELECT episode, step, camera_frame, width, height, jpeg, crc FROM frames", 6,
+          [&](sqlite3_stmt* st, auto got, auto want) {
+            if (got != want)
+              problems.add("the frame of step " + std::to_string(sqlite3_column_int64(st, 1)) +
+                           " of episode " + std::to_string(sqlite3_column_int64(st, 0)) +
+                           " fails its checksum");
+          });
+}
+
+}  // namespace
+
 std::string SessionStore::verify() const {
-  std::vector<std::string> problems;
-  auto problem = [&](const std::string& p) {
-    if (problems.size() < 10) problems.push_back(p);
-  };
-  const std::string structure = integrity_check(false);
-  if (structure != "ok") problem("integrity_check: " + structure);
-  // The header's format against the one the meta table recorded (which has a checksum): a
-  // changed header would otherwise read a format-3 file as format 2 or 1, without its frames'
-  // (or any) checksums.
-  const std::string recorded_version = meta("schema_version");
-  if (recorded_version != std::to_string(version_))
-    problem("the file's header says session format " + std::to_string(version_) +
-            ", its meta table " + (recorded_version.empty() ? "none" : recorded_version) +
-            " (the header was changed)");
+  Problems problems;
+  check_structure(*this, problems);
   if (version_ < 2) {
     std::string out = problems.empty() ? std::string("ok") : problems.front();
     return out + " (session format " + std::to_string(version_) +
            " has no checksums: only SQLite's structure was checked)";
   }
-  auto checked = [&](const std::string& sql, int columns,
-                     const std::function<void(sqlite3_stmt*, std::uint32_t, std::uint32_t)>& row) {
+  const CheckedQuery checked = [&](const std::string& sql, int columns, const RowCheck& row) {
     Stmt st(prepare(sql.c_str()));
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
@@ -1334,79 +1455,26 @@ std::string SessionStore::verify() const {
       row(st, h.value(), stored);
     }
     if ((rc & 0xff) == SQLITE_CORRUPT || (rc & 0xff) == SQLITE_NOTADB)
-      problem(std::string("the database structure is damaged: ") + sqlite3_errmsg(db_));
+      problems.add(std::string("the database structure is damaged: ") + sqlite3_errmsg(db_));
     else if (rc != SQLITE_DONE)
       fail(rc, "cannot read session file");
   };
-  checked("SELECT key, value, crc FROM meta", 2, [&](sqlite3_stmt* st, auto got, auto want) {
-    if (got != want) problem("meta '" + column_text(st, 0) + "' fails its checksum");
-  });
-  for (const char* table : {"episodes", "policies", "frames"}) {
-    if (std::string_view(table) == "frames" && !has_frames()) continue;
-    const std::string stored = meta(std::string(table) + "_rows");
-    Stmt st(prepare((std::string("SELECT count(*) FROM ") + table).c_str()));
-    if (sqlite3_step(st) != SQLITE_ROW) continue;
-    const std::string n = std::to_string(sqlite3_column_int64(st, 0));
-    if (n != stored)
-      problem(std::string(table) + ": " + n + " rows, the file recorded " +
-              (stored.empty() ? std::string("none") : stored) + " (rows were deleted or added)");
-  }
-  std::vector<std::pair<std::int64_t, std::pair<std::int64_t, std::uint32_t>>> episodes;
-  checked(std::string("SELECT ") + kEpisodeChecked + ", crc FROM episodes ORDER BY episode",
-          kEpisodeCheckedCount, [&](sqlite3_stmt* st, auto got, auto want) {
-            const std::int64_t e = sqlite3_column_int64(st, 0);
-            if (got != want) problem("episode " + std::to_string(e) + " fails its checksum");
-            episodes.push_back({e,
-                                {sqlite3_column_int64(st, 15),
-                                 static_cast<std::uint32_t>(sqlite3_column_int64(st, 16))}});
-          });
-  for (const auto& episode : episodes) {
-    // Not a structured binding: clang 14 (the fuzzing build) cannot capture one in a lambda.
-    const std::int64_t e = episode.first;
-    const auto& want = episode.second;
-    std::int64_t count = 0;
-    std::uint32_t chain = 0;
-    checked(std::string("SELECT ") + kStepColumns +
-                ", crc FROM steps WHERE episode = " + std::to_string(e) + " ORDER BY step",
-            kStepColumnCount, [&](sqlite3_stmt* st, auto got, auto stored) {
-              if (got != stored)
-                problem("step " + std::to_string(sqlite3_column_int64(st, 1)) + " of episode " +
-                        std::to_string(e) + " fails its checksum");
-              chain = crc32(&chain, sizeof chain, stored);
-              ++count;
-            });
-    if (count != want.first)
-      problem("episode " + std::to_string(e) + " holds " + std::to_string(count) +
-              " steps, it recorded " + std::to_string(want.first) +
-              " (steps were deleted or added)");
-    else if (chain != want.second)
-      problem("episode " + std::to_string(e) +
-              ": its steps' chain of checksums differs (steps were replaced or reordered)");
-  }
-  {
-    Stmt st(
-        prepare("SELECT count(*) FROM steps WHERE episode NOT IN (SELECT episode FROM episodes)"));
-    if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int64(st, 0) > 0)
-      problem(std::to_string(sqlite3_column_int64(st, 0)) + " steps belong to no episode");
-  }
-  checked("SELECT id, episodes, policy_version, unix_s, bytes, crc FROM policies", 5,
-          [&](sqlite3_stmt* st, auto got, auto want) {
-            if (got != want)
-              problem("policy snapshot " + std::to_string(sqlite3_column_int64(st, 0)) +
-                      " fails its checksum");
-          });
-  if (has_frames())
-    checked("SELECT episode, step, camera_frame, width, height, jpeg, crc FROM frames", 6,
-            [&](sqlite3_stmt* st, auto got, auto want) {
-              if (got != want)
-                problem("the frame of step " + std::to_string(sqlite3_column_int64(st, 1)) +
-                        " of episode " + std::to_string(sqlite3_column_int64(st, 0)) +
-                        " fails its checksum");
-            });
-  if (problems.empty()) return "ok";
-  std::string out;
-  for (const std::string& p : problems) out += (out.empty() ? "" : "; ") + p;
-  return out;
+  const CountQuery count = [&](const std::string& sql) -> std::optional<std::int64_t> {
+    Stmt st(prepare(sql.c_str()));
+    if (sqlite3_step(st) != SQLITE_ROW) return std::nullopt;
+    return sqlite3_column_int64(st, 0);
+  };
+  check_meta_rows(checked, problems);
+  check_row_counts(*this, has_frames(), count, problems);
+  for (const RecordedEpisode& episode : check_episodes(checked, problems))
+    check_steps(checked, episode, problems);
+  const std::optional<std::int64_t> orphans =
+      count("SELECT count(*) FROM steps WHERE episode NOT IN (SELECT episode FROM episodes)");
+  if (orphans && *orphans > 0)
+    problems.add(std::to_string(*orphans) + " steps belong to no episode");
+  check_policies(checked, problems);
+  if (has_frames()) check_frames(checked, problems);
+  return problems.text();
 }
 
 }  // namespace cubedagger::record
