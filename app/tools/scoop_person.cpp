@@ -260,15 +260,8 @@ int compare(scoop::ScoopConfig cfg, int episodes, std::uint64_t seed, teachers::
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  options::ArgParser p(
-      "cubedagger-scoop-person",
-      "The simulated person (docs/person.md) alone at the scooping robot: per episode the balls\n"
-      "scooped, in full control or with a co-pilot adding red (AR(1), T = 3 s) or white\n"
-      "deviations to its executed action. --criteria runs the teacher-alone criteria: full\n"
-      "control, and red and white at mean |deviation| 0.1 and 0.25.");
+// The program's options: the run's, the diagnosis's and the model's registered variants.
+void add_options(options::ArgParser& p) {
   p.option("episodes", "N", "episodes per setting", "10")
       .option("steps", "N", "control steps per episode (30 Hz)", "1800")
       .option("seed", "S", "seed of the episodes, the person's noise and the co-pilot's", "1")
@@ -298,80 +291,119 @@ int main(int argc, char** argv) {
       .option("press-speed", "M/S", "the sweep stroke's press (change 4; 0: none)", "0.51")
       .option("carry", "0|1", "a ball in the net moves with it over the delay (change 6)", "1")
       .option("cancel", "0|1", "the control law cancels the estimated disturbance (change 7)", "0");
+}
+
+// --steps, --balls and --action.
+scoop::ScoopConfig scoop_config(const options::ArgParser& p) {
+  scoop::ScoopConfig cfg;
+  cfg.episode_steps = int(p.get_int("steps", 1, 10000000));
+  try {
+    cfg.balls = scoop::ball_layout_from_string(p.get("balls"));
+  } catch (const std::invalid_argument& e) {
+    throw options::UsageError(std::string("--balls: ") + e.what());
+  }
+  cfg.action = p.get_choice("action", {"rate", "target"}) == "rate"
+                   ? scoop::ScoopActionMode::kRate
+                   : scoop::ScoopActionMode::kTarget;
+  return cfg;
+}
+
+// The person's parameters (diagnosis) and registered variants.
+teachers::PersonOptions person_options(const options::ArgParser& p) {
+  teachers::PersonOptions po;
+  po.observation_noise_ratio = p.get_double("observation-noise", 0, 100);
+  po.motor_noise_ratio = p.get_double("motor-noise", 0, 100);
+  po.delay_ms = p.get_double("delay-ms", 0, 10000);
+  po.tolerance_m = p.get_double("tolerance-m", 0, 1);
+  po.tolerance_rad = p.get_double("tolerance-rad", 0, 3);
+  po.predictor = teachers::person_predictor_from_string(
+      p.get_choice("predictor", {"internal-model", "constant-velocity", "optimal-control"}));
+  po.press_speed_m_s = p.get_double("press-speed", 0, 10);
+  po.carry_balls = p.get_int("carry", 0, 1) == 1;
+  po.cancel_disturbance = p.get_int("cancel", 0, 1) == 1;
+  return po;
+}
+
+// --criteria measures the person of docs/person.md: its parameters must be the defaults.
+void check_criteria_person(const options::ArgParser& p, const teachers::PersonOptions& po) {
+  const bool defaults =
+      po.tolerance_m == teachers::PersonOptions{}.tolerance_m &&
+      po.tolerance_rad == teachers::PersonOptions{}.tolerance_rad &&
+      po.observation_noise_ratio == teachers::PersonOptions{}.observation_noise_ratio &&
+      po.motor_noise_ratio == teachers::PersonOptions{}.motor_noise_ratio &&
+      po.delay_ms == teachers::PersonOptions{}.delay_ms;
+  if (p.flag_set("criteria") && !defaults)
+    throw options::UsageError(
+        "--criteria measures the person of docs/person.md: leave its parameters at their "
+        "defaults (the other options are for diagnosis)");
+}
+
+// --copilot and --deviation.
+Setting copilot_setting(const options::ArgParser& p) {
+  return {p.get_choice("copilot", {"none", "red", "white"}), p.get_double("deviation", 0, 10)};
+}
+
+// The settings run: the criteria's five, or the one --copilot and --deviation give.
+std::vector<Setting> settings_to_run(const options::ArgParser& p) {
+  if (p.flag_set("criteria"))
+    return {{"none", 0}, {"red", 0.1}, {"red", 0.25}, {"white", 0.1}, {"white", 0.25}};
+  return {copilot_setting(p)};
+}
+
+// One table row per setting, then the verdict; 0 when every criterion is met, 2 when not.
+int run_settings(const options::ArgParser& p, const std::vector<Setting>& settings,
+                 const scoop::ScoopConfig& cfg, int episodes, std::uint64_t seed,
+                 const teachers::PersonOptions& po, bool expert_teaches) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::printf(
+      "| setting | balls per episode | all three | mean balls | mean |a^c - a| | "
+      "criterion | | in the net at the end |\n|---|---|---|---|---|---|---|---|\n");
+  bool all = true;
+  for (const Setting& s : settings) {
+    const Row r = evaluate(s, cfg, episodes, seed, po, expert_teaches);
+    print(r);
+    std::fflush(stdout);
+    all = all && r.pass;
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf(
+      "\n%s (balls %s, actions %s, %d episodes of %d steps, seed %llu; predictor %s, press "
+      "%.2f m/s, carry %d, cancel %d; %.0f s)\n",
+      all ? "all criteria met" : "criteria NOT met", p.get("balls").c_str(),
+      p.get("action").c_str(), episodes, cfg.episode_steps, static_cast<unsigned long long>(seed),
+      teachers::to_string(po.predictor), po.press_speed_m_s, po.carry_balls ? 1 : 0,
+      po.cancel_disturbance ? 1 : 0, wall);
+  return all ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  options::ArgParser p(
+      "cubedagger-scoop-person",
+      "The simulated person (docs/person.md) alone at the scooping robot: per episode the balls\n"
+      "scooped, in full control or with a co-pilot adding red (AR(1), T = 3 s) or white\n"
+      "deviations to its executed action. --criteria runs the teacher-alone criteria: full\n"
+      "control, and red and white at mean |deviation| 0.1 and 0.25.");
+  add_options(p);
   return options::run_main(p, argc, argv, [&] {
     const int episodes = int(p.get_int("episodes", 1, 100000));
     const auto seed = std::uint64_t(p.get_int("seed", 0, (1LL << 62)));
-    scoop::ScoopConfig cfg;
-    cfg.episode_steps = int(p.get_int("steps", 1, 10000000));
-    try {
-      cfg.balls = scoop::ball_layout_from_string(p.get("balls"));
-    } catch (const std::invalid_argument& e) {
-      throw options::UsageError(std::string("--balls: ") + e.what());
-    }
-    cfg.action = p.get_choice("action", {"rate", "target"}) == "rate"
-                     ? scoop::ScoopActionMode::kRate
-                     : scoop::ScoopActionMode::kTarget;
-    teachers::PersonOptions po;
-    po.observation_noise_ratio = p.get_double("observation-noise", 0, 100);
-    po.motor_noise_ratio = p.get_double("motor-noise", 0, 100);
-    po.delay_ms = p.get_double("delay-ms", 0, 10000);
-    po.tolerance_m = p.get_double("tolerance-m", 0, 1);
-    po.tolerance_rad = p.get_double("tolerance-rad", 0, 3);
-    po.predictor = teachers::person_predictor_from_string(
-        p.get_choice("predictor", {"internal-model", "constant-velocity", "optimal-control"}));
-    po.press_speed_m_s = p.get_double("press-speed", 0, 10);
-    po.carry_balls = p.get_int("carry", 0, 1) == 1;
-    po.cancel_disturbance = p.get_int("cancel", 0, 1) == 1;
-    const bool defaults =
-        po.tolerance_m == teachers::PersonOptions{}.tolerance_m &&
-        po.tolerance_rad == teachers::PersonOptions{}.tolerance_rad &&
-        po.observation_noise_ratio == teachers::PersonOptions{}.observation_noise_ratio &&
-        po.motor_noise_ratio == teachers::PersonOptions{}.motor_noise_ratio &&
-        po.delay_ms == teachers::PersonOptions{}.delay_ms;
-    if (p.flag_set("criteria") && !defaults)
-      throw options::UsageError(
-          "--criteria measures the person of docs/person.md: leave its parameters at their "
-          "defaults (the other options are for diagnosis)");
+    const scoop::ScoopConfig cfg = scoop_config(p);
+    const teachers::PersonOptions po = person_options(p);
+    check_criteria_person(p, po);
     const int trace = int(p.get_int("trace", -1, episodes - 1));
     if (p.flag_set("compare") || trace >= 0) {
       if (p.flag_set("criteria"))
         throw options::UsageError("--compare and --criteria are separate runs: give one");
-      return compare(
-          cfg, episodes, seed, po, trace,
-          {p.get_choice("copilot", {"none", "red", "white"}), p.get_double("deviation", 0, 10)});
+      return compare(cfg, episodes, seed, po, trace, copilot_setting(p));
     }
     const bool expert_teaches = p.get_choice("teacher", {"person", "expert"}) == "expert";
     if (expert_teaches && p.flag_set("criteria"))
       throw options::UsageError("--criteria measures the person: leave --teacher at person");
-    std::vector<Setting> settings;
-    if (p.flag_set("criteria")) {
-      settings = {{"none", 0}, {"red", 0.1}, {"red", 0.25}, {"white", 0.1}, {"white", 0.25}};
-    } else {
-      settings.push_back(
-          {p.get_choice("copilot", {"none", "red", "white"}), p.get_double("deviation", 0, 10)});
-    }
+    const std::vector<Setting> settings = settings_to_run(p);
     try {
-      const auto t0 = std::chrono::steady_clock::now();
-      std::printf(
-          "| setting | balls per episode | all three | mean balls | mean |a^c - a| | "
-          "criterion | | in the net at the end |\n|---|---|---|---|---|---|---|---|\n");
-      bool all = true;
-      for (const Setting& s : settings) {
-        const Row r = evaluate(s, cfg, episodes, seed, po, expert_teaches);
-        print(r);
-        std::fflush(stdout);
-        all = all && r.pass;
-      }
-      const double wall =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf(
-          "\n%s (balls %s, actions %s, %d episodes of %d steps, seed %llu; predictor %s, press "
-          "%.2f m/s, carry %d, cancel %d; %.0f s)\n",
-          all ? "all criteria met" : "criteria NOT met", p.get("balls").c_str(),
-          p.get("action").c_str(), episodes, cfg.episode_steps,
-          static_cast<unsigned long long>(seed), teachers::to_string(po.predictor),
-          po.press_speed_m_s, po.carry_balls ? 1 : 0, po.cancel_disturbance ? 1 : 0, wall);
-      return all ? 0 : 2;
+      return run_settings(p, settings, cfg, episodes, seed, po, expert_teaches);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 1;
