@@ -29,6 +29,8 @@ class MetricsPlot : public QWidget {
 
  private:
   void draw_panel(QPainter& p, const QRectF& r, const QString& title, bool score);
+  void draw_evaluation_note(QPainter& p, const QRectF& plot, const QFont& small,
+                            const QFontMetricsF& sm) const;
   std::shared_ptr<const std::vector<session::EpisodeSummary>> episodes_;
   bool current_active_ = false, current_eval_ = false;
   std::int64_t current_episode_ = 0;
