@@ -820,12 +820,7 @@ void MainWindow::refresh() {
   if (!snap) return;
   const session::Snapshot& s = *snap;
   ++frames_;
-  // The traces are redrawn when a step was added (a paused or idle loop adds none).
-  const bool stepped = history_.add(s);
-  if (s.has_record)
-    weights_->set_step(s.record.weights, s.record.has_expert, s.record.source, s.protective_stop);
-  if (stepped)
-    for (auto* strip : strips_) strip->refresh();
+  show_step(s);
   using session::Phase;
   const bool in_ep =
       s.phase == Phase::kTeaching || s.phase == Phase::kPaused || s.phase == Phase::kEvaluating;
@@ -842,24 +837,42 @@ void MainWindow::refresh() {
     metrics_->set_current(in_ep, s.episode, s.episode_score, s.episode_diff,
                           s.phase == Phase::kEvaluating);
   }
+  show_camera(s);
+  show_scene(s);
+  if (s.phase == Phase::kFault) show_error(QString::fromStdString(s.environment_status.message));
+  if (texts) show_status(s, in_ep);
+  emit snapshot_drawn(s.tick);
+}
 
-  // Camera feed and scene.
-  if (const auto& cam = loop_->camera()) {
-    // The caption follows the measured rate even while no new frame arrives (a stalled camera
-    // shows its falling rate, not the last good one).
-    const QString caption =
-        tr("frame %1 \u00b7 %2 fps").arg(camera_frame_.index).arg(s.camera_fps, 0, 'f', 1);
-    if (cam->latest(camera_frame_)) {
-      camera_view_->set_image(
-          to_qimage(camera_frame_.image, camera_view_->size(), camera_scaled_),
-          tr("frame %1 \u00b7 %2 fps").arg(camera_frame_.index).arg(s.camera_fps, 0, 'f', 1));
-    } else if (!s.camera_status.ok()) {
-      camera_view_->set_placeholder(QString::fromStdString(s.camera_status.message));
-    } else if (camera_view_->has_image()) {
-      camera_view_->set_caption(caption);
-    }
+void MainWindow::show_step(const session::Snapshot& s) {
+  // The traces are redrawn when a step was added (a paused or idle loop adds none).
+  const bool stepped = history_.add(s);
+  if (s.has_record)
+    weights_->set_step(s.record.weights, s.record.has_expert, s.record.source, s.protective_stop);
+  if (stepped)
+    for (auto* strip : strips_) strip->refresh();
+}
+
+void MainWindow::show_camera(const session::Snapshot& s) {
+  const auto& cam = loop_->camera();
+  if (!cam) return;
+  // The caption follows the measured rate even while no new frame arrives (a stalled camera
+  // shows its falling rate, not the last good one).
+  const QString caption =
+      tr("frame %1 \u00b7 %2 fps").arg(camera_frame_.index).arg(s.camera_fps, 0, 'f', 1);
+  if (cam->latest(camera_frame_)) {
+    camera_view_->set_image(
+        to_qimage(camera_frame_.image, camera_view_->size(), camera_scaled_),
+        tr("frame %1 \u00b7 %2 fps").arg(camera_frame_.index).arg(s.camera_fps, 0, 'f', 1));
+  } else if (!s.camera_status.ok()) {
+    camera_view_->set_placeholder(QString::fromStdString(s.camera_status.message));
+  } else if (camera_view_->has_image()) {
+    camera_view_->set_caption(caption);
   }
-  // The scene: the 3-D view renders on its own thread and hands back its newest image.
+}
+
+// The scene: the 3-D view renders on its own thread and hands back its newest image.
+void MainWindow::show_scene(const session::Snapshot& s) {
   const QImage scene = factory_.render_scene(s, scene_view_->size() * devicePixelRatioF());
   if (!scene.isNull()) {
     QImage shown = scene;
@@ -871,13 +884,10 @@ void MainWindow::refresh() {
   } else {
     scene_view_->set_caption(tr("step %1 / %2").arg(s.episode_step).arg(s.episode_steps));
   }
+}
 
-  if (s.phase == Phase::kFault) show_error(QString::fromStdString(s.environment_status.message));
-  if (!texts) {
-    emit snapshot_drawn(s.tick);
-    return;
-  }
-  // Status bar.
+QString MainWindow::phase_status(const session::Snapshot& s, bool in_ep) const {
+  using session::Phase;
   QString phase;
   switch (s.phase) {
     case Phase::kIdle:
@@ -909,7 +919,12 @@ void MainWindow::refresh() {
   if (!hold.isEmpty())
     phase += QStringLiteral(" \u00b7 <span style='color:#D0212A'>") + hold.toHtmlEscaped() +
              QStringLiteral("</span>");
-  phase_label_->setText(phase + QStringLiteral("  \u2502"));
+  return phase;
+}
+
+// The status bar (phase, loop rate, training), a failed recording, and the actions.
+void MainWindow::show_status(const session::Snapshot& s, bool in_ep) {
+  phase_label_->setText(phase_status(s, in_ep) + QStringLiteral("  \u2502"));
   const auto& t = s.timing;
   loop_label_->setText(tr("loop %1 Hz \u00b7 p99 jitter %2 ms")
                            .arg(t.rate_hz, 5, 'f', 1)
@@ -925,7 +940,6 @@ void MainWindow::refresh() {
   if (s.recording_status.health == devices::Health::kFailed)
     show_error(QString::fromStdString(s.recording_status.message));
   update_actions(&s);
-  emit snapshot_drawn(s.tick);
 }
 
 void MainWindow::closeEvent(QCloseEvent* e) {

@@ -203,6 +203,13 @@ class MainWindow : public QMainWindow {
   void show_error(const QString& text);
   void show_info(const QString& text);
   void update_actions(const session::Snapshot* s);
+  // The steps of refresh(): the step's weights and traces, the camera feed, the 3-D scene, and
+  // (at 4 Hz) the status bar.
+  void show_step(const session::Snapshot& s);
+  void show_camera(const session::Snapshot& s);
+  void show_scene(const session::Snapshot& s);
+  void show_status(const session::Snapshot& s, bool in_ep);
+  QString phase_status(const session::Snapshot& s, bool in_ep) const;
   QString file_dir(const char* key) const;
   /// Pauses a running episode or agent-alone run before a modal dialog opens.
   void pause_for_dialog();
