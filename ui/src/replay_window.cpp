@@ -181,7 +181,34 @@ void ReplayWindow::build() {
   title_->setFont(theme::heading());
   title_->setWordWrap(true);
   layout->addWidget(title_);
+  layout->addWidget(build_views(), 1);
 
+  where_ = new QLabel(this);
+  where_->setFont(theme::mono(10));
+  layout->addWidget(where_);
+  timeline_ = new ReplayTimeline(this);
+  layout->addWidget(timeline_);
+  connect(timeline_, &ReplayTimeline::seek_requested, this, [this](qint64 p) {
+    set_playing(false);
+    seek(p);
+  });
+  layout->addLayout(build_controls());
+  connect_controls();
+
+  scores_ = new QLabel(this);
+  scores_->setWordWrap(true);
+  layout->addWidget(scores_);
+  layout->addWidget(build_episodes());
+
+  timer_ = new QTimer(this);
+  timer_->setInterval(15);
+  connect(timer_, &QTimer::timeout, this, [this] { tick(); });
+  setFocusPolicy(Qt::StrongFocus);
+  resize(1280, 860);
+}
+
+// The camera frame beside the weights and the table of the step's values per dimension.
+QSplitter* ReplayWindow::build_views() {
   auto* split = new QSplitter(Qt::Horizontal, this);
   frame_ = new ImageView(tr("Camera frame"), split);
   frame_->setObjectName("replayFrame");
@@ -204,18 +231,11 @@ void ReplayWindow::build() {
   split->addWidget(right);
   split->setStretchFactor(0, 3);
   split->setStretchFactor(1, 2);
-  layout->addWidget(split, 1);
+  return split;
+}
 
-  where_ = new QLabel(this);
-  where_->setFont(theme::mono(10));
-  layout->addWidget(where_);
-  timeline_ = new ReplayTimeline(this);
-  layout->addWidget(timeline_);
-  connect(timeline_, &ReplayTimeline::seek_requested, this, [this](qint64 p) {
-    set_playing(false);
-    seek(p);
-  });
-
+// The transport buttons, the speed, the file check and the seek time in one row.
+QHBoxLayout* ReplayWindow::build_controls() {
   auto* controls = new QHBoxLayout();
   auto button = [&](const QString& text, const QString& tip, const char* name) {
     auto* b = new QPushButton(text, this);
@@ -244,7 +264,10 @@ void ReplayWindow::build() {
   status_ = new QLabel(this);
   status_->setObjectName("replayStatus");
   controls->addWidget(status_);
-  layout->addLayout(controls);
+  return controls;
+}
+
+void ReplayWindow::connect_controls() {
   connect(play_, &QPushButton::clicked, this, [this] { set_playing(!playing_); });
   connect(back_, &QPushButton::clicked, this, [this] { step_by(-1); });
   connect(forward_, &QPushButton::clicked, this, [this] { step_by(1); });
@@ -261,10 +284,10 @@ void ReplayWindow::build() {
   connect(next_ep_, &QPushButton::clicked, this, [jump_episode] { jump_episode(1); });
   connect(speed_box_, &QComboBox::currentIndexChanged, this,
           [this](int i) { set_speed(speed_box_->itemData(i).toDouble()); });
+}
 
-  scores_ = new QLabel(this);
-  scores_->setWordWrap(true);
-  layout->addWidget(scores_);
+// The episodes table: a click on a row jumps to that episode's start.
+QTableWidget* ReplayWindow::build_episodes() {
   episodes_ = new QTableWidget(0, 7, this);
   episodes_->setObjectName("replayEpisodes");
   episodes_->setHorizontalHeaderLabels({tr("Episode"), tr("Kind"), tr("Steps"), tr("Outcome"),
@@ -275,18 +298,12 @@ void ReplayWindow::build() {
   episodes_->setSelectionBehavior(QAbstractItemView::SelectRows);
   episodes_->setFocusPolicy(Qt::NoFocus);
   episodes_->setMaximumHeight(170);
-  layout->addWidget(episodes_);
   connect(episodes_, &QTableWidget::cellClicked, this, [this](int row, int) {
     if (!replay_ || row < 0 || std::size_t(row) >= replay_->episode_starts().size()) return;
     set_playing(false);
     seek(replay_->episode_starts()[std::size_t(row)]);
   });
-
-  timer_ = new QTimer(this);
-  timer_->setInterval(15);
-  connect(timer_, &QTimer::timeout, this, [this] { tick(); });
-  setFocusPolicy(Qt::StrongFocus);
-  resize(1280, 860);
+  return episodes_;
 }
 
 bool ReplayWindow::open(const QString& path) {

@@ -46,7 +46,28 @@ SpaceMouseDialog::SpaceMouseDialog(QString path, std::function<RawSpaceMouseInpu
   file->setObjectName("settingsFile");
   file->setWordWrap(true);
   layout->addWidget(file);
+  layout->addWidget(axes_group());
+  layout->addWidget(device_group());
+  layout->addWidget(preview_group());
+  message_ = new QLabel(this);
+  message_->setObjectName("settingsMessage");
+  message_->setWordWrap(true);
+  layout->addWidget(message_);
+  layout->addWidget(button_box());
+  read_file();
 
+  timer_.setInterval(33);
+  connect(&timer_, &QTimer::timeout, this, &SpaceMouseDialog::refresh_preview);
+  if (source_) {
+    timer_.start();
+  } else {
+    status_->setText(tr("No preview: no SpaceMouse can be opened in this build"));
+  }
+  refresh_preview();
+}
+
+// One row per output axis: the device axis it reads, its sign, scale and rate speed.
+QGroupBox* SpaceMouseDialog::axes_group() {
   auto* axes_box = new QGroupBox(tr("Axes (output axis i drives action dimension i)"), this);
   auto* grid = new QGridLayout(axes_box);
   const QStringList head = {tr("output"), tr("reads device axis"), tr("invert"), tr("scale"),
@@ -71,8 +92,11 @@ SpaceMouseDialog::SpaceMouseDialog(QString path, std::function<RawSpaceMouseInpu
            "(the range [-1, 1] is 2 units wide)"));
     grid->addWidget(speed_[k], i + 1, 4);
   }
-  layout->addWidget(axes_box);
+  return axes_box;
+}
 
+// Full scale, dead zone and the deadman button.
+QGroupBox* SpaceMouseDialog::device_group() {
   auto* general = new QGroupBox(tr("Device"), this);
   auto* form = new QFormLayout(general);
   full_scale_ = spin(general, 1, 10000, 10, 0, "fullScale");
@@ -91,8 +115,11 @@ SpaceMouseDialog::SpaceMouseDialog(QString path, std::function<RawSpaceMouseInpu
       tr("A button that must be held to teach: released, the teacher is lost and the episode "
          "pauses with the robot holding. Button 0 is HG-DAgger's takeover"));
   form->addRow(tr("Deadman"), deadman_);
-  layout->addWidget(general);
+  return general;
+}
 
+// What a teacher would read with the settings as the fields say: status, axes and raw counts.
+QGroupBox* SpaceMouseDialog::preview_group() {
   auto* preview = new QGroupBox(tr("Live preview (as these settings shape the puck)"), this);
   auto* pl = new QVBoxLayout(preview);
   status_ = new QLabel(preview);
@@ -106,13 +133,11 @@ SpaceMouseDialog::SpaceMouseDialog(QString path, std::function<RawSpaceMouseInpu
   pl->addWidget(status_);
   pl->addWidget(axes_);
   pl->addWidget(raw_);
-  layout->addWidget(preview);
+  return preview;
+}
 
-  message_ = new QLabel(this);
-  message_->setObjectName("settingsMessage");
-  message_->setWordWrap(true);
-  layout->addWidget(message_);
-
+// Save (checks and writes the file, then closes), Defaults and Close.
+QDialogButtonBox* SpaceMouseDialog::button_box() {
   auto* buttons = new QDialogButtonBox(this);
   auto* save_button = buttons->addButton(tr("Save"), QDialogButtonBox::AcceptRole);
   save_button->setObjectName("saveButton");
@@ -127,23 +152,17 @@ SpaceMouseDialog::SpaceMouseDialog(QString path, std::function<RawSpaceMouseInpu
   connect(defaults, &QPushButton::clicked, this,
           [this] { set_config(devices::SpaceMouseConfig{}); });
   connect(close, &QPushButton::clicked, this, &QDialog::reject);
-  layout->addWidget(buttons);
+  return buttons;
+}
 
+// The settings file into the fields: its defaults, and a message, when it cannot be used.
+void SpaceMouseDialog::read_file() {
   std::string error;
   set_config(devices::load_spacemouse_config_or_defaults(path_.toStdString(), &error));
   if (!error.empty())
     message_->setText(tr("The file could not be used, these are the defaults (Save replaces "
                          "it): %1")
                           .arg(QString::fromStdString(error)));
-
-  timer_.setInterval(33);
-  connect(&timer_, &QTimer::timeout, this, &SpaceMouseDialog::refresh_preview);
-  if (source_) {
-    timer_.start();
-  } else {
-    status_->setText(tr("No preview: no SpaceMouse can be opened in this build"));
-  }
-  refresh_preview();
 }
 
 devices::SpaceMouseConfig SpaceMouseDialog::config() const {

@@ -20,8 +20,10 @@
 
 class QComboBox;
 class QElapsedTimer;
+class QHBoxLayout;
 class QLabel;
 class QPushButton;
+class QSplitter;
 class QTableWidget;
 class QTimer;
 
@@ -106,6 +108,11 @@ class ReplayWindow : public QWidget {
 
  private:
   void build();
+  // The parts build() lays out top to bottom.
+  QSplitter* build_views();
+  QHBoxLayout* build_controls();
+  void connect_controls();
+  QTableWidget* build_episodes();
   void fill_episodes();
   void show_step();
   void tick();

@@ -16,7 +16,9 @@
 
 class QCheckBox;
 class QComboBox;
+class QDialogButtonBox;
 class QDoubleSpinBox;
+class QGroupBox;
 class QLabel;
 
 namespace cubedagger::ui {
@@ -56,6 +58,13 @@ class SpaceMouseDialog final : public QDialog {
   void saved(const cubedagger::devices::SpaceMouseConfig& config);
 
  private:
+  // The dialog's parts, built in the order they show (and are reached by Tab).
+  QGroupBox* axes_group();
+  QGroupBox* device_group();
+  QGroupBox* preview_group();
+  QDialogButtonBox* button_box();
+  void read_file();
+
   QString path_;
   std::function<RawSpaceMouseInput()> source_;
   std::array<QComboBox*, 6> axis_{};
