@@ -82,17 +82,40 @@ void match_dpi(QImage& image, const QWidget& w) {
 
 }  // namespace
 
-void DimensionStrip::paint_readout(const QRectF& readout, qreal dpr) {
-  // What the readout shows: the texts and the sparkline of log10 p_i (1 .. 1e6) on a log scale
-  // fitted to what it shows (at least a factor of 2, so that a steady p stays readable), with
-  // its range written beside it. It is redrawn only when one of them changed.
-  const QFont small = theme::mono(int(font().pointSizeF() * 0.9));
-  const QRectF spark_box(readout.left() + 6, readout.top() + readout.height() * 0.62,
-                         readout.width() - 12, readout.height() * 0.36);
-  const int n = history_->size();
+namespace {
+
+// The sparkline of log10 p_i in the readout: its box (with the range's labels at its left), the
+// plot inside it, the range and the line.
+struct Sparkline {
+  QRectF box, plot;
   QString top, bottom;
-  QRectF spark;
-  QPolygonF line;
+  double lo, hi;
+  const QPolygonF& line;
+};
+
+void draw_sparkline(QPainter& p, const Sparkline& s, const QFont& small) {
+  const QFontMetricsF sm(small);
+  const double labelW = s.plot.left() - s.box.left();
+  p.drawText(QRectF(s.box.left(), s.box.top() - 2, labelW - 3, sm.height()),
+             Qt::AlignRight | Qt::AlignTop, s.top);
+  p.drawText(QRectF(s.box.left(), s.box.bottom() - sm.height() + 2, labelW - 3, sm.height()),
+             Qt::AlignRight | Qt::AlignBottom, s.bottom);
+  p.setPen(theme::grid());
+  p.drawRect(s.plot);
+  const double l2 = std::log10(2.0);  // p = 2: the arithmetic mean
+  if (l2 > s.lo && l2 < s.hi) {
+    const double y2 = s.plot.bottom() - s.plot.height() * (l2 - s.lo) / (s.hi - s.lo);
+    p.drawLine(QPointF(s.plot.left(), y2), QPointF(s.plot.right(), y2));
+  }
+  p.setPen(QPen(theme::agent_mean(), 1.4));
+  p.setRenderHint(QPainter::Antialiasing, true);
+  p.drawPolyline(s.line);
+}
+
+}  // namespace
+
+std::pair<double, double> DimensionStrip::spark_range() const {
+  const int n = history_->size();
   double lo = 1e300, hi = -1e300;
   if (n >= 2) {
     for (int i = 0; i < n; ++i) {
@@ -110,28 +133,73 @@ void DimensionStrip::paint_readout(const QRectF& readout, qreal dpr) {
       lo = std::max(0.0, mid - min_span / 2);
       hi = lo + min_span;
     }
+  }
+  return {lo, hi};
+}
+
+void DimensionStrip::measure_range_labels(const QString& top, const QString& bottom,
+                                          const QFont& small) {
+  if (top == label_top_ && bottom == label_bottom_ && small == label_font_) return;
+  // Measured when the range's labels change (text shaping is the costly part of a frame).
+  const QFontMetricsF sm(small);
+  label_top_ = top;
+  label_bottom_ = bottom;
+  label_font_ = small;
+  label_width_ = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
+}
+
+QPolygonF DimensionStrip::spark_points(const QRectF& spark, double lo, double hi) const {
+  const int n = history_->size();
+  QPolygonF points;
+  points.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& s = history_->at(i);
+    if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
+    const double v = (std::log10(std::clamp(s.p[dim_], 1.0, 1e6)) - lo) / (hi - lo);
+    points.append(
+        QPointF(spark.left() + spark.width() * i / (n - 1), spark.bottom() - v * spark.height()));
+  }
+  return simplified(points);
+}
+
+void DimensionStrip::draw_readout_texts(QPainter& p, const QRectF& readout,
+                                        const QFont& small) const {
+  p.fillRect(readout, theme::panel());
+  p.setPen(theme::grid());
+  p.drawRect(readout);
+  QFont f = font();
+  f.setBold(true);
+  p.setFont(f);
+  p.setPen(theme::executed());
+  p.drawText(readout.adjusted(6, 2, -4, 0), Qt::AlignLeft | Qt::AlignTop, label_);
+  QFont big = theme::mono(int(font().pointSizeF() * 1.45));
+  big.setBold(true);
+  p.setFont(big);
+  p.drawText(readout.adjusted(34, 0, -6, 0).adjusted(0, 0, 0, -readout.height() * 0.55),
+             Qt::AlignRight | Qt::AlignVCenter, QStringLiteral("p ") + p_text_);
+  p.setFont(small);
+  p.setPen(theme::text_dim());
+  p.drawText(readout.adjusted(6, readout.height() * 0.40, -6, 0), Qt::AlignRight | Qt::AlignTop,
+             QStringLiteral("rho ") + rho_text_);
+}
+
+void DimensionStrip::paint_readout(const QRectF& readout, qreal dpr) {
+  // What the readout shows: the texts and the sparkline of log10 p_i (1 .. 1e6) on a log scale
+  // fitted to what it shows (at least a factor of 2, so that a steady p stays readable), with
+  // its range written beside it. It is redrawn only when one of them changed.
+  const QFont small = theme::mono(int(font().pointSizeF() * 0.9));
+  const QRectF spark_box(readout.left() + 6, readout.top() + readout.height() * 0.62,
+                         readout.width() - 12, readout.height() * 0.36);
+  QString top, bottom;
+  QRectF spark;
+  QPolygonF line;
+  const auto [lo, hi] = spark_range();
+  if (lo <= hi) {
     top = format_p(std::pow(10.0, hi));
     bottom = format_p(std::pow(10.0, lo));
-    if (top != label_top_ || bottom != label_bottom_ || small != label_font_) {
-      // Measured when the range's labels change (text shaping is the costly part of a frame).
-      const QFontMetricsF sm(small);
-      label_top_ = top;
-      label_bottom_ = bottom;
-      label_font_ = small;
-      label_width_ = std::max(sm.horizontalAdvance(top), sm.horizontalAdvance(bottom)) + 4;
-    }
-    const double labelW = label_width_;
-    spark = spark_box.adjusted(labelW, 1, 0, -1);
-    QPolygonF points;
-    points.reserve(n);
-    for (int i = 0; i < n; ++i) {
-      const auto& s = history_->at(i);
-      if (s.p.size() <= dim_ || !std::isfinite(s.p[dim_])) continue;
-      const double v = (std::log10(std::clamp(s.p[dim_], 1.0, 1e6)) - lo) / (hi - lo);
-      points.append(
-          QPointF(spark.left() + spark.width() * i / (n - 1), spark.bottom() - v * spark.height()));
-    }
-    line = simplified(points);
+    measure_range_labels(top, bottom, small);
+    spark = spark_box.adjusted(label_width_, 1, 0, -1);
+    line = spark_points(spark, lo, hi);
   }
   const QSize px(int(std::ceil((readout.width() + 1) * dpr)),
                  int(std::ceil((readout.height() + 1) * dpr)));
@@ -151,41 +219,9 @@ void DimensionStrip::paint_readout(const QRectF& readout, qreal dpr) {
   readout_.fill(palette().window().color());
   QPainter p(&readout_);
   p.translate(-readout.topLeft());
-  p.fillRect(readout, theme::panel());
-  p.setPen(theme::grid());
-  p.drawRect(readout);
-  QFont f = font();
-  f.setBold(true);
-  p.setFont(f);
-  p.setPen(theme::executed());
-  p.drawText(readout.adjusted(6, 2, -4, 0), Qt::AlignLeft | Qt::AlignTop, label_);
-  QFont big = theme::mono(int(font().pointSizeF() * 1.45));
-  big.setBold(true);
-  p.setFont(big);
-  p.drawText(readout.adjusted(34, 0, -6, 0).adjusted(0, 0, 0, -readout.height() * 0.55),
-             Qt::AlignRight | Qt::AlignVCenter, QStringLiteral("p ") + p_text_);
-  p.setFont(small);
-  p.setPen(theme::text_dim());
-  p.drawText(readout.adjusted(6, readout.height() * 0.40, -6, 0), Qt::AlignRight | Qt::AlignTop,
-             QStringLiteral("rho ") + rho_text_);
+  draw_readout_texts(p, readout, small);
   if (top.isEmpty()) return;
-  const QFontMetricsF sm(small);
-  const double labelW = spark.left() - spark_box.left();
-  p.drawText(QRectF(spark_box.left(), spark_box.top() - 2, labelW - 3, sm.height()),
-             Qt::AlignRight | Qt::AlignTop, top);
-  p.drawText(
-      QRectF(spark_box.left(), spark_box.bottom() - sm.height() + 2, labelW - 3, sm.height()),
-      Qt::AlignRight | Qt::AlignBottom, bottom);
-  p.setPen(theme::grid());
-  p.drawRect(spark);
-  const double l2 = std::log10(2.0);  // p = 2: the arithmetic mean
-  if (l2 > lo && l2 < hi) {
-    const double y2 = spark.bottom() - spark.height() * (l2 - lo) / (hi - lo);
-    p.drawLine(QPointF(spark.left(), y2), QPointF(spark.right(), y2));
-  }
-  p.setPen(QPen(theme::agent_mean(), 1.4));
-  p.setRenderHint(QPainter::Antialiasing, true);
-  p.drawPolyline(line);
+  draw_sparkline(p, Sparkline{spark_box, spark, top, bottom, lo, hi, line}, small);
 }
 
 void DimensionStrip::draw_trace(QPainter& p, int first, double dx, double height) const {

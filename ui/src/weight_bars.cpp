@@ -65,46 +65,11 @@ void WeightBars::paintEvent(QPaintEvent*) {
   QPainter p(this);  // antialiased only for the banner's round corners
   p.fillRect(rect(), palette().window());
   const QRectF area = QRectF(rect()).adjusted(6, 4, -6, -4);
-
-  // Banner: who is steering.
   const int heads = valid_ ? int(weights_.size()) - 1 : 0;
-  const double expert_share = valid_ && has_expert_
-                                  ? (source_ == ActionSource::kExpert  ? 1.0
-                                     : source_ == ActionSource::kAgent ? 0.0
-                                                                       : weights_[heads])
-                                  : 0.0;
-  QColor banner = theme::text_dim();
-  if (stopped_) {
-    banner = theme::stop();
-  } else if (valid_) {
-    banner = expert_share >= 0.5 ? theme::expert() : theme::agent_mean();
-  }
   const QRectF bannerRect(area.left(), area.top(), area.width(), 34);
-  QPainterPath bp;
-  bp.addRoundedRect(bannerRect, 5, 5);
-  p.setRenderHint(QPainter::Antialiasing, true);
-  p.fillPath(bp, banner);
-  p.setRenderHint(QPainter::Antialiasing, false);
-  QFont bf = font();
-  bf.setBold(true);
-  bf.setPointSizeF(bf.pointSizeF() * 1.35);
-  p.setFont(bf);
-  p.setPen(Qt::white);
-  p.drawText(bannerRect, Qt::AlignCenter, steering_);
-
-  // Composition of a^c: one segment per candidate, the expert's last.
+  draw_banner(p, bannerRect, heads);
   const QRectF compRect(area.left(), bannerRect.bottom() + 6, area.width(), 12);
-  p.setPen(Qt::NoPen);
-  p.fillRect(compRect, theme::grid());
-  if (valid_) {
-    double x = compRect.left();
-    for (int k = 0; k <= heads; ++k) {
-      const double w = std::clamp(weights_[k], 0.0, 1.0) * compRect.width();
-      p.fillRect(QRectF(x, compRect.top(), w, compRect.height()),
-                 k == heads ? theme::expert() : theme::agent(k, heads));
-      x += w;
-    }
-  }
+  draw_composition(p, compRect, heads);
 
   // Bars.
   QFont small = font();
@@ -130,6 +95,53 @@ void WeightBars::paintEvent(QPaintEvent*) {
     p.drawText(plot, Qt::AlignCenter, tr("no step yet: start an episode"));
     return;
   }
+  draw_bars(p, plot, heads, small, labelH);
+}
+
+// Banner: who is steering, in the colour of who has the larger share (red when stopped).
+void WeightBars::draw_banner(QPainter& p, const QRectF& bannerRect, int heads) {
+  const double expert_share = valid_ && has_expert_
+                                  ? (source_ == ActionSource::kExpert  ? 1.0
+                                     : source_ == ActionSource::kAgent ? 0.0
+                                                                       : weights_[heads])
+                                  : 0.0;
+  QColor banner = theme::text_dim();
+  if (stopped_) {
+    banner = theme::stop();
+  } else if (valid_) {
+    banner = expert_share >= 0.5 ? theme::expert() : theme::agent_mean();
+  }
+  QPainterPath bp;
+  bp.addRoundedRect(bannerRect, 5, 5);
+  p.setRenderHint(QPainter::Antialiasing, true);
+  p.fillPath(bp, banner);
+  p.setRenderHint(QPainter::Antialiasing, false);
+  QFont bf = font();
+  bf.setBold(true);
+  bf.setPointSizeF(bf.pointSizeF() * 1.35);
+  p.setFont(bf);
+  p.setPen(Qt::white);
+  p.drawText(bannerRect, Qt::AlignCenter, steering_);
+}
+
+// Composition of a^c: one segment per candidate, the expert's last.
+void WeightBars::draw_composition(QPainter& p, const QRectF& compRect, int heads) {
+  p.setPen(Qt::NoPen);
+  p.fillRect(compRect, theme::grid());
+  if (!valid_) return;
+  double x = compRect.left();
+  for (int k = 0; k <= heads; ++k) {
+    const double w = std::clamp(weights_[k], 0.0, 1.0) * compRect.width();
+    p.fillRect(QRectF(x, compRect.top(), w, compRect.height()),
+               k == heads ? theme::expert() : theme::agent(k, heads));
+    x += w;
+  }
+}
+
+// One bar per candidate and the expert's (grey when there is none), its percentage above it and
+// its name below.
+void WeightBars::draw_bars(QPainter& p, const QRectF& plot, int heads, const QFont& small,
+                           double labelH) {
   const int n = heads + 1;
   const double slot = plot.width() / n;
   const double barW = std::max(4.0, slot * 0.68);

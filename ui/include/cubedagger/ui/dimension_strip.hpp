@@ -5,6 +5,7 @@
 #include <QImage>
 #include <QPolygonF>
 #include <QWidget>
+#include <utility>
 
 #include "cubedagger/ui/history.hpp"
 
@@ -36,6 +37,12 @@ class DimensionStrip : public QWidget {
 
  private:
   void paint_readout(const QRectF& readout, qreal dpr);
+  // The steps of paint_readout: the range of log10 p_i over the history (lo > hi: none), the
+  // width of its labels, the sparkline's points, and the label, p and rho texts.
+  std::pair<double, double> spark_range() const;
+  void measure_range_labels(const QString& top, const QString& bottom, const QFont& small);
+  QPolygonF spark_points(const QRectF& spark, double lo, double hi) const;
+  void draw_readout_texts(QPainter& p, const QRectF& readout, const QFont& small) const;
   void update_trace(const QSizeF& size, qreal dpr);
   void draw_trace(QPainter& p, int first, double dx, double height) const;
 

@@ -30,6 +30,11 @@ class WeightBars : public QWidget {
   void paintEvent(QPaintEvent*) override;
 
  private:
+  // The parts paintEvent draws top to bottom (`heads` = K, the expert's weight is weights_[K]).
+  void draw_banner(QPainter& p, const QRectF& bannerRect, int heads);
+  void draw_composition(QPainter& p, const QRectF& compRect, int heads);
+  void draw_bars(QPainter& p, const QRectF& plot, int heads, const QFont& small, double labelH);
+
   Vec weights_;
   std::vector<int> shown_;  // the weights as drawn, in hundredths of a percent
   bool has_expert_ = false, stopped_ = false, valid_ = false;
