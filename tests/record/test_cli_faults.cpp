@@ -132,14 +132,34 @@ bool has(const Outcome& o, const std::string& text) {
 #define EXPECT_SAYS(o, text) \
   EXPECT_TRUE(has(o, text)) << "missing '" << text << "' in:\n" << o.output
 
+// `path`, made a new folder.
+std::string new_folder(const std::string& path) {
+  fs::create_directory(path);
+  return path;
+}
+
+// A small filesystem (a tmpfs of `size`, e.g. "1m") at DIR/disk, for the test's scope: a disk
+// that fills up.
+struct SmallDisk {
+  SmallDisk(const TempDir& dir, const std::string& size)
+      : path(new_folder(dir.file("disk"))), mount(path, "tmpfs", ("size=" + size).c_str()) {}
+  const std::string path;
+  Mount mount;
+};
+
+// A read-only folder at DIR/ro (a read-only bind mount), for the test's scope.
+struct ReadOnlyFolder {
+  explicit ReadOnlyFolder(const TempDir& dir) : path(new_folder(dir.file("ro"))), mount(path) {}
+  const std::string path;
+  Mount mount;
+};
+
 TEST(CliFaults, RunRecordingToAFullDiskStopsWithinSecondsAndSaysWhy) {
   REQUIRE_MOUNTS();
   ASSERT_FALSE(cli().empty());
   TempDir dir;
-  const std::string disk = dir.file("disk");
-  fs::create_directory(disk);
-  Mount tmpfs(disk, "tmpfs", "size=1m");
-  const std::string session = disk + "/s.cdsession";
+  const SmallDisk disk(dir, "1m");
+  const std::string session = disk.path + "/s.cdsession";
   const Outcome o = run({run_args(dir.file("out"), session)}, dir.file("log"));
   std::printf("full disk: exit %d after %.2f s\n", o.code, o.seconds);
   EXPECT_EQ(o.code, 1) << o.output;
@@ -159,9 +179,8 @@ TEST(CliFaults, RunRecordingToAFullDiskStopsWithinSecondsAndSaysWhy) {
 TEST(CliFaults, RunRecordingIntoAReadOnlyFolderFailsAtOnce) {
   REQUIRE_MOUNTS();
   TempDir dir;
-  const std::string ro = dir.file("ro");
-  fs::create_directory(ro);
-  Mount mount(ro);
+  const ReadOnlyFolder folder(dir);
+  const std::string& ro = folder.path;
   const Outcome o = run({run_args(dir.file("out"), ro + "/s.cdsession")}, dir.file("log"));
   EXPECT_EQ(o.code, 1) << o.output;
   EXPECT_LT(o.seconds, 10.0);
@@ -173,13 +192,10 @@ TEST(CliFaults, RunRecordingIntoAReadOnlyFolderFailsAtOnce) {
 TEST(CliFaults, RunFolderOnAFullOrReadOnlyDiskIsAClearError) {
   REQUIRE_MOUNTS();
   TempDir dir;
-  const std::string disk = dir.file("disk"), ro = dir.file("ro");
-  fs::create_directory(disk);
-  fs::create_directory(ro);
-  Mount tmpfs(disk, "tmpfs", "size=64k");
-  fill(disk + "/filler");
-  Mount mount(ro);
-  for (const std::string& out : {disk + "/run", ro + "/run"}) {
+  const SmallDisk disk(dir, "64k");
+  fill(disk.path + "/filler");
+  const ReadOnlyFolder ro(dir);
+  for (const std::string& out : {disk.path + "/run", ro.path + "/run"}) {
     const Outcome o = run({run_args(out, "", 2)}, dir.file("log"));
     EXPECT_EQ(o.code, 1) << o.output;
     EXPECT_SAYS(o, out);
@@ -216,12 +232,10 @@ TEST(CliFaults, SigintEndsARunAtOnceAndTheSessionMarksTheEpisode) {
 TEST(CliFaults, SigintOnAFullDiskEndsTheRunAtOnce) {
   REQUIRE_MOUNTS();
   TempDir dir;
-  const std::string disk = dir.file("disk");
-  fs::create_directory(disk);
-  Mount tmpfs(disk, "tmpfs", "size=1m");
-  Launch l{run_args(dir.file("out"), disk + "/s.cdsession", 100000)};
+  const SmallDisk disk(dir, "1m");
+  Launch l{run_args(dir.file("out"), disk.path + "/s.cdsession", 100000)};
   l.signal_after_s = 1.0;
-  l.signal_when_exists = disk + "/s.cdsession";
+  l.signal_when_exists = disk.path + "/s.cdsession";
   const Outcome o = run(l, dir.file("log"));
   std::printf("SIGINT on a full disk: exit %d, %.3f s after the signal\n", o.code,
               o.after_signal_s);
@@ -260,11 +274,9 @@ TEST(CliFaults, ExportToAFullReadOnlyOrFailingDiskIsAClearErrorNeverACrash) {
   REQUIRE_MOUNTS();
   TempDir dir;
   const std::string session = recorded(dir);
-  const std::string disk = dir.file("disk"), ro = dir.file("ro");
-  fs::create_directory(disk);
-  fs::create_directory(ro);
-  Mount tmpfs(disk, "tmpfs", "size=20k");
-  Mount mount(ro);
+  const SmallDisk small(dir, "20k");
+  const ReadOnlyFolder folder(dir);
+  const std::string &disk = small.path, &ro = folder.path;
   struct Case {
     std::string out, says;
     std::vector<std::string> env;
@@ -295,10 +307,8 @@ TEST(CliFaults, StudioRecordingToAFullDiskStopsAndSaysWhy) {
   const char* studio = std::getenv("CUBEDAGGER_STUDIO_EXE");
   if (!studio || !*studio) GTEST_SKIP() << "this build has no studio";
   TempDir dir;
-  const std::string disk = dir.file("disk");
-  fs::create_directory(disk);
-  Mount tmpfs(disk, "tmpfs", "size=1m");
-  const std::string session = disk + "/s.cdsession";
+  const SmallDisk disk(dir, "1m");
+  const std::string session = disk.path + "/s.cdsession";
   Launch l{{studio, "--offscreen", "--settings", dir.file("s.ini"), "--task", "pendulum",
             "--episodes", "12", "--evaluate-every", "0", "--rate", "0", "--steps", "200",
             "--record", session}};
