@@ -207,7 +207,12 @@ TEST(CliFaults, RunFolderOnAFullOrReadOnlyDiskIsAClearError) {
 TEST(CliFaults, SigintEndsARunAtOnceAndTheSessionMarksTheEpisode) {
   REQUIRE_MOUNTS();
   TempDir dir;
-  const std::string session = dir.file("s.cdsession");
+  // The session on a disk of its own (a tmpfs with room for this run): the bound is on the
+  // program's answer to the signal. On the machine's disk it also held that disk's latency: the
+  // close after the signal commits with about five fsyncs, and a disk kept busy by the other
+  // tests of a full suite may take hundreds of milliseconds for each.
+  const SmallDisk disk(dir, "256m");
+  const std::string session = disk.path + "/s.cdsession";
   for (bool ignored : {false, true}) {
     fs::remove(session);
     Launch l{run_args(dir.file("out"), session, 100000)};
