@@ -1,5 +1,6 @@
 #pragma once
-// Shared helpers of the recording tests: temporary folders and steps of known content.
+// Shared helpers of the recording tests: temporary folders, recorder configurations and steps of
+// known content.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -10,6 +11,7 @@
 #include <iterator>
 #include <string>
 
+#include "cubedagger/record/recorder.hpp"
 #include "cubedagger/types.hpp"
 
 namespace cubedagger::record::test {
@@ -33,6 +35,16 @@ class TempDir {
  private:
   std::string path_;
 };
+
+/// A recorder's configuration for steps of `heads` heads, `action_dim` action and `state_dim`
+/// state entries; the rest as RecorderConfig has it.
+inline RecorderConfig recorder_config(int heads, int action_dim, int state_dim) {
+  RecorderConfig c;
+  c.state_dim = state_dim;
+  c.action_dim = action_dim;
+  c.heads = heads;
+  return c;
+}
 
 inline std::string read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

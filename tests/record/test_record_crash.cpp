@@ -65,10 +65,7 @@ bool has_first_commit(const std::string& path) {
 
 [[noreturn]] void record_forever(const std::string& path, Shared* shared) {
   try {
-    RecorderConfig c;
-    c.state_dim = kS;
-    c.action_dim = kA;
-    c.heads = kK;
+    RecorderConfig c = test::recorder_config(kK, kA, kS);
     c.capacity = 4096;
     c.batch_period_s = 0.1;
     Recorder rec(path, c);
@@ -217,10 +214,7 @@ TEST(RecordCrash, SigkillWhileANewFileIsCreatedLeavesAFileThatOpens) {
       SessionStore store(path, OpenMode::kReadOnly);
       ASSERT_EQ(store.integrity_check(), "ok") << "round " << kill;
     }
-    RecorderConfig c;
-    c.state_dim = kS;
-    c.action_dim = kA;
-    c.heads = kK;
+    RecorderConfig c = test::recorder_config(kK, kA, kS);
     Recorder rec(path, c);
     ASSERT_TRUE(rec.close()) << "round " << kill << ": " << rec.status().message;
   }

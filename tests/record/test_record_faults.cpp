@@ -34,10 +34,7 @@ constexpr int kK = 10, kA = 6, kS = 902;  // the real robot's sizes: about 6 KB 
 using test::Mount;
 
 RecorderConfig robot_config() {
-  RecorderConfig c;
-  c.state_dim = kS;
-  c.action_dim = kA;
-  c.heads = kK;
+  RecorderConfig c = test::recorder_config(kK, kA, kS);
   c.capacity = 1024;
   c.batch_period_s = 0.05;
   c.retry_period_s = 0.05;

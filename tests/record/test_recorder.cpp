@@ -50,10 +50,7 @@ using test::TempDir;
 constexpr int kK = 4, kA = 3, kS = 16;
 
 RecorderConfig small_config() {
-  RecorderConfig c;
-  c.state_dim = kS;
-  c.action_dim = kA;
-  c.heads = kK;
+  RecorderConfig c = test::recorder_config(kK, kA, kS);
   c.capacity = 256;
   c.batch_period_s = 0.05;
   return c;

@@ -25,10 +25,7 @@ constexpr int kK = 3, kA = 2, kS = 8;
 
 std::string recorded(const TempDir& dir) {
   const std::string path = dir.file("s.cdsession");
-  RecorderConfig c;
-  c.state_dim = kS;
-  c.action_dim = kA;
-  c.heads = kK;
+  RecorderConfig c = test::recorder_config(kK, kA, kS);
   Recorder rec(path, c);
   StepRecord r;
   r.resize(kK, kA, kS);

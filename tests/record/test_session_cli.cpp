@@ -49,10 +49,7 @@ void record_session(const std::string& path) {
   c.method = MethodConfig::by_name("C3");
   c.batch_size = 10;
   Engine engine(c);
-  RecorderConfig rc;
-  rc.state_dim = 3;
-  rc.action_dim = 2;
-  rc.heads = 4;
+  RecorderConfig rc = test::recorder_config(4, 2, 3);
   Recorder rec(path, rc);
   for (int e = 0; e < 2; ++e) {
     engine.begin_episode();

@@ -72,10 +72,7 @@ TEST(SessionFrames, FramesRoundTripThroughTheRecorder) {
   FrameOptions o;
   o.every_steps = 1;
   {
-    RecorderConfig rc;
-    rc.state_dim = kS;
-    rc.action_dim = kA;
-    rc.heads = kK;
+    RecorderConfig rc = test::recorder_config(kK, kA, kS);
     Recorder rec(path, rc);
     rec.set_meta(kFrameOptionsKey, frame_options_json(o));
     EpisodeInfo info;
@@ -203,10 +200,7 @@ TEST(SessionFrames, AFormatTwoFileResumesAndIsUpgradedInPlace) {
   EXPECT_TRUE(res.policy_restored);
   EXPECT_EQ(res.dataset_rows, 12);
   {
-    RecorderConfig rc;
-    rc.state_dim = 3;
-    rc.action_dim = 2;
-    rc.heads = 2;
+    RecorderConfig rc = test::recorder_config(2, 2, 3);
     Recorder rec(path, rc);
     EXPECT_EQ(rec.first_free_episode(), 2);
     rec.begin_episode(episode_info(2, "synthetic", engine.config()));

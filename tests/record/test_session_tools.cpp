@@ -31,11 +31,7 @@ EngineConfig small_engine(const std::string& method) {
 }
 
 RecorderConfig recorder_for(const EngineConfig& c) {
-  RecorderConfig r;
-  r.state_dim = c.policy.state_dim;
-  r.action_dim = c.policy.action_dim;
-  r.heads = c.policy.heads;
-  return r;
+  return test::recorder_config(c.policy.heads, c.policy.action_dim, c.policy.state_dim);
 }
 
 void synthetic_state(std::int64_t episode, int t, float* s) {
