@@ -44,13 +44,19 @@ class StopReachableTest : public test::StudioWindowTest {
     return false;
   }
 
-  // Presses Esc, then (after a release) F12 on the open modal dialog, then closes it.
-  void press_keys_in_dialog(Pressed& out) {
+  // The modal dialog once one is open, the events processed meanwhile; null after 10 s without.
+  static QWidget* open_modal() {
     QElapsedTimer clock;
     clock.start();
     QWidget* modal = nullptr;
     while (!(modal = QApplication::activeModalWidget()) && clock.elapsed() < 10000)
       QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+    return modal;
+  }
+
+  // Presses Esc, then (after a release) F12 on the open modal dialog, then closes it.
+  void press_keys_in_dialog(Pressed& out) {
+    QWidget* const modal = open_modal();
     if (!modal) return;
     out.dialog = QString::fromLatin1(modal->metaObject()->className());
     out.paused = wait_snapshot([](const session::Snapshot& s) {
@@ -143,11 +149,7 @@ class StopReachableTest : public test::StudioWindowTest {
     // Esc in the release dialog is its "Keep it stopped".
     bool saw_box = false;
     QTimer::singleShot(0, window_.get(), [&] {
-      QElapsedTimer clock;
-      clock.start();
-      QWidget* modal = nullptr;
-      while (!(modal = QApplication::activeModalWidget()) && clock.elapsed() < 10000)
-        QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+      QWidget* const modal = open_modal();
       if (!modal) return;
       saw_box = qobject_cast<QMessageBox*>(modal) != nullptr;
       QTest::keyClick(modal->focusWidget() ? modal->focusWidget() : modal, Qt::Key_Escape);
