@@ -11,6 +11,7 @@
 #include "cubedagger/study/run_loop.hpp"
 #include "cubedagger/study/scoop_study.hpp"
 #include "cubedagger/ui/session_settings.hpp"
+#include "test_support.hpp"
 
 using namespace cubedagger;
 
@@ -65,12 +66,8 @@ class PresetsTest : public QObject {
 
   void everyDepartureOfTheStudioIsNamed() {
     const ui::SessionSettings s = studio("scoop", "C3");
-    QCOMPARE(s.learning_summary(),
-             QStringLiteral("rate actions, beta-NLL 1, 10 passes per episode, sigma_bar 1, "
-                            "adaptive bias correction (departures from the paper)"));
-    QCOMPARE(s.learning_summary(true),
-             QStringLiteral("departures: rate, \u03b2-NLL 1, 10 passes, \u03c3\u0304 1, adaptive "
-                            "bias corr."));
+    QCOMPARE(s.learning_summary(), test::kScoopDepartures);
+    QCOMPARE(s.learning_summary(true), test::kScoopDeparturesShort);
     // A resumed session names its own file's settings.
     ui::SessionSettings old = s;
     old.normalization = InputNormalization::kEveryEpoch;

@@ -92,12 +92,8 @@ class ScoopSessionTest : public test::StudioWindowTest {
     QCOMPARE(s.sigma_bar, 1.0);
     auto* sigma_note = d.findChild<QLabel*>("sigmaBarNote");
     QVERIFY(sigma_note && sigma_note->text().startsWith("departure"));
-    QCOMPARE(s.learning_summary(),
-             QStringLiteral("rate actions, beta-NLL 1, 10 passes per episode, sigma_bar 1, "
-                            "adaptive bias correction (departures from the paper)"));
-    QCOMPARE(s.learning_summary(true),
-             QStringLiteral("departures: rate, \u03b2-NLL 1, 10 passes, \u03c3\u0304 1, adaptive "
-                            "bias corr."));
+    QCOMPARE(s.learning_summary(), test::kScoopDepartures);
+    QCOMPARE(s.learning_summary(true), test::kScoopDeparturesShort);
     // EnsembleDAgger keeps the paper's 0.1 (its 14 of 15 were measured with it).
     d.findChild<QComboBox*>("method")->setCurrentText("EV1");
     QCOMPARE(d.settings().sigma_bar, 0.1);

@@ -25,4 +25,12 @@ inline ui::SessionSettings small_pendulum(const QString& teacher = QStringLitera
   return s;
 }
 
+/// What a scooping robot's session with the studio's defaults says of its learning settings: its
+/// departures from the paper, in full and in the short form.
+inline const QString kScoopDepartures = QStringLiteral(
+    "rate actions, beta-NLL 1, 10 passes per episode, sigma_bar 1, adaptive bias correction "
+    "(departures from the paper)");
+inline const QString kScoopDeparturesShort = QStringLiteral(
+    "departures: rate, \u03b2-NLL 1, 10 passes, \u03c3\u0304 1, adaptive bias corr.");
+
 }  // namespace cubedagger::test
