@@ -161,6 +161,23 @@ void MainWindow::build_actions() {
   tb->setMovable(false);
   tb->setToolButtonStyle(Qt::ToolButtonTextBesideIcon);
   auto* file = menuBar()->addMenu(tr("&Session"));
+  const SessionActions extra = build_session_actions();
+  QAction* spacemouse = spacemouse_action();
+  QAction* home = home_action();
+  file->addActions({new_act_, resume_act_, extra.replay, record_act_});
+  file->addSeparator();
+  file->addActions({start_act_, pause_act_, end_act_, eval_act_, stop_act_, release_act_, home});
+  file->addSeparator();
+  file->addActions({save_policy_act_, load_policy_act_, save_data_act_, load_data_act_});
+  file->addSeparator();
+  file->addAction(extra.quit);
+  menuBar()->addMenu(tr("Se&ttings"))->addAction(spacemouse);
+  fill_toolbar(tb);
+}
+
+// The session's actions (episodes, the protective stop, files, recording) into their members;
+// returns the two the menus show but no member keeps.
+MainWindow::SessionActions MainWindow::build_session_actions() {
   auto make = [&](const QString& text, const char* name, const QKeySequence& key, auto slot) {
     auto* a = new QAction(text, this);
     a->setObjectName(name);
@@ -190,8 +207,8 @@ void MainWindow::build_actions() {
       make(tr("Load dataset..."), "loadDataset", QKeySequence(), &MainWindow::load_dataset);
   resume_act_ = make(tr("Resume recorded session..."), "resumeSession", QKeySequence(),
                      &MainWindow::resume_session);
-  auto* replay = make(tr("Replay recorded session..."), "replaySession", QKeySequence(),
-                      &MainWindow::replay_session);
+  QAction* replay = make(tr("Replay recorded session..."), "replaySession", QKeySequence(),
+                         &MainWindow::replay_session);
   replay->setToolTip(
       tr("Scrub through a recorded session: its camera frames, weights, p_i, "
          "actions and scores (the session running here goes on)"));
@@ -203,7 +220,11 @@ void MainWindow::build_actions() {
       tr("Record every step, the episodes and policy snapshots into a session file (from the next "
          "episode on); the file can be resumed here or by cubedagger run --resume"));
   connect(record_act_, &QAction::triggered, this, &MainWindow::toggle_recording);
-  auto* quit = make(tr("Quit"), "quit", QKeySequence::Quit, &MainWindow::close);
+  QAction* quit = make(tr("Quit"), "quit", QKeySequence::Quit, &MainWindow::close);
+  return {replay, quit};
+}
+
+QAction* MainWindow::spacemouse_action() {
   auto* spacemouse = new QAction(tr("SpaceMouse..."), this);
   spacemouse->setObjectName("spaceMouseSettings");
   spacemouse->setToolTip(
@@ -214,8 +235,11 @@ void MainWindow::build_actions() {
     if (!factory_.open_spacemouse_settings(this))
       statusBar()->showMessage(tr("This build has no SpaceMouse support (libspnav)"), 8000);
   });
+  return spacemouse;
+}
 
-  // A robot over the link goes home only when asked (never as part of starting an episode).
+// A robot over the link goes home only when asked (never as part of starting an episode).
+QAction* MainWindow::home_action() {
   auto* home = new QAction(tr("Move the robot home"), this);
   home->setObjectName("robotHome");
   connect(home, &QAction::triggered, this, [this] {
@@ -224,15 +248,10 @@ void MainWindow::build_actions() {
                                   "has one)")
                              : done);
   });
-  file->addActions({new_act_, resume_act_, replay, record_act_});
-  file->addSeparator();
-  file->addActions({start_act_, pause_act_, end_act_, eval_act_, stop_act_, release_act_, home});
-  file->addSeparator();
-  file->addActions({save_policy_act_, load_policy_act_, save_data_act_, load_data_act_});
-  file->addSeparator();
-  file->addAction(quit);
-  menuBar()->addMenu(tr("Se&ttings"))->addAction(spacemouse);
+  return home;
+}
 
+void MainWindow::fill_toolbar(QToolBar* tb) {
   tb->addAction(new_act_);
   tb->addAction(record_act_);
   tb->addSeparator();
@@ -271,7 +290,22 @@ void MainWindow::build_layout() {
   split->setObjectName("mainSplitter");
   outer->addWidget(split, 1);
 
-  // Left: what the robot sees and the scene.
+  QWidget* left = build_views(split);
+  QWidget* middle = build_steering(split);
+  QWidget* right = build_metrics(split);
+  split->addWidget(left);
+  split->addWidget(middle);
+  split->addWidget(right);
+  split->setStretchFactor(0, 3);
+  split->setStretchFactor(1, 5);
+  split->setStretchFactor(2, 3);
+  split->setSizes({400, 700, 400});
+  setCentralWidget(central);
+  build_status_bar();
+}
+
+// Left: what the robot sees and the scene.
+QWidget* MainWindow::build_views(QWidget* split) {
   auto* left = new QSplitter(Qt::Vertical, split);
   camera_view_ = new ImageView(tr("Camera"), left);
   camera_view_->setObjectName("cameraView");
@@ -282,8 +316,11 @@ void MainWindow::build_layout() {
   scene_view_->set_interactive(true);
   connect(scene_view_, &ImageView::camera_moved, this,
           [this](int action, double dx, double dy) { factory_.scene_mouse(action, dx, dy); });
+  return left;
+}
 
-  // Middle: who is steering, and each action dimension.
+// Middle: who is steering, and each action dimension.
+QWidget* MainWindow::build_steering(QWidget* split) {
   auto* middle = new QWidget(split);
   auto* ml = new QVBoxLayout(middle);
   ml->setContentsMargins(4, 0, 4, 0);
@@ -309,8 +346,11 @@ void MainWindow::build_layout() {
   strips_layout_->addStretch(1);
   scroll->setWidget(strips_box_);
   ml->addWidget(scroll, 1);
+  return middle;
+}
 
-  // Right: session metrics and device status.
+// Right: session metrics and device status.
+QWidget* MainWindow::build_metrics(QWidget* split) {
   auto* right = new QWidget(split);
   auto* rl = new QVBoxLayout(right);
   rl->setContentsMargins(4, 0, 0, 0);
@@ -328,16 +368,10 @@ void MainWindow::build_layout() {
   rl->addWidget(plot_tabs_, 1);
   devices_ = new DevicePanel(right);
   rl->addWidget(devices_, 0);
+  return right;
+}
 
-  split->addWidget(left);
-  split->addWidget(middle);
-  split->addWidget(right);
-  split->setStretchFactor(0, 3);
-  split->setStretchFactor(1, 5);
-  split->setStretchFactor(2, 3);
-  split->setSizes({400, 700, 400});
-  setCentralWidget(central);
-
+void MainWindow::build_status_bar() {
   session_label_ = new QLabel(this);
   session_label_->setObjectName("sessionLabel");
   phase_label_ = new QLabel(this);

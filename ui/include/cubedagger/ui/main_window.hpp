@@ -22,6 +22,7 @@ class QAction;
 class QLabel;
 class QScrollArea;
 class QTabWidget;
+class QToolBar;
 class QVBoxLayout;
 
 namespace cubedagger::ui {
@@ -198,7 +199,20 @@ class MainWindow : public QMainWindow {
 
  private:
   void build_actions();
+  // The actions the menus show but no member keeps.
+  struct SessionActions {
+    QAction *replay, *quit;
+  };
+  SessionActions build_session_actions();
+  QAction* spacemouse_action();
+  QAction* home_action();
+  void fill_toolbar(QToolBar* tb);
   void build_layout();
+  // The main splitter's three columns, left to right, and the status bar.
+  QWidget* build_views(QWidget* split);
+  QWidget* build_steering(QWidget* split);
+  QWidget* build_metrics(QWidget* split);
+  void build_status_bar();
   void rebuild_strips(int action_dim, int heads);
   void show_error(const QString& text);
   void show_info(const QString& text);
