@@ -107,10 +107,13 @@ def main(argv):
         k, n = sum(c for c, _ in sighted), sum(t for _, t in sighted)
         lo, hi = bootstrap(sighted, rng)
         ck, cn = sum(c for c, _ in control), sum(t for _, t in control)
-        clo, chi = bootstrap(control, rng) if control else (float("nan"), float("nan"))
         per_trial = " ".join(str(c) for c, _ in sighted)
+        # Every cell draws its control's resamples, so each interval's stream stays as it was.
+        clo, chi = bootstrap(control, rng) if control else (float("nan"), float("nan"))
+        # A cell trained blind has no control tests: its features are zero throughout.
+        control_cells = f"{ck} of {cn} | {clo:.2f}-{chi:.2f}" if cn > 0 else "- | -"
         print(f"| {name} | {len(sighted)} | {k} of {n} ({per_trial}) | {k / n:.2f} |"
-              f" {lo:.2f}-{hi:.2f} | {ck} of {cn} | {clo:.2f}-{chi:.2f} |")
+              f" {lo:.2f}-{hi:.2f} | {control_cells} |")
     if not found:
         print(f"confirmatory-scoop-stats: no finished cell in {root}", file=sys.stderr)
         return 2
@@ -128,13 +131,18 @@ def main(argv):
     if "c3-expert" in found:
         lo, _ = bootstrap(found["c3-expert"], random.Random(SEED))
         control = trial_counts(root / "c3-expert", "C3", "expert", True)
-        cshare = (sum(c for c, _ in control) / sum(n for _, n in control)) if control else None
+        cn = sum(n for _, n in control)
+        cshare = sum(c for c, _ in control) / cn if cn > 0 else None
         blind = found.get("c3-blind-expert")
         bshare = (sum(c for c, _ in blind) / sum(n for _, n in blind)) if blind else None
-        holds = cshare is not None and bshare is not None and cshare < lo and bshare < lo
-        print(f"\nuses the camera: other-seed control {cshare}, blind-trained {bshare}, "
-              f"sighted C3 interval's lower end {lo:.2f}: "
-              f"{'stands' if holds else 'does not stand (or not measured)'}")
+        def share(x):
+            return "not measured" if x is None else f"{x:.2f}"
+        if cshare is None or bshare is None:
+            verdict = "not measured"
+        else:
+            verdict = "stands" if cshare < lo and bshare < lo else "does not stand"
+        print(f"\nuses the camera: other-seed control {share(cshare)}, blind-trained "
+              f"{share(bshare)}, sighted C3 interval's lower end {lo:.2f}: {verdict}")
     return 0
 
 

@@ -104,7 +104,30 @@ TEST(ConfirmatoryScoop, StatisticsOnKnownCounts) {
             std::string::npos)
       << text;
   // The control scores nothing, but there is no blind-trained cell: the claim is not made.
-  EXPECT_NE(text.find("does not stand (or not measured)"), std::string::npos) << text;
+  EXPECT_NE(text.find("blind-trained not measured, sighted C3 interval's lower end 1.00: not "
+                      "measured"),
+            std::string::npos)
+      << text;
+  // A blind-trained cell (no control tests) that scores nothing: both controls are below the
+  // sighted cell's interval, so the claim stands.
+  for (int t = 0; t < 5; ++t) {
+    const fs::path trial = out / "c3-blind-expert" / "C3_expert" / ("trial_" + std::to_string(t));
+    fs::create_directories(trial);
+    std::ofstream(trial / "done") << "wall_s 1\n";
+    std::ofstream csv(trial / "tests.csv");
+    csv << "after_episode,final,env_seed,steps,score,features_zeroed,label_error\n";
+    for (int k = 0; k < 5; ++k) csv << "30,1," << k << ",100,0,0,0.1\n";
+  }
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text(out.string() + ".stats");
+  const std::string with_blind = read_text(out.string() + ".stats");
+  EXPECT_NE(
+      with_blind.find("| c3-blind-expert | 5 | 0 of 25 (0 0 0 0 0) | 0.00 | 0.00-0.00 | - | - |"),
+      std::string::npos)
+      << with_blind;
+  EXPECT_NE(with_blind.find("other-seed control 0.00, blind-trained 0.00, sighted C3 interval's "
+                            "lower end 1.00: stands"),
+            std::string::npos)
+      << with_blind;
   fs::remove_all(out);
   fs::remove(out.string() + ".stats");
 }
