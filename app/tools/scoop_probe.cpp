@@ -6,7 +6,8 @@
 // It also prints the scale of each block of the 902-D state (pose, features, reservoir): the
 // spread over the recorded steps of each dimension's std and |mean|, which is what a policy
 // without input normalisation sees.
-//   cubedagger-scoop-probe [--episodes N] [--steps N] [--camera WxH]   (defaults 6, 600, 160x120)
+//   cubedagger-scoop-probe [--episodes N] [--steps N] [--camera WxH] [--balls around|in-view]
+//   (defaults 6, 600, 160x120, around)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -65,12 +66,15 @@ void print_scale(const char* name, const Eigen::MatrixXd& x) {
 
 int main(int argc, char** argv) {
   int episodes = 6, steps = 600, width = 160, height = 120;
+  std::string balls = "around";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--episodes" && i + 1 < argc) {
       episodes = std::atoi(argv[++i]);
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::atoi(argv[++i]);
+    } else if (a == "--balls" && i + 1 < argc) {
+      balls = argv[++i];
     } else if (a == "--camera" && i + 1 < argc) {
       if (std::sscanf(argv[++i], "%dx%d", &width, &height) != 2) width = 0;
     } else {
@@ -78,7 +82,8 @@ int main(int argc, char** argv) {
     }
     if (width < 16 || height < 16 || episodes < 2 || steps < 1) {
       std::fprintf(stderr,
-                   "usage: cubedagger-scoop-probe [--episodes N>=2] [--steps N] [--camera WxH]\n");
+                   "usage: cubedagger-scoop-probe [--episodes N>=2] [--steps N] [--camera WxH] "
+                   "[--balls around|in-view]\n");
       return 2;
     }
   }
@@ -88,6 +93,7 @@ int main(int argc, char** argv) {
     cfg.camera_width = width;
     cfg.camera_height = height;
     cfg.pose = scoop::PoseSource::kMeasured;
+    cfg.robot.balls = scoop::ball_layout_from_string(balls);
     scoop::VisualScoopEnvironment env(cfg);
     scoop::ScoopExpert expert(env.robot());
     const Eigen::Index n = Eigen::Index(episodes) * steps;
@@ -118,8 +124,8 @@ int main(int argc, char** argv) {
     const Eigen::VectorXd r_pose = probe(pose, target, split, ridge);
     const Eigen::VectorXd r_feat = probe(feat, target, split, ridge);
     const Eigen::VectorXd r_both = probe(both, target, split, ridge);
-    std::printf("linear probe, %d episodes of %d steps (last held apart), camera %dx%d\n", episodes,
-                steps, width, height);
+    std::printf("linear probe, %d episodes of %d steps (last held apart), camera %dx%d, balls %s\n",
+                episodes, steps, width, height, scoop::to_string(cfg.robot.balls));
     std::printf("R^2 of each ball's x, y in the torso frame      pose  features  pose+features\n");
     for (int b = 0; b < scoop::kBalls; ++b)
       for (int c = 0; c < 2; ++c) {
