@@ -60,6 +60,16 @@ if(TARGET cubedagger-scoop-person)
   add_dependencies(test_confirmatory_scoop cubedagger cubedagger-scoop-person)
 endif()
 
+# cubedagger-scoop-probe's bad input.
+if(TARGET cubedagger-scoop-probe)
+  cubedagger_add_test(test_scoop_probe
+    SOURCES test_scoop_probe.cpp
+    LABELS app scoop)
+  target_compile_definitions(test_scoop_probe PRIVATE
+    CUBEDAGGER_PROBE_EXE="$<TARGET_FILE:cubedagger-scoop-probe>")
+  add_dependencies(test_scoop_probe cubedagger-scoop-probe)
+endif()
+
 cubedagger_add_test(test_study_stats
   SOURCES test_study_stats.cpp
   LIBS cubedagger::study
