@@ -589,21 +589,23 @@ sqlite3_stmt* SessionStore::prepare(const char* sql) const {
   return st;
 }
 
+std::int64_t SessionStore::single_integer(sqlite3_stmt* st) const {
+  const int rc = sqlite3_step(st);
+  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
+  return sqlite3_column_int64(st, 0);
+}
+
 bool SessionStore::check_existing() {
   int tables = 0;
   {
     Stmt st(prepare("SELECT count(*) FROM sqlite_master"));
-    int rc = sqlite3_step(st);
-    if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-    tables = sqlite3_column_int(st, 0);
+    tables = static_cast<int>(single_integer(st));
   }
   if (tables == 0) return false;  // an empty database: a crash before the schema was committed
   int version = 0;
   {
     Stmt st(prepare("PRAGMA user_version"));
-    int rc = sqlite3_step(st);
-    if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-    version = sqlite3_column_int(st, 0);
+    version = static_cast<int>(single_integer(st));
   }
   version_ = version;
   if (version > kSessionSchemaVersion) {
@@ -754,9 +756,7 @@ void SessionStore::commit() {
     for (const char* table : {"episodes", "policies", "frames"}) {
       if (std::string_view(table) == "frames" && !has_frames()) continue;
       Stmt st(prepare((std::string("SELECT count(*) FROM ") + table).c_str()));
-      const int rc = sqlite3_step(st);
-      if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-      set_meta(std::string(table) + "_rows", std::to_string(sqlite3_column_int64(st, 0)));
+      set_meta(std::string(table) + "_rows", std::to_string(single_integer(st)));
     }
     counts_dirty_ = false;
   }
@@ -1065,25 +1065,19 @@ std::optional<EpisodeInfo> SessionStore::episode(std::int64_t index) const {
 std::int64_t SessionStore::step_count(std::int64_t episode) const {
   Stmt st(prepare("SELECT count(*) FROM steps WHERE episode = ?"));
   sqlite3_bind_int64(st, 1, episode);
-  int rc = sqlite3_step(st);
-  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-  return sqlite3_column_int64(st, 0);
+  return single_integer(st);
 }
 
 std::int64_t SessionStore::total_steps() const {
   Stmt st(prepare("SELECT count(*) FROM steps"));
-  int rc = sqlite3_step(st);
-  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-  return sqlite3_column_int64(st, 0);
+  return single_integer(st);
 }
 
 std::int64_t SessionStore::next_episode() const {
   Stmt st(
       prepare("SELECT max(coalesce((SELECT max(episode) FROM episodes), -1), "
               "coalesce((SELECT max(episode) FROM steps), -1)) + 1"));
-  int rc = sqlite3_step(st);
-  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-  return sqlite3_column_int64(st, 0);
+  return single_integer(st);
 }
 
 namespace {
@@ -1242,9 +1236,7 @@ std::optional<FrameRow> SessionStore::frame_at_or_before(const StepKey& key) con
 std::int64_t SessionStore::frame_count() const {
   if (!has_frames()) return 0;
   Stmt st(prepare("SELECT count(*) FROM frames"));
-  const int rc = sqlite3_step(st);
-  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-  return sqlite3_column_int64(st, 0);
+  return single_integer(st);
 }
 
 std::vector<StepKey> SessionStore::frame_keys() const {
@@ -1281,9 +1273,7 @@ std::optional<PolicySnapshot> SessionStore::latest_policy() const {
 
 std::int64_t SessionStore::policy_count() const {
   Stmt st(prepare("SELECT count(*) FROM policies"));
-  int rc = sqlite3_step(st);
-  if (rc != SQLITE_ROW) fail(rc, "cannot read session file");
-  return sqlite3_column_int64(st, 0);
+  return single_integer(st);
 }
 
 std::string SessionStore::integrity_check(bool quick) const {

@@ -230,6 +230,8 @@ class SessionStore {
   void upgrade_schema();  // format 2 -> 3, inside prepare_for_writing's transaction
   bool has_frames() const { return version_ >= 3; }
   sqlite3_stmt* prepare(const char* sql) const;
+  /// Steps a query of one row and one integer column and returns that integer.
+  std::int64_t single_integer(sqlite3_stmt* st) const;
   [[noreturn]] void fail(int rc, const std::string& what) const;
   // Per episode written through this connection: its steps' count and CRC chain.
   struct Chain {
