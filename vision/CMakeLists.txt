@@ -4,6 +4,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc dnn)
 add_library(cubedagger_vision STATIC
   src/encoder.cpp
   src/builtin_encoder.cpp
+  src/colour_moments.cpp
   src/onnx_encoder.cpp
   src/echo_state.cpp
   src/visual_state.cpp

@@ -64,7 +64,11 @@ void declare_robot_options(ArgParser& p, const ScoopStudyOptions& d) {
               "from the home pose) or in-view (all three in the camera's view, the paper's)",
               "around")
       .option("camera", "WxH", "rendered frame size (the encoder pools to 128x128)",
-              std::to_string(d.camera_width) + "x" + std::to_string(d.camera_height));
+              std::to_string(d.camera_width) + "x" + std::to_string(d.camera_height))
+      .option("encoder", "SPEC",
+              "image encoder of the visual states: builtin, builtin-spatial (builtin with where "
+              "each hue is in the image, docs/vision.md) or an ONNX file",
+              d.encoder);
 }
 
 // The network and the learning settings; their defaults are the "scoop-study" preset's.
@@ -151,6 +155,7 @@ void read_robot(const ArgParser& p, ScoopStudyOptions& o) {
     throw UsageError("--camera must be WIDTHxHEIGHT, e.g. 160x120 or 640x480, not '" + cam + "'");
   o.camera_width = int(w);
   o.camera_height = int(h);
+  o.encoder = p.get("encoder");
 }
 
 // The preset's settings unless given.

@@ -1,13 +1,15 @@
 // cubedagger-scoop-probe: do the image features carry the balls' positions? Runs the scripted
 // expert with the onboard camera, records the 384 built-in encoder features, the pose and each
 // ball's position in the torso (net) frame, fits ridge regressions on the first episodes and
-// prints R^2 on the last one for three inputs: the pose alone, the features alone, both.
+// prints R^2 on the last ones (held apart) for three inputs: the pose alone, the features alone,
+// both.
 // Balls move with the episode seed, so what the features add beyond the pose is what they see.
 // It also prints the scale of each block of the 902-D state (pose, features, reservoir): the
 // spread over the recorded steps of each dimension's std and |mean|, which is what a policy
 // without input normalisation sees.
-//   cubedagger-scoop-probe [--episodes N] [--steps N] [--camera WxH] [--balls around|in-view]
-//   (defaults 6, 600, 160x120, around)
+//   cubedagger-scoop-probe [--episodes N] [--held-out N] [--steps N] [--camera WxH]
+//                          [--balls around|in-view] [--encoder SPEC]
+//   (defaults 6, 1, 600, 160x120, around, builtin)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -65,12 +67,16 @@ void print_scale(const char* name, const Eigen::MatrixXd& x) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int episodes = 6, steps = 600, width = 160, height = 120;
-  std::string balls = "around";
+  int episodes = 6, held_out = 1, steps = 600, width = 160, height = 120;
+  std::string balls = "around", encoder = "builtin";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--episodes" && i + 1 < argc) {
       episodes = std::atoi(argv[++i]);
+    } else if (a == "--held-out" && i + 1 < argc) {
+      held_out = std::atoi(argv[++i]);
+    } else if (a == "--encoder" && i + 1 < argc) {
+      encoder = argv[++i];
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::atoi(argv[++i]);
     } else if (a == "--balls" && i + 1 < argc) {
@@ -80,12 +86,12 @@ int main(int argc, char** argv) {
     } else {
       width = 0;
     }
-    if (width < 16 || height < 16 || episodes < 2 || steps < 1) {
-      std::fprintf(stderr,
-                   "usage: cubedagger-scoop-probe [--episodes N>=2] [--steps N] [--camera WxH] "
-                   "[--balls around|in-view]\n");
-      return 2;
-    }
+  }
+  if (width < 16 || height < 16 || held_out < 1 || episodes <= held_out || steps < 1) {
+    std::fprintf(stderr,
+                 "usage: cubedagger-scoop-probe [--episodes N > held-out] [--held-out N>=1] "
+                 "[--steps N] [--camera WxH] [--balls around|in-view] [--encoder SPEC]\n");
+    return 2;
   }
   try {
     scoop::VisualScoopConfig cfg;
@@ -94,6 +100,7 @@ int main(int argc, char** argv) {
     cfg.camera_height = height;
     cfg.pose = scoop::PoseSource::kMeasured;
     cfg.robot.balls = scoop::ball_layout_from_string(balls);
+    cfg.encoder = encoder;
     scoop::VisualScoopEnvironment env(cfg);
     scoop::ScoopExpert expert(env.robot());
     const Eigen::Index n = Eigen::Index(episodes) * steps;
@@ -117,15 +124,18 @@ int main(int argc, char** argv) {
         env.step(a, obs);
       }
     }
-    const Eigen::Index split = n - steps;  // the last episode is held apart
+    const Eigen::Index split = n - Eigen::Index(held_out) * steps;  // the last ones held apart
     Eigen::MatrixXd both(n, 6 + 384);
     both << pose, feat;
     const double ridge = 1e-3;
     const Eigen::VectorXd r_pose = probe(pose, target, split, ridge);
     const Eigen::VectorXd r_feat = probe(feat, target, split, ridge);
     const Eigen::VectorXd r_both = probe(both, target, split, ridge);
-    std::printf("linear probe, %d episodes of %d steps (last held apart), camera %dx%d, balls %s\n",
-                episodes, steps, width, height, scoop::to_string(cfg.robot.balls));
+    std::printf(
+        "linear probe, %d episodes of %d steps (last %d held apart), camera %dx%d, balls %s, "
+        "encoder %s\n",
+        episodes, steps, held_out, width, height, scoop::to_string(cfg.robot.balls),
+        encoder.c_str());
     std::printf("R^2 of each ball's x, y in the torso frame      pose  features  pose+features\n");
     for (int b = 0; b < scoop::kBalls; ++b)
       for (int c = 0; c < 2; ++c) {

@@ -41,4 +41,16 @@ TEST(ScoopProbe, TooFewEpisodesPrintsTheUsage) {
   EXPECT_NE(r.output.find("[--balls around|in-view]"), std::string::npos) << r.output;
 }
 
+TEST(ScoopProbe, AsManyHeldOutEpisodesAsEpisodesPrintsTheUsage) {
+  const Result r = run_probe("--episodes 4 --held-out 4");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("[--held-out N>=1]"), std::string::npos) << r.output;
+}
+
+TEST(ScoopProbe, AMissingEncoderFileIsNamed) {
+  const Result r = run_probe("--encoder /nonexistent/encoder.onnx --episodes 2 --steps 1");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/encoder.onnx"), std::string::npos) << r.output;
+}
+
 }  // namespace

@@ -95,7 +95,7 @@ TEST(BuiltinEncoder, IsDeterministicAcrossCallsAndInstances) {
   b.encode(img, fb);
   EXPECT_EQ(fa1, fa2);
   EXPECT_EQ(fa1, fb);
-  cv_::BuiltinEncoder other_seed(12345);
+  cv_::BuiltinEncoder other_seed(cv_::BuiltinEncoder::Variant::kPyramid, 12345);
   VecF fc;
   other_seed.encode(img, fc);
   EXPECT_NE(fa1, fc);
@@ -138,6 +138,70 @@ TEST(BuiltinEncoder, AcceptsGrayAndBgraFrames) {
 TEST(MakeEncoder, BuiltinByName) {
   auto enc = cv_::make_encoder("builtin");
   EXPECT_EQ(enc->name(), "builtin");
+  EXPECT_EQ(cv_::make_encoder("builtin-spatial")->name(), "builtin-spatial");
+}
+
+// The spatial variant: the pyramid's projection, RMS 1, then the colour moments.
+constexpr int kProjected = 384 - cv_::kColourMomentDim;
+
+// The moments of the hue bin that holds most of the frame's chroma (the one ball of scene()).
+const float* strongest_bin(const VecF& f) {
+  const float* m = f.data() + kProjected;
+  int best = 0;
+  for (int b = 1; b < cv_::kHueBins; ++b)
+    if (m[b * cv_::kMomentsPerBin] > m[best * cv_::kMomentsPerBin]) best = b;
+  return m + best * cv_::kMomentsPerBin;
+}
+
+TEST(SpatialEncoder, KeepsThePyramidsProjectionAndAppendsTheColourMoments) {
+  cv_::BuiltinEncoder pyramid, spatial(cv_::BuiltinEncoder::Variant::kSpatial);
+  VecF p, s;
+  const cv::Mat img = scene(320, cv::Scalar(0, 0, 255));
+  pyramid.encode(img, p);
+  spatial.encode(img, s);
+  ASSERT_EQ(s.size(), 384);
+  EXPECT_TRUE(s.allFinite());
+  EXPECT_NEAR(s.head(kProjected).norm(), std::sqrt(float(kProjected)), 1e-3);
+  // The same rows of the same matrix: the projected part points where the pyramid's head does.
+  EXPECT_GT(cosine(s.head(kProjected), p.head(kProjected)), 0.999f);
+  VecF again;
+  spatial.encode(scene(500, cv::Scalar(0, 255, 0)), again);
+  spatial.encode(img, again);
+  EXPECT_EQ(s, again);
+}
+
+TEST(SpatialEncoder, TheCentroidFollowsABallAcrossTheImage) {
+  // A saturated disk on a gray floor: its hue bin's centroid x moves with the disk, in the
+  // image's units ([-2, 2] across the width), and its y stays.
+  cv_::BuiltinEncoder enc(cv_::BuiltinEncoder::Variant::kSpatial);
+  float previous_x = -3;
+  for (const int x : {100, 250, 400, 550}) {
+    cv::Mat img(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
+    cv::circle(img, cv::Point(x, 120), 30, cv::Scalar(20, 200, 40), cv::FILLED);
+    VecF f;
+    enc.encode(img, f);
+    const float* m = strongest_bin(f);
+    const float expected_x = 2.0f * (float(x) / 320.0f - 1.0f);
+    EXPECT_NEAR(m[1], expected_x, 0.1f) << "disk at x = " << x;
+    EXPECT_NEAR(m[2], 2.0f * (120.0f / 240.0f - 1.0f), 0.1f);
+    EXPECT_GT(m[1], previous_x);
+    previous_x = m[1];
+    EXPECT_GT(m[0], -1.5f);  // present: above an empty bin's -2
+  }
+}
+
+TEST(SpatialEncoder, AGrayFrameHasEmptyBinsAtTheCentre) {
+  cv_::BuiltinEncoder enc(cv_::BuiltinEncoder::Variant::kSpatial);
+  VecF f;
+  enc.encode(cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90)), f);
+  ASSERT_TRUE(f.allFinite());
+  for (int b = 0; b < cv_::kHueBins; ++b) {
+    const float* m = f.data() + kProjected + b * cv_::kMomentsPerBin;
+    EXPECT_NEAR(m[0], -2.0f, 1e-4) << "bin " << b;
+    for (int k = 1; k < cv_::kMomentsPerBin; ++k) EXPECT_EQ(m[k], 0.0f) << "bin " << b;
+  }
+  enc.encode(cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)), f);
+  EXPECT_TRUE(f.allFinite());  // black: no chroma, no gradient
 }
 
 TEST(OnnxEncoder, RefusesAMissingFile) {

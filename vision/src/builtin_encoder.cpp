@@ -3,12 +3,14 @@
 //   gradients: 9 orientation bins x (1 + 4 + 16 + 64) cells of the 1/2/4/8 grids       = 765
 //   color:     (8 hue bins weighted by saturation + 4 saturation + 4 value) x 21 cells = 336
 //   layout:    mean B, G, R of each cell of the 8 x 8 grid                             = 192
+// The spatial variant appends the colour moments of the 128 x 128 image (colour_moments.hpp).
 #include <array>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
 
 #include "cubedagger/random.hpp"
+#include "cubedagger/vision/colour_moments.hpp"
 #include "cubedagger/vision/encoder.hpp"
 
 namespace cubedagger::vision {
@@ -66,17 +68,31 @@ void sqrt_normalise_cells(float* v, int cells, int bins, const float* floor_per_
 
 int BuiltinEncoder::raw_dim() { return kRawDim; }
 
-BuiltinEncoder::BuiltinEncoder(std::uint64_t projection_seed)
-    : projection_(kFeatureDim, kRawDim), raw_(kRawDim) {
+BuiltinEncoder::BuiltinEncoder(Variant variant, std::uint64_t projection_seed)
+    : variant_(variant),
+      projection_(variant == Variant::kSpatial ? kFeatureDim - kColourMomentDim : kFeatureDim,
+                  kRawDim),
+      raw_(kRawDim) {
   Rng rng(projection_seed);
   const double scale = 1.0 / std::sqrt(double(kRawDim));
-  for (int r = 0; r < kFeatureDim; ++r) {
+  for (int r = 0; r < projection_.rows(); ++r) {
     for (int c = 0; c < kRawDim; ++c) projection_(r, c) = float(rng.normal() * scale);
   }
 }
 
 void BuiltinEncoder::encode(const cv::Mat& frame_bgr, VecF& features) {
-  const cv::Mat input = to_encoder_input(frame_bgr);
+  pool(to_encoder_input(frame_bgr));
+  projected_.noalias() = projection_ * raw_;
+  const float norm = projected_.norm();
+  if (norm > 1e-12f) projected_ *= std::sqrt(float(projected_.size())) / norm;
+  features.resize(kFeatureDim);
+  features.head(projected_.size()) = projected_;
+  if (variant_ == Variant::kSpatial)
+    colour_moments(hsv_, features.data() + (kFeatureDim - kColourMomentDim));
+}
+
+// The descriptor of the header comment into raw_; leaves the 128 x 128 HSV image in hsv_.
+void BuiltinEncoder::pool(const cv::Mat& input) {
   cv::resize(input, small_, cv::Size(kWork, kWork), 0, 0, cv::INTER_AREA);
   cv::cvtColor(small_, gray_, cv::COLOR_BGR2GRAY);
   cv::Sobel(gray_, gx_, CV_32F, 1, 0, 3);
@@ -143,10 +159,6 @@ void BuiltinEncoder::encode(const cv::Mat& frame_bgr, VecF& features) {
   centre_and_normalise(grad, kGradDim);
   centre_and_normalise(color, kColorDim);
   centre_and_normalise(layout, kLayoutDim);
-
-  features.noalias() = projection_ * raw_;
-  const float norm = features.norm();
-  if (norm > 1e-12f) features *= std::sqrt(float(kFeatureDim)) / norm;
 }
 
 }  // namespace cubedagger::vision

@@ -42,6 +42,8 @@ cv::Mat to_encoder_input(const cv::Mat& frame_bgr) {
 
 std::unique_ptr<ImageEncoder> make_encoder(const std::string& spec) {
   if (spec == "builtin") return std::make_unique<BuiltinEncoder>();
+  if (spec == "builtin-spatial")
+    return std::make_unique<BuiltinEncoder>(BuiltinEncoder::Variant::kSpatial);
   return std::make_unique<OnnxEncoder>(spec);
 }
 

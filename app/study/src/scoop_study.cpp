@@ -62,6 +62,7 @@ ScoopEnv make_env(const ScoopStudyOptions& o) {
     v.pose = o.measured_pose ? scoop::PoseSource::kMeasured : scoop::PoseSource::kTarget;
     v.camera_width = o.camera_width;
     v.camera_height = o.camera_height;
+    v.encoder = o.encoder;
     v.blind = o.state == ScoopState::kBlind;
     v.with_ball_positions = o.state == ScoopState::kVisualBalls;
     auto p = std::make_unique<scoop::VisualScoopEnvironment>(v);
@@ -578,6 +579,7 @@ std::string options_json(const ScoopStudyOptions& o) {
   if (o.control_features != ScoopStudyOptions::ControlFeatures::kZero)
     j["control_features"] = to_string(o.control_features);
   if (o.balls != scoop::BallLayout::kAround) j["balls"] = scoop::to_string(o.balls);
+  if (o.encoder != "builtin") j["encoder"] = o.encoder;
   j["human_delay_ms"] = o.human_delay_ms;
   j["human_noise"] = o.human_noise;
   // Written only when the human teaches, so that studies without it resume as before.

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "cubedagger/types.hpp"
+#include "cubedagger/vision/colour_moments.hpp"
 
 namespace cubedagger::vision {
 
@@ -38,11 +39,19 @@ cv::Mat to_bgr8(const cv::Mat& frame_bgr);
 /// histograms (HOG-like) and color histograms, pooled over spatial grids, square-root normalised
 /// and projected by a fixed random Gaussian matrix to 384 dimensions. The output is scaled to a
 /// root-mean-square of 1 per entry (L2 norm sqrt(384)). See docs/vision.md.
+///
+/// The "builtin-spatial" variant projects the same descriptor to 384 - kColourMomentDim entries
+/// (the first rows of the same matrix, RMS 1 per entry) and appends the frame's colour moments
+/// (colour_moments.hpp): where each hue is in the image, unprojected.
 class BuiltinEncoder final : public ImageEncoder {
  public:
+  enum class Variant : std::uint8_t { kPyramid, kSpatial };
   /// `projection_seed` fixes the random projection; the default is the documented one.
-  explicit BuiltinEncoder(std::uint64_t projection_seed = kDefaultSeed);
-  std::string name() const override { return "builtin"; }
+  explicit BuiltinEncoder(Variant variant = Variant::kPyramid,
+                          std::uint64_t projection_seed = kDefaultSeed);
+  std::string name() const override {
+    return variant_ == Variant::kSpatial ? "builtin-spatial" : "builtin";
+  }
   void encode(const cv::Mat& frame_bgr, VecF& features) override;
 
   /// Length of the pooled descriptor before the projection.
@@ -50,8 +59,11 @@ class BuiltinEncoder final : public ImageEncoder {
   static constexpr std::uint64_t kDefaultSeed = 0x5C00B5EEDull;
 
  private:
-  MatF projection_;  ///< kFeatureDim x raw_dim()
-  VecF raw_;
+  void pool(const cv::Mat& input);
+
+  Variant variant_;
+  MatF projection_;  ///< (kFeatureDim or kFeatureDim - kColourMomentDim) x raw_dim()
+  VecF raw_, projected_;
   cv::Mat small_, gray_, gx_, gy_, hsv_;
 };
 
@@ -73,7 +85,8 @@ class OnnxEncoder final : public ImageEncoder {
   std::unique_ptr<Impl> impl_;
 };
 
-/// "builtin" gives a BuiltinEncoder; any other spec is a path to an ONNX file (OnnxEncoder).
+/// "builtin" gives a BuiltinEncoder, "builtin-spatial" its spatial variant; any other spec is a
+/// path to an ONNX file (OnnxEncoder).
 std::unique_ptr<ImageEncoder> make_encoder(const std::string& spec);
 
 }  // namespace cubedagger::vision

@@ -81,6 +81,8 @@ struct ScoopStudyOptions {
   /// conditions the mean, CubeDAgger's the consensus of the agent's candidates, the paper's).
   bool deploy_mean = false;
   int camera_width = scoop::kProtocolCameraWidth, camera_height = scoop::kProtocolCameraHeight;
+  /// The image encoder of the visual states: "builtin", "builtin-spatial" or an ONNX file.
+  std::string encoder = "builtin";
   std::vector<int> hidden{512, 256};
   int heads = 10;
   double lr = 1e-4;
