@@ -11,8 +11,14 @@ the comparisons made, alpha 0.05. The controls: "the agent uses the camera" stan
 other-seed control and the blind-trained cell both score below the lower end of the sighted C3
 cell's interval.
 
-Usage: scripts/confirmatory-scoop-stats.py DIR      (DIR: the --out of confirmatory-scoop.sh)
-Only the standard library; exit status 2 when DIR holds no cell.
+The second run (--run 2, "Second confirmatory run"): its cells, seeded with its seed; the sighted
+C3 cell is c3-spatial-expert; the tests are C3 with the spatial encoder against C3 with the
+builtin one (the first run's c3-expert, given as FIRST) and against EV1 with the spatial one.
+
+Usage: scripts/confirmatory-scoop-stats.py DIR                    (the first run)
+       scripts/confirmatory-scoop-stats.py --run 2 DIR [FIRST]    (FIRST: the first run's DIR)
+(DIR: the --out of confirmatory-scoop.sh.) Only the standard library; exit status 2 when DIR
+holds no cell.
 """
 import csv
 import itertools
@@ -20,17 +26,26 @@ import random
 import sys
 from pathlib import Path
 
-CELLS = [
-    ("c3-expert", "C3", "expert"),
-    ("ev1-expert", "EV1", "expert"),
-    ("c3-blind-expert", "C3", "expert"),
-    ("c3-person", "C3", "person"),
-    ("ev1-person", "EV1", "person"),
-    ("c3white-person", "C3-white", "person"),
-]
-COMPARISONS = [("c3-expert", "ev1-expert"), ("c3-person", "ev1-person"),
-               ("c3-person", "c3white-person")]
-SEED = 58307141
+# Per run: its cells (name, condition, teacher), its comparisons, its seed, its sighted C3 cell.
+RUNS = {
+    1: {
+        "cells": [("c3-expert", "C3", "expert"), ("ev1-expert", "EV1", "expert"),
+                  ("c3-blind-expert", "C3", "expert"), ("c3-person", "C3", "person"),
+                  ("ev1-person", "EV1", "person"), ("c3white-person", "C3-white", "person")],
+        "comparisons": [("c3-expert", "ev1-expert"), ("c3-person", "ev1-person"),
+                        ("c3-person", "c3white-person")],
+        "seed": 58307141,
+        "sighted": "c3-expert",
+    },
+    2: {
+        "cells": [("c3-spatial-expert", "C3", "expert"), ("c3-blind-expert", "C3", "expert"),
+                  ("ev1-spatial-expert", "EV1", "expert")],
+        "comparisons": [("c3-spatial-expert", "first:c3-expert"),
+                        ("c3-spatial-expert", "ev1-spatial-expert")],
+        "seed": 65302846,
+        "sighted": "c3-spatial-expert",
+    },
+}
 RESAMPLES = 10000
 
 
@@ -86,17 +101,13 @@ def holm(ps):
     return adjusted
 
 
-def main(argv):
-    if len(argv) != 2 or argv[1] in ("-h", "--help"):
-        print(__doc__)
-        return 0 if len(argv) == 2 else 2
-    root = Path(argv[1])
-    rng = random.Random(SEED)
+def print_table(root, run, rng):
+    """The per-cell table; returns each finished cell's per-trial counts."""
     found = {}
     print("| cell | trials | final tests with all three | share | 95 % interval (trials) |"
           " control (other seed): all three | control interval |")
     print("|---|---|---|---|---|---|---|")
-    for name, condition, teacher in CELLS:
+    for name, condition, teacher in run["cells"]:
         if not (root / name).is_dir():
             continue
         sighted = trial_counts(root / name, condition, teacher, False)
@@ -114,35 +125,72 @@ def main(argv):
         control_cells = f"{ck} of {cn} | {clo:.2f}-{chi:.2f}" if cn > 0 else "- | -"
         print(f"| {name} | {len(sighted)} | {k} of {n} ({per_trial}) | {k / n:.2f} |"
               f" {lo:.2f}-{hi:.2f} | {control_cells} |")
+    return found
+
+
+def print_comparisons(run, found):
+    """The registered tests among the cells found ("first:" names a cell of the first run)."""
+    made = [(a, b) for a, b in run["comparisons"] if a in found and b in found]
+    ps = [permutation_p([c for c, _ in found[a]], [c for c, _ in found[b]]) for a, b in made]
+    if not made:
+        return
+    print("\n| comparison (per-trial counts) | mean difference | exact p | Holm p |"
+          " at alpha 0.05 |")
+    print("|---|---|---|---|---|")
+    for (a, b), p, h in zip(made, ps, holm(ps)):
+        ma = sum(c for c, _ in found[a]) / len(found[a])
+        mb = sum(c for c, _ in found[b]) / len(found[b])
+        print(f"| {a} vs {b} | {ma - mb:+.2f} | {p:.4f} | {h:.4f} |"
+              f" {'differs' if h < 0.05 else 'no difference shown'} |")
+
+
+def print_camera_claim(root, run, found):
+    name = run["sighted"]
+    if name not in found:
+        return
+    lo, _ = bootstrap(found[name], random.Random(run["seed"]))
+    control = trial_counts(root / name, "C3", "expert", True)
+    cn = sum(n for _, n in control)
+    cshare = sum(c for c, _ in control) / cn if cn > 0 else None
+    blind = found.get("c3-blind-expert")
+    bshare = (sum(c for c, _ in blind) / sum(n for _, n in blind)) if blind else None
+
+    def share(x):
+        return "not measured" if x is None else f"{x:.2f}"
+    if cshare is None or bshare is None:
+        verdict = "not measured"
+    else:
+        verdict = "stands" if cshare < lo and bshare < lo else "does not stand"
+    print(f"\nuses the camera: other-seed control {share(cshare)}, blind-trained "
+          f"{share(bshare)}, sighted C3 interval's lower end {lo:.2f}: {verdict}")
+
+
+def main(argv):
+    args = argv[1:]
+    if not args or args[0] in ("-h", "--help"):
+        print(__doc__)
+        return 0 if args else 2
+    number = 1
+    if args[0] == "--run":
+        if len(args) < 2 or args[1] not in ("1", "2"):
+            print("confirmatory-scoop-stats: --run takes 1 or 2", file=sys.stderr)
+            return 2
+        number, args = int(args[1]), args[2:]
+    if len(args) not in (1, 2):
+        print(__doc__)
+        return 2
+    run = RUNS[number]
+    root = Path(args[0])
+    found = print_table(root, run, random.Random(run["seed"]))
     if not found:
         print(f"confirmatory-scoop-stats: no finished cell in {root}", file=sys.stderr)
         return 2
-    made = [(a, b) for a, b in COMPARISONS if a in found and b in found]
-    ps = [permutation_p([c for c, _ in found[a]], [c for c, _ in found[b]]) for a, b in made]
-    if made:
-        print("\n| comparison (per-trial counts) | mean difference | exact p | Holm p |"
-              " at alpha 0.05 |")
-        print("|---|---|---|---|---|")
-        for (a, b), p, h in zip(made, ps, holm(ps)):
-            ma = sum(c for c, _ in found[a]) / len(found[a])
-            mb = sum(c for c, _ in found[b]) / len(found[b])
-            print(f"| {a} vs {b} | {ma - mb:+.2f} | {p:.4f} | {h:.4f} |"
-                  f" {'differs' if h < 0.05 else 'no difference shown'} |")
-    if "c3-expert" in found:
-        lo, _ = bootstrap(found["c3-expert"], random.Random(SEED))
-        control = trial_counts(root / "c3-expert", "C3", "expert", True)
-        cn = sum(n for _, n in control)
-        cshare = sum(c for c, _ in control) / cn if cn > 0 else None
-        blind = found.get("c3-blind-expert")
-        bshare = (sum(c for c, _ in blind) / sum(n for _, n in blind)) if blind else None
-        def share(x):
-            return "not measured" if x is None else f"{x:.2f}"
-        if cshare is None or bshare is None:
-            verdict = "not measured"
-        else:
-            verdict = "stands" if cshare < lo and bshare < lo else "does not stand"
-        print(f"\nuses the camera: other-seed control {share(cshare)}, blind-trained "
-              f"{share(bshare)}, sighted C3 interval's lower end {lo:.2f}: {verdict}")
+    if len(args) == 2:
+        first = trial_counts(Path(args[1]) / "c3-expert", "C3", "expert", False)
+        if first:
+            found["first:c3-expert"] = first
+    print_comparisons(run, found)
+    print_camera_claim(root, run, found)
     return 0
 
 

@@ -11,13 +11,17 @@
 # The person cells run only when `cubedagger-scoop-person --criteria` exits 0 (its teacher-alone
 # criteria, docs/person.md); otherwise the script says so and leaves them out.
 #
+# --run 2 is the second registration (docs/results.md, "Second confirmatory run"): another seed,
+# the builtin-spatial encoder (docs/vision.md), and the cells
+#   c3-spatial-expert, c3-blind-expert, ev1-spatial-expert
+#
 # Resumable: run the same command again after an interruption. Every trial's tables are written
 # after each episode and test, a finished trial has a `done` file and is never redone, an
 # interrupted one starts again; finished cells are skipped. OUT/progress.log records each cell's
 # start and end with the time.
 #
-# Usage: scripts/confirmatory-scoop.sh --out DIR [--exe PATH] [--person-exe PATH] [--jobs N]
-#                                      [--smoke] [--dry-run]
+# Usage: scripts/confirmatory-scoop.sh --out DIR [--run 1|2] [--exe PATH] [--person-exe PATH]
+#                                      [--jobs N] [--smoke] [--dry-run]
 #   --smoke    the same cells at toy sizes (1 trial, 1 episode of 30 steps, small network):
 #              checks the plumbing in a minute, measures nothing
 #   --dry-run  print the commands and stop
@@ -30,16 +34,17 @@ out=""
 jobs=2
 smoke=0
 dry=0
-seed=58307141  # pre-registered (docs/results.md); appears in no earlier doc or script
+run=1
 while [ $# -gt 0 ]; do
   case "$1" in
+    --run) run="$2"; shift 2 ;;
     --exe) exe="$2"; shift 2 ;;
     --person-exe) person_exe="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --smoke) smoke=1; shift ;;
     --dry-run) dry=1; shift ;;
-    -h|--help) sed -n 2,25p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,30p "$0"; exit 0 ;;
     *) echo "confirmatory-scoop: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -54,9 +59,16 @@ for x in "$exe" "$person_exe"; do
   fi
 done
 
+# Each run's seed is pre-registered (docs/results.md) and appeared in no earlier doc or script.
+case "$run" in
+  1) seed=58307141; encoder=builtin ;;
+  2) seed=65302846; encoder=builtin-spatial ;;
+  *) echo "confirmatory-scoop: --run takes 1 or 2, not '$run'" >&2; exit 2 ;;
+esac
+
 common=(--state visual --action rate --nll-beta 1 --epochs 10 --balls in-view --trials 5
         --episodes 30 --test-every 5 --final-tests 5 --blind-final-tests
-        --control-features other-seed --seed "$seed" --jobs "$jobs" --quiet)
+        --control-features other-seed --seed "$seed" --encoder "$encoder" --jobs "$jobs" --quiet)
 criteria=(--criteria)
 if [ "$smoke" = 1 ]; then
   common+=(--trials 1 --episodes 1 --steps 30 --test-every 1 --final-tests 1 --hidden 16
@@ -65,20 +77,28 @@ if [ "$smoke" = 1 ]; then
 fi
 
 # cell name, teacher, then its own options
-cells=(
-  "c3-expert|expert|--conditions C3 --sigma-bar 1"
-  "ev1-expert|expert|--conditions EV1 --sigma-bar 0.1"
-  "c3-blind-expert|expert|--conditions C3 --sigma-bar 1 --state blind"
-  "c3-person|person|--conditions C3 --sigma-bar 1"
-  "ev1-person|person|--conditions EV1 --sigma-bar 0.1"
-  "c3white-person|person|--conditions C3-white --sigma-bar 1"
-)
+if [ "$run" = 1 ]; then
+  cells=(
+    "c3-expert|expert|--conditions C3 --sigma-bar 1"
+    "ev1-expert|expert|--conditions EV1 --sigma-bar 0.1"
+    "c3-blind-expert|expert|--conditions C3 --sigma-bar 1 --state blind"
+    "c3-person|person|--conditions C3 --sigma-bar 1"
+    "ev1-person|person|--conditions EV1 --sigma-bar 0.1"
+    "c3white-person|person|--conditions C3-white --sigma-bar 1"
+  )
+else
+  cells=(
+    "c3-spatial-expert|expert|--conditions C3 --sigma-bar 1"
+    "c3-blind-expert|expert|--conditions C3 --sigma-bar 1 --state blind"
+    "ev1-spatial-expert|expert|--conditions EV1 --sigma-bar 0.1"
+  )
+fi
 
 mkdir -p "$out"
 log() { echo "$(date -u +%Y-%m-%dT%H:%M:%SZ) $*" | tee -a "$out/progress.log"; }
 
 person_ok=1
-if [ "$dry" = 0 ]; then
+if [ "$dry" = 0 ] && [ "$run" = 1 ]; then
   if nice -n 10 "$person_exe" "${criteria[@]}" > "$out/person-criteria.txt" 2>&1; then
     log "the simulated person meets its teacher-alone criteria: its cells run"
   else

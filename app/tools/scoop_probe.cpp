@@ -26,9 +26,13 @@ using namespace cubedagger;
 
 namespace {
 
-// Ridge regression fitted on rows [0, split), R^2 per target on rows [split, n).
-Eigen::VectorXd probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, Eigen::Index split,
-                      double ridge) {
+// Per target on the held-apart rows: R^2, the error's RMS and the target's std (metres).
+struct Fit {
+  Eigen::VectorXd r2, rmse, sd;
+};
+
+// Ridge regression fitted on rows [0, split), scored on rows [split, n).
+Fit probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, Eigen::Index split, double ridge) {
   const Eigen::Index d = x.cols();
   Eigen::MatrixXd xa(x.rows(), d + 1);
   xa << x, Eigen::VectorXd::Ones(x.rows());
@@ -38,12 +42,15 @@ Eigen::VectorXd probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, Eigen:
   const Eigen::MatrixXd w = a.ldlt().solve(xt.transpose() * yt);
   const Eigen::MatrixXd xv = xa.bottomRows(x.rows() - split), yv = y.bottomRows(x.rows() - split);
   const Eigen::MatrixXd err = xv * w - yv;
-  Eigen::VectorXd r2(y.cols());
+  Fit f{Eigen::VectorXd(y.cols()), Eigen::VectorXd(y.cols()), Eigen::VectorXd(y.cols())};
+  const double rows = double(yv.rows());
   for (Eigen::Index j = 0; j < y.cols(); ++j) {
     const double var = (yv.col(j).array() - yv.col(j).mean()).square().sum();
-    r2[j] = 1.0 - err.col(j).squaredNorm() / std::max(var, 1e-12);
+    f.r2[j] = 1.0 - err.col(j).squaredNorm() / std::max(var, 1e-12);
+    f.rmse[j] = std::sqrt(err.col(j).squaredNorm() / rows);
+    f.sd[j] = std::sqrt(var / rows);
   }
-  return r2;
+  return f;
 }
 
 // Quantile q of v (v is sorted in place).
@@ -128,20 +135,25 @@ int main(int argc, char** argv) {
     Eigen::MatrixXd both(n, 6 + 384);
     both << pose, feat;
     const double ridge = 1e-3;
-    const Eigen::VectorXd r_pose = probe(pose, target, split, ridge);
-    const Eigen::VectorXd r_feat = probe(feat, target, split, ridge);
-    const Eigen::VectorXd r_both = probe(both, target, split, ridge);
+    const Fit r_pose = probe(pose, target, split, ridge);
+    const Fit r_feat = probe(feat, target, split, ridge);
+    const Fit r_both = probe(both, target, split, ridge);
     std::printf(
         "linear probe, %d episodes of %d steps (last %d held apart), camera %dx%d, balls %s, "
         "encoder %s\n",
         episodes, steps, held_out, width, height, scoop::to_string(cfg.robot.balls),
         encoder.c_str());
-    std::printf("R^2 of each ball's x, y in the torso frame      pose  features  pose+features\n");
+    std::printf(
+        "R^2 of each ball's x, y in the torso frame      pose  features  pose+features"
+        "   held-apart std  features' RMS error\n");
     for (int b = 0; b < scoop::kBalls; ++b)
       for (int c = 0; c < 2; ++c) {
         const int j = 2 * b + c;
-        std::printf("  %-5s %c                                      %6.3f  %8.3f  %13.3f\n",
-                    scoop::ball_name(b), c ? 'y' : 'x', r_pose[j], r_feat[j], r_both[j]);
+        std::printf(
+            "  %-5s %c                                      %6.3f  %8.3f  %13.3f   %12.3f m"
+            "  %17.3f m\n",
+            scoop::ball_name(b), c ? 'y' : 'x', r_pose.r2[j], r_feat.r2[j], r_both.r2[j],
+            r_feat.sd[j], r_feat.rmse[j]);
       }
     std::printf("scale of the state's blocks over all steps (10th / 50th / 90th percentile)\n");
     print_scale("pose", pose);
