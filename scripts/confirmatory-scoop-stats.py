@@ -11,14 +11,12 @@ the comparisons made, alpha 0.05. The controls: "the agent uses the camera" stan
 other-seed control and the blind-trained cell both score below the lower end of the sighted C3
 cell's interval.
 
-The second run (--run 2, "Second confirmatory run"): its cells, seeded with its seed; the sighted
-C3 cell is c3-spatial-expert; the tests are C3 with the spatial encoder against C3 with the
-builtin one (the first run's c3-expert, given as FIRST) and against EV1 with the spatial one.
+The second run (--run 2, the balls around the robot): its two cells, the same test of C3
+against EV1, seeded with its own seed; it has no blind-trained cell, so the camera claim is not
+measured there.
 
-Usage: scripts/confirmatory-scoop-stats.py DIR                    (the first run)
-       scripts/confirmatory-scoop-stats.py --run 2 DIR [FIRST]    (FIRST: the first run's DIR)
-(DIR: the --out of confirmatory-scoop.sh.) Only the standard library; exit status 2 when DIR
-holds no cell.
+Usage: scripts/confirmatory-scoop-stats.py [--run 1|2] DIR   (DIR: the --out of
+confirmatory-scoop.sh). Only the standard library; exit status 2 when DIR holds no cell.
 """
 import csv
 import itertools
@@ -38,12 +36,10 @@ RUNS = {
         "sighted": "c3-expert",
     },
     2: {
-        "cells": [("c3-spatial-expert", "C3", "expert"), ("c3-blind-expert", "C3", "expert"),
-                  ("ev1-spatial-expert", "EV1", "expert")],
-        "comparisons": [("c3-spatial-expert", "first:c3-expert"),
-                        ("c3-spatial-expert", "ev1-spatial-expert")],
-        "seed": 65302846,
-        "sighted": "c3-spatial-expert",
+        "cells": [("c3-expert", "C3", "expert"), ("ev1-expert", "EV1", "expert")],
+        "comparisons": [("c3-expert", "ev1-expert")],
+        "seed": 61809274,
+        "sighted": "c3-expert",
     },
 }
 RESAMPLES = 10000
@@ -129,7 +125,7 @@ def print_table(root, run, rng):
 
 
 def print_comparisons(run, found):
-    """The registered tests among the cells found ("first:" names a cell of the first run)."""
+    """The registered tests among the cells found."""
     made = [(a, b) for a, b in run["comparisons"] if a in found and b in found]
     ps = [permutation_p([c for c, _ in found[a]], [c for c, _ in found[b]]) for a, b in made]
     if not made:
@@ -176,7 +172,7 @@ def main(argv):
             print("confirmatory-scoop-stats: --run takes 1 or 2", file=sys.stderr)
             return 2
         number, args = int(args[1]), args[2:]
-    if len(args) not in (1, 2):
+    if len(args) != 1:
         print(__doc__)
         return 2
     run = RUNS[number]
@@ -185,10 +181,6 @@ def main(argv):
     if not found:
         print(f"confirmatory-scoop-stats: no finished cell in {root}", file=sys.stderr)
         return 2
-    if len(args) == 2:
-        first = trial_counts(Path(args[1]) / "c3-expert", "C3", "expert", False)
-        if first:
-            found["first:c3-expert"] = first
     print_comparisons(run, found)
     print_camera_claim(root, run, found)
     return 0

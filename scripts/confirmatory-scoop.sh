@@ -11,9 +11,9 @@
 # The person cells run only when `cubedagger-scoop-person --criteria` exits 0 (its teacher-alone
 # criteria, docs/person.md); otherwise the script says so and leaves them out.
 #
-# --run 2 is the second registration (docs/results.md, "Second confirmatory run"): another seed,
-# the builtin-spatial encoder (docs/vision.md), and the cells
-#   c3-spatial-expert, c3-blind-expert, ev1-spatial-expert
+# --run 2 is the second registration (docs/results.md, "Second confirmatory run: the balls
+# around the robot"): another seed, the balls `around` the robot (the development table's
+# layout), 5 trials per cell, and the cells c3-expert and ev1-expert.
 #
 # Resumable: run the same command again after an interruption. Every trial's tables are written
 # after each episode and test, a finished trial has a `done` file and is never redone, an
@@ -61,14 +61,14 @@ done
 
 # Each run's seed is pre-registered (docs/results.md) and appeared in no earlier doc or script.
 case "$run" in
-  1) seed=58307141; encoder=builtin ;;
-  2) seed=65302846; encoder=builtin-spatial ;;
+  1) seed=58307141; balls=in-view; trials=5 ;;
+  2) seed=61809274; balls=around; trials=5 ;;
   *) echo "confirmatory-scoop: --run takes 1 or 2, not '$run'" >&2; exit 2 ;;
 esac
 
-common=(--state visual --action rate --nll-beta 1 --epochs 10 --balls in-view --trials 5
+common=(--state visual --action rate --nll-beta 1 --epochs 10 --balls "$balls" --trials "$trials"
         --episodes 30 --test-every 5 --final-tests 5 --blind-final-tests
-        --control-features other-seed --seed "$seed" --encoder "$encoder" --jobs "$jobs" --quiet)
+        --control-features other-seed --seed "$seed" --jobs "$jobs" --quiet)
 criteria=(--criteria)
 if [ "$smoke" = 1 ]; then
   common+=(--trials 1 --episodes 1 --steps 30 --test-every 1 --final-tests 1 --hidden 16
@@ -88,9 +88,8 @@ if [ "$run" = 1 ]; then
   )
 else
   cells=(
-    "c3-spatial-expert|expert|--conditions C3 --sigma-bar 1"
-    "c3-blind-expert|expert|--conditions C3 --sigma-bar 1 --state blind"
-    "ev1-spatial-expert|expert|--conditions EV1 --sigma-bar 0.1"
+    "c3-expert|expert|--conditions C3 --sigma-bar 1"
+    "ev1-expert|expert|--conditions EV1 --sigma-bar 0.1"
   )
 fi
 

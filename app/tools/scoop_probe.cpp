@@ -1,8 +1,9 @@
 // cubedagger-scoop-probe: do the image features carry the balls' positions? Runs the scripted
-// expert with the onboard camera, records the 384 built-in encoder features, the pose and each
-// ball's position in the torso (net) frame, fits ridge regressions on the first episodes and
-// prints R^2 on the last ones (held apart) for three inputs: the pose alone, the features alone,
-// both.
+// expert with the onboard camera, records the encoder's 384 features, the pose and each ball's
+// position in the torso (net) frame, fits ridge regressions on the first episodes and prints R^2
+// on the last ones (held apart) for three inputs: the pose alone, the features alone, both; once
+// over all steps and once over each ball's steps on the floor (before it is held or counted,
+// while the plan still has to find it).
 // Balls move with the episode seed, so what the features add beyond the pose is what they see.
 // It also prints the scale of each block of the 902-D state (pose, features, reservoir): the
 // spread over the recorded steps of each dimension's std and |mean|, which is what a policy
@@ -71,6 +72,95 @@ void print_scale(const char* name, const Eigen::MatrixXd& x) {
               quantile(mean, 0.1), quantile(mean, 0.5), quantile(mean, 0.9));
 }
 
+// What the probe records at every step of the expert's episodes.
+struct Recording {
+  Eigen::MatrixXd pose, feat, reservoir, target;  ///< target: each ball's x, y in the net frame
+  Eigen::Matrix<bool, Eigen::Dynamic, scoop::kBalls> free;  ///< the ball neither held nor counted
+};
+
+Recording record(scoop::VisualScoopEnvironment& env, int episodes, int steps) {
+  scoop::ScoopExpert expert(env.robot());
+  const Eigen::Index n = Eigen::Index(episodes) * steps;
+  Recording r{Eigen::MatrixXd(n, 6), Eigen::MatrixXd(n, 384), Eigen::MatrixXd(n, 512),
+              Eigen::MatrixXd(n, 2 * scoop::kBalls),
+              Eigen::Matrix<bool, Eigen::Dynamic, scoop::kBalls>(n, scoop::kBalls)};
+  VecF obs;
+  Vec a(6);
+  Eigen::Index row = 0;
+  for (int e = 0; e < episodes; ++e) {
+    env.reset(std::uint64_t(1000 + e), obs);
+    expert.reset();
+    for (int t = 0; t < steps; ++t, ++row) {
+      const auto p = env.robot().privileged();
+      r.pose.row(row) = obs.head(6).cast<double>().transpose();
+      r.feat.row(row) = obs.segment(6, 384).cast<double>().transpose();
+      r.reservoir.row(row) = obs.tail(512).cast<double>().transpose();
+      for (int b = 0; b < scoop::kBalls; ++b) {
+        const auto i = std::size_t(b);
+        r.target.block(row, 2 * b, 1, 2) = p.ball_in_net_frame[i].head<2>().transpose();
+        r.free(row, b) = !p.in_net[i] && !p.scooped[i];
+      }
+      expert.act(obs, a);
+      env.step(a, obs);
+    }
+  }
+  return r;
+}
+
+// The rows of `x` and `y` where `keep` holds, those before `split` first; their new split.
+Eigen::Index select_rows(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y,
+                         const Eigen::Matrix<bool, Eigen::Dynamic, 1>& keep, Eigen::Index split,
+                         Eigen::MatrixXd& xs, Eigen::MatrixXd& ys) {
+  std::vector<Eigen::Index> rows;
+  Eigen::Index new_split = 0;
+  for (Eigen::Index i = 0; i < x.rows(); ++i)
+    if (keep[i]) {
+      rows.push_back(i);
+      if (i < split) ++new_split;
+    }
+  xs = x(rows, Eigen::all);
+  ys = y(rows, Eigen::all);
+  return new_split;
+}
+
+void print_row(int ball, int coord, const Fit& pose, const Fit& feat, const Fit& both, int j) {
+  std::printf(
+      "  %-5s %c                                      %6.3f  %8.3f  %13.3f   %12.3f m"
+      "  %17.3f m\n",
+      scoop::ball_name(ball), coord ? 'y' : 'x', pose.r2[j], feat.r2[j], both.r2[j], feat.sd[j],
+      feat.rmse[j]);
+}
+
+// R^2 per ball and coordinate from the pose, the features and both; with `only_free`, each
+// ball's rows are those where it is still on the floor (fitted and scored there).
+void print_fits(const Recording& r, Eigen::Index split, bool only_free) {
+  constexpr double kRidge = 1e-3;
+  Eigen::MatrixXd both(r.pose.rows(), 6 + 384);
+  both << r.pose, r.feat;
+  std::printf("%-42s      pose  features  pose+features   held-apart std  features' RMS error\n",
+              only_free ? "R^2 while on the floor (not yet held)"
+                        : "R^2 of each ball's x, y in the torso frame");
+  for (int b = 0; b < scoop::kBalls; ++b) {
+    Eigen::MatrixXd target = r.target.middleCols(2 * b, 2), p = r.pose, f = r.feat, pf = both;
+    Eigen::Index s = split;
+    if (only_free) {
+      const Eigen::Matrix<bool, Eigen::Dynamic, 1> keep = r.free.col(b);
+      Eigen::MatrixXd t;
+      s = select_rows(r.pose, target, keep, split, p, t);
+      select_rows(r.feat, target, keep, split, f, t);
+      select_rows(both, target, keep, split, pf, t);
+      target = t;
+      if (s < 2 || s == target.rows()) {
+        std::printf("  %-5s    too few steps on the floor to fit and score\n", scoop::ball_name(b));
+        continue;
+      }
+    }
+    const Fit fp = probe(p, target, s, kRidge), ff = probe(f, target, s, kRidge),
+              fb = probe(pf, target, s, kRidge);
+    for (int c = 0; c < 2; ++c) print_row(b, c, fp, ff, fb, c);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -109,56 +199,19 @@ int main(int argc, char** argv) {
     cfg.robot.balls = scoop::ball_layout_from_string(balls);
     cfg.encoder = encoder;
     scoop::VisualScoopEnvironment env(cfg);
-    scoop::ScoopExpert expert(env.robot());
-    const Eigen::Index n = Eigen::Index(episodes) * steps;
-    Eigen::MatrixXd pose(n, 6), feat(n, 384), reservoir(n, 512), target(n, 2 * scoop::kBalls);
-    VecF obs;
-    Vec a(6);
-    Eigen::Index row = 0;
-    for (int e = 0; e < episodes; ++e) {
-      env.reset(std::uint64_t(1000 + e), obs);
-      expert.reset();
-      for (int t = 0; t < steps; ++t) {
-        const auto p = env.robot().privileged();
-        pose.row(row) = obs.head(6).cast<double>().transpose();
-        feat.row(row) = obs.segment(6, 384).cast<double>().transpose();
-        reservoir.row(row) = obs.tail(512).cast<double>().transpose();
-        for (int b = 0; b < scoop::kBalls; ++b)
-          target.block(row, 2 * b, 1, 2) =
-              p.ball_in_net_frame[std::size_t(b)].head<2>().transpose();
-        ++row;
-        expert.act(obs, a);
-        env.step(a, obs);
-      }
-    }
-    const Eigen::Index split = n - Eigen::Index(held_out) * steps;  // the last ones held apart
-    Eigen::MatrixXd both(n, 6 + 384);
-    both << pose, feat;
-    const double ridge = 1e-3;
-    const Fit r_pose = probe(pose, target, split, ridge);
-    const Fit r_feat = probe(feat, target, split, ridge);
-    const Fit r_both = probe(both, target, split, ridge);
+    const Recording r = record(env, episodes, steps);
+    const Eigen::Index split = r.pose.rows() - Eigen::Index(held_out) * steps;  // held apart last
     std::printf(
         "linear probe, %d episodes of %d steps (last %d held apart), camera %dx%d, balls %s, "
         "encoder %s\n",
         episodes, steps, held_out, width, height, scoop::to_string(cfg.robot.balls),
         encoder.c_str());
-    std::printf(
-        "R^2 of each ball's x, y in the torso frame      pose  features  pose+features"
-        "   held-apart std  features' RMS error\n");
-    for (int b = 0; b < scoop::kBalls; ++b)
-      for (int c = 0; c < 2; ++c) {
-        const int j = 2 * b + c;
-        std::printf(
-            "  %-5s %c                                      %6.3f  %8.3f  %13.3f   %12.3f m"
-            "  %17.3f m\n",
-            scoop::ball_name(b), c ? 'y' : 'x', r_pose.r2[j], r_feat.r2[j], r_both.r2[j],
-            r_feat.sd[j], r_feat.rmse[j]);
-      }
+    print_fits(r, split, false);
+    print_fits(r, split, true);
     std::printf("scale of the state's blocks over all steps (10th / 50th / 90th percentile)\n");
-    print_scale("pose", pose);
-    print_scale("features", feat);
-    print_scale("reservoir", reservoir);
+    print_scale("pose", r.pose);
+    print_scale("features", r.feat);
+    print_scale("reservoir", r.reservoir);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

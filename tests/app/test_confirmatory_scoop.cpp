@@ -3,6 +3,8 @@
 // cells wait for its teacher-alone criteria.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -130,6 +132,31 @@ TEST(ConfirmatoryScoop, StatisticsOnKnownCounts) {
       << with_blind;
   fs::remove_all(out);
   fs::remove(out.string() + ".stats");
+}
+
+// The second registration: its own seed, the balls around the robot, 5 trials, two cells; a run
+// that was never registered is refused.
+TEST(ConfirmatoryScoop, TheSecondRunHasItsOwnSeedLayoutAndCells) {
+  const fs::path out = fs::temp_directory_path() / "cubedagger_confirmatory_run2_test";
+  const std::string script = std::string(CUBEDAGGER_TEST_DIR) +
+                             "/../../scripts/confirmatory-scoop.sh --exe " + CUBEDAGGER_CLI_EXE +
+                             " --person-exe " + CUBEDAGGER_PERSON_EXE + " --out " + out.string();
+  const std::string printed = out.string() + ".txt";
+  ASSERT_EQ(std::system((script + " --run 2 --dry-run > " + printed + " 2>&1").c_str()), 0);
+  const std::string text = read_text(printed);
+  for (const char* cell : {"/c3-expert ", "/ev1-expert "})
+    EXPECT_NE(text.find(cell), std::string::npos) << text;
+  EXPECT_EQ(text.find("--state blind"), std::string::npos) << text;
+  EXPECT_EQ(text.find("--teachers person"), std::string::npos) << text;
+  for (const char* option :
+       {"--balls around --trials 5", "--seed 61809274", "--control-features other-seed"})
+    EXPECT_NE(text.find(option), std::string::npos) << option << "\n" << text;
+  const int refused = std::system((script + " --run 3 --dry-run > " + printed + " 2>&1").c_str());
+  EXPECT_TRUE(WIFEXITED(refused) && WEXITSTATUS(refused) == 2) << refused;
+  EXPECT_NE(read_text(printed).find("--run takes 1 or 2, not '3'"), std::string::npos)
+      << read_text(printed);
+  fs::remove(printed);
+  fs::remove_all(out);
 }
 
 }  // namespace
