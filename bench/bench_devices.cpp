@@ -1,5 +1,6 @@
 // Per-frame costs of the real-robot visual state and of the simulated scooping robot.
 //   BM_BuiltinEncoder    640x480 BGR frame -> 518x518 -> 384 features (built-in encoder)
+//   BM_BuiltinSpatialEncoder   the same with the colour moments (builtin-spatial)
 //   BM_OnnxEncoder/tiny  the same through OpenCV dnn with the tiny test model (conv + pool + Gemm)
 //   BM_OnnxEncoder/user  the model in $CUBEDAGGER_ENCODER_ONNX (e.g. DINOv2 ViT-S/14), if set
 //   BM_EchoState         one update of the 512-neuron reservoir with 390 inputs
@@ -54,16 +55,23 @@ const cv::Mat& test_frame() {
   return frame;
 }
 
-void BM_BuiltinEncoder(benchmark::State& state) {
+void run_builtin(benchmark::State& state, vision::BuiltinEncoder::Variant variant) {
   test_frame();  // rendered once, outside the timing
-  vision::BuiltinEncoder enc;
+  vision::BuiltinEncoder enc(variant);
   VecF f;
   for (auto _ : state) {
     enc.encode(test_frame(), f);
     benchmark::DoNotOptimize(f.data());
   }
 }
+void BM_BuiltinEncoder(benchmark::State& state) {
+  run_builtin(state, vision::BuiltinEncoder::Variant::kPyramid);
+}
 BENCHMARK(BM_BuiltinEncoder)->Unit(benchmark::kMillisecond);
+void BM_BuiltinSpatialEncoder(benchmark::State& state) {
+  run_builtin(state, vision::BuiltinEncoder::Variant::kSpatial);
+}
+BENCHMARK(BM_BuiltinSpatialEncoder)->Unit(benchmark::kMillisecond);
 
 void run_onnx(benchmark::State& state, const std::string& path) {
   if (path.empty() || !std::filesystem::exists(path)) {
