@@ -136,7 +136,7 @@ QGroupBox* SessionDialog::robot_group() {
   camera_->setPlaceholderText(tr("the robot's simulated camera; or 0, /dev/video0, a file, a URL"));
   encoder_ = new QLineEdit(real);
   encoder_->setObjectName("encoder");
-  encoder_->setPlaceholderText(tr("builtin, or the path of an ONNX file"));
+  encoder_->setPlaceholderText(tr("builtin, builtin-spatial, or the path of an ONNX file"));
   auto* browse = new QPushButton(tr("ONNX file..."), real);
   connect(browse, &QPushButton::clicked, this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, tr("Image encoder"), QString(),

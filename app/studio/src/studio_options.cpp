@@ -91,7 +91,7 @@ void add_options(QCommandLineParser& parser) {
         "its robot side enforces",
         "FILE");
   value("camera", "camera: device index (0), /dev/videoN, a video file or a stream URL", "SOURCE");
-  value("encoder", "image encoder: builtin or the path of an ONNX file", "SPEC");
+  value("encoder", "image encoder: builtin, builtin-spatial or the path of an ONNX file", "SPEC");
   value("record", "record every step into the session file FILE (see docs/sessions.md)", "FILE");
   value("record-frames",
         "with --record: keep the camera's frame every N steps, 160 px JPEG (default 1; 0 = none)",
