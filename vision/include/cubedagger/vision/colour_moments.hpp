@@ -1,9 +1,9 @@
 #pragma once
 // Where each colour is in a frame: for every hue bin, the chroma-weighted mass of the pixels of
 // that hue and their centroid and spread in the image. A generic, weight-free localisation cue
-// (the spatial moments of colour-opponent maps, as a spatial soft-argmax reads keypoints off a
+// (the spatial moments of per-hue maps, as a spatial soft-argmax reads keypoints off a
 // convolutional map): it knows no scene, colour or object, only hue, chroma and pixel position.
-// docs/vision.md, "The spatial block".
+// docs/vision.md, "Built-in spatial".
 
 #include <opencv2/core.hpp>
 
