@@ -11,9 +11,8 @@ the comparisons made, alpha 0.05. The controls: "the agent uses the camera" stan
 other-seed control and the blind-trained cell both score below the lower end of the sighted C3
 cell's interval.
 
-The second run (--run 2, the balls around the robot): its two cells, the same test of C3
-against EV1, seeded with its own seed; it has no blind-trained cell, so the camera claim is not
-measured there.
+The second run (--run 2, the balls around the robot): its cells, the same test of C3 against
+EV1 and the same camera claim, seeded with its own seed.
 
 Usage: scripts/confirmatory-scoop-stats.py [--run 1|2] DIR   (DIR: the --out of
 confirmatory-scoop.sh). Only the standard library; exit status 2 when DIR holds no cell.
@@ -36,7 +35,8 @@ RUNS = {
         "sighted": "c3-expert",
     },
     2: {
-        "cells": [("c3-expert", "C3", "expert"), ("ev1-expert", "EV1", "expert")],
+        "cells": [("c3-expert", "C3", "expert"), ("ev1-expert", "EV1", "expert"),
+                  ("c3-blind-expert", "C3", "expert")],
         "comparisons": [("c3-expert", "ev1-expert")],
         "seed": 61809274,
         "sighted": "c3-expert",

@@ -13,7 +13,8 @@
 #
 # --run 2 is the second registration (docs/results.md, "Second confirmatory run: the balls
 # around the robot"): another seed, the balls `around` the robot (the development table's
-# layout), 5 trials per cell, and the cells c3-expert and ev1-expert.
+# layout), 5 trials per cell, and the cells c3-expert, ev1-expert and c3-blind-expert (the last
+# added before any of the run's results were read).
 #
 # Resumable: run the same command again after an interruption. Every trial's tables are written
 # after each episode and test, a finished trial has a `done` file and is never redone, an
@@ -90,6 +91,7 @@ else
   cells=(
     "c3-expert|expert|--conditions C3 --sigma-bar 1"
     "ev1-expert|expert|--conditions EV1 --sigma-bar 0.1"
+    "c3-blind-expert|expert|--conditions C3 --sigma-bar 1 --state blind"
   )
 fi
 

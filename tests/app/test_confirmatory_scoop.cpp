@@ -134,8 +134,8 @@ TEST(ConfirmatoryScoop, StatisticsOnKnownCounts) {
   fs::remove(out.string() + ".stats");
 }
 
-// The second registration: its own seed, the balls around the robot, 5 trials, two cells; a run
-// that was never registered is refused.
+// The second registration: its own seed, the balls around the robot, 5 trials, three cells; a
+// run that was never registered is refused.
 TEST(ConfirmatoryScoop, TheSecondRunHasItsOwnSeedLayoutAndCells) {
   const fs::path out = fs::temp_directory_path() / "cubedagger_confirmatory_run2_test";
   const std::string script = std::string(CUBEDAGGER_TEST_DIR) +
@@ -144,9 +144,8 @@ TEST(ConfirmatoryScoop, TheSecondRunHasItsOwnSeedLayoutAndCells) {
   const std::string printed = out.string() + ".txt";
   ASSERT_EQ(std::system((script + " --run 2 --dry-run > " + printed + " 2>&1").c_str()), 0);
   const std::string text = read_text(printed);
-  for (const char* cell : {"/c3-expert ", "/ev1-expert "})
+  for (const char* cell : {"/c3-expert ", "/ev1-expert ", "/c3-blind-expert "})
     EXPECT_NE(text.find(cell), std::string::npos) << text;
-  EXPECT_EQ(text.find("--state blind"), std::string::npos) << text;
   EXPECT_EQ(text.find("--teachers person"), std::string::npos) << text;
   for (const char* option :
        {"--balls around --trials 5", "--seed 61809274", "--control-features other-seed"})
