@@ -90,7 +90,8 @@ void write_final_tests(const std::vector<Group>& groups, std::ostream& md, std::
   csv << "group,trials,finished_trials,final_tests,final_all_three,final_mean_balls,"
          "final_label_error,zeroed_tests,zeroed_all_three,zeroed_mean_balls\n";
   md << "| condition / teacher | trials | final tests scooping 3/3 | mean balls in final tests | "
-        "mean \\|a - a^e\\| in final tests | with the features zeroed: 3/3, mean balls |\n"
+        "mean \\|a - a^e\\| in final tests | control tests (the features zeroed or from another "
+        "frame, --control-features): 3/3, mean balls |\n"
      << "|---|---|---|---|---|---|\n";
   for (const auto& g : groups) {
     const FinalTally f = tally_final_tests(g);
