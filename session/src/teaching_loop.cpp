@@ -625,7 +625,9 @@ void TeachingLoop::publish(const Vec& command, double reward) {
   auto s = std::make_shared<Snapshot>();
   s->tick = ticks_;
   s->phase = phase_;
-  s->protective_stop = stop_latched_.load(std::memory_order_relaxed);
+  // What this tick acted on, not the latch's newest value: a stop pressed during the tick shows
+  // with the hold it brings, one tick later, never beside a tick that still stepped.
+  s->protective_stop = stop_seen_;
   s->hold = hold_reason_;
   s->pause_reason = phase_ == Phase::kPaused ? pause_reason_ : std::string();
   s->refused = refused_;

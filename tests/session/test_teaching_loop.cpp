@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <future>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -216,6 +217,43 @@ TEST(TeachingLoop, ProtectiveStopHoldsWhereTheRobotIsAndEndsTheEpisodeAsStopped)
   EXPECT_TRUE(wait_for(loop, [](const Snapshot& s) {
     return s.phase == Phase::kTeaching && s.hold == HoldReason::kNone;
   }));
+  loop.stop();
+}
+
+// A stop pressed while a tick steps the robot shows from the next tick on, with its hold: no
+// snapshot says "stopped" beside a tick that still sent the robot a command. The task presses
+// the stop inside the 20th step and keeps the next tick (the first hold) waiting while the test
+// reads the snapshot the stepping tick published.
+TEST(TeachingLoop, AStopPressedDuringATickIsShownWithItsHold) {
+  LoopConfig lc = unpaced(500);
+  test::PoseTask* task = nullptr;
+  TeachingLoop loop(pose_parts(&task), small_engine("EV1"), lc);
+  std::atomic<bool> pressed{false}, waiting{false};
+  std::promise<void> gate;
+  std::shared_future<void> open = gate.get_future().share();
+  task->on_step = [&](int steps) {
+    if (steps == 20 && !pressed.exchange(true)) loop.protective_stop();
+  };
+  task->on_stop = [&, first = true]() mutable {
+    if (!first) return;
+    first = false;
+    waiting = true;
+    open.wait();
+  };
+  loop.start();
+  loop.post(Command::kStartEpisode);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!waiting && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(waiting) << "the loop never held for the stop";
+  const auto stepped = loop.snapshot();  // the tick that pressed the stop, and stepped
+  EXPECT_EQ(stepped->hold, HoldReason::kNone);
+  EXPECT_FALSE(stepped->protective_stop);
+  gate.set_value();
+  const auto held = wait_for(loop, [&](const Snapshot& s) { return s.tick > stepped->tick; });
+  ASSERT_TRUE(held);
+  EXPECT_TRUE(held->protective_stop);
+  EXPECT_EQ(held->hold, HoldReason::kStop);
   loop.stop();
 }
 

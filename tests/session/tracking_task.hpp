@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 
@@ -83,17 +84,19 @@ class PoseTask final : public Environment {
     observe(obs);
   }
   StepResult step(const Vec& a, VecF& obs) override {
-    last_action_ = a[0];
-    x_ += 0.5 * (std::clamp(a[0], -1.0, 1.0) - x_);
-    ++k_;
-    observe(obs);
-    return {-std::abs(x_ - 0.6), false};
+    if (on_step) on_step(k_);
+    return move(a, obs);
   }
   // Counts how the loop holds, then holds as the default does (the step of the hold action).
   StepResult hold(HoldKind kind, const Vec& a, VecF& obs) override {
     ++(kind == HoldKind::kStop ? stops_ : holds_);
-    return step(a, obs);
+    if (kind == HoldKind::kStop && on_stop) on_stop();
+    return move(a, obs);
   }
+  /// Called on the loop's thread: at the start of every commanded step (with the steps taken so
+  /// far), and of every hold for a protective stop.
+  std::function<void(int)> on_step;
+  std::function<void()> on_stop;
   double x() const { return x_; }
   double last_action() const { return last_action_; }
   int steps_taken() const { return k_; }
@@ -101,6 +104,13 @@ class PoseTask final : public Environment {
   int hold_ticks() const { return holds_.load(); }  ///< hold(kHold) calls
 
  private:
+  StepResult move(const Vec& a, VecF& obs) {
+    last_action_ = a[0];
+    x_ += 0.5 * (std::clamp(a[0], -1.0, 1.0) - x_);
+    ++k_;
+    observe(obs);
+    return {-std::abs(x_ - 0.6), false};
+  }
   void observe(VecF& obs) const {
     obs.resize(3);
     obs << float(x_), 0.6f, 0.0f;

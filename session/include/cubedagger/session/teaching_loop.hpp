@@ -107,7 +107,9 @@ struct EpisodeSummary {
 struct Snapshot {
   std::int64_t tick = 0;
   Phase phase = Phase::kIdle;
-  bool protective_stop = false;         ///< latched: the robot holds until a deliberate release
+  /// Latched: the robot holds until a deliberate release. Set from the tick that first held the
+  /// robot for it, together with `hold` = kStop while the robot runs.
+  bool protective_stop = false;
   HoldReason hold = HoldReason::kNone;  ///< why this tick held (kNone: it sent a command)
   std::string pause_reason;             ///< why the episode is paused (empty unless kPaused)
   std::string refused;                  ///< the last command refused, and why (e.g. while stopped)
