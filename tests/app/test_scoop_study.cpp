@@ -277,6 +277,34 @@ TEST(ScoopStudy, RateActionsTeachAndAreRecordedWithTheStudy) {
   fs::remove_all(dir);
 }
 
+// deviations.csv holds each teaching episode's |a_i - a^c_i| per pose axis; their mean is the
+// episode's diff of episodes.csv.
+TEST(ScoopStudy, DeviationsPerAxisAverageToTheEpisodesDiff) {
+  const fs::path dir = fs::temp_directory_path() / "cubedagger_scoop_study_deviations_test";
+  ScoopStudyOptions o = one_episode_study(dir, "C3", 300);
+  o.action = scoop::ScoopActionMode::kRate;
+  o.episodes = 2;     // the first is the expert's alone (nothing trained yet)
+  o.sigma_bar = 1.0;  // the protocol's: the agent takes a share of a^c
+  ASSERT_EQ(run_scoop_study(o), 0);
+  const fs::path trial = dir / "C3_expert" / "trial_0";
+  const Table episodes = Table::read(trial / "episodes.csv", {"episode", "diff"});
+  const Table deviations =
+      Table::read(trial / "deviations.csv", {"episode", "x", "y", "z", "roll", "pitch", "yaw"});
+  ASSERT_EQ(deviations.rows(), 2u);
+  ASSERT_EQ(episodes.rows(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    double sum = 0;
+    for (const char* axis : {"x", "y", "z", "roll", "pitch", "yaw"}) {
+      EXPECT_GE(deviations.number(r, axis), 0.0) << axis;
+      sum += deviations.number(r, axis);
+    }
+    const double diff = episodes.number(r, "diff");
+    EXPECT_NEAR(sum / 6, diff, 1e-6 + 1e-5 * diff) << "episode " << r + 1;
+  }
+  EXPECT_GT(episodes.number(1, "diff"), 0.0) << "C3's executed action departs from the label";
+  fs::remove_all(dir);
+}
+
 // The paper's ablation ladder from EnsembleDAgger to CubeDAgger, and one sigma_bar for all.
 TEST(ScoopStudy, LadderConditionsAndSigmaBarReachTheEngine) {
   ScoopStudyOptions o = short_protocol();

@@ -95,6 +95,17 @@ Table episodes_table(const ScoopTrialResult& r) {
   return t;
 }
 
+// Per teaching episode and pose axis, the mean |a_i - a^c_i| (deviations.csv).
+Table deviations_table(const ScoopTrialResult& r) {
+  Table t({"episode", "x", "y", "z", "roll", "pitch", "yaw"});
+  for (const auto& e : r.episodes) {
+    std::vector<std::string> row{std::to_string(e.episode)};
+    for (double d : e.diff_axis) row.push_back(fmt(d));
+    t.add_row(row);
+  }
+  return t;
+}
+
 Table tests_table(const ScoopTrialResult& r) {
   Table t(
       {"after_episode", "final", "env_seed", "steps", "score", "features_zeroed", "label_error"});
@@ -470,6 +481,8 @@ class ScoopTrial {
         Rng::derive(Rng::derive(Rng::derive(o_.seed, kPerturbStream), std::uint64_t(trial_)),
                     std::uint64_t(e)));
     Vec deviation = Vec::Zero(scoop::kPoseDim);
+    std::array<double, scoop::kPoseDim> deviation_sum{};
+    int labelled = 0;
     int done_at = -1;
     int steps = 0;
     for (int s = 0; s < o_.steps; ++s) {
@@ -479,6 +492,11 @@ class ScoopTrial {
       const StepRecord& rec = engine_->step(obs_.data(), teach);
       if (moves && engine_->dataset().size() > row) moving_rows_.push_back(row);
       action_ = rec.executed;
+      if (teach != nullptr) {
+        for (int i = 0; i < scoop::kPoseDim; ++i)
+          deviation_sum[std::size_t(i)] += std::abs(teach[i] - action_[i]);
+        ++labelled;
+      }
       if (o_.teach_noise > 0) perturb(deviation, perturb_rng);
       se_.env->step(action_, obs_);
       steps = s + 1;
@@ -493,6 +511,8 @@ class ScoopTrial {
     ep.steps = steps;
     ep.score = se_.robot->score();
     ep.diff = engine_->episode_metrics().diff();
+    for (int i = 0; i < scoop::kPoseDim; ++i)
+      ep.diff_axis[std::size_t(i)] = labelled ? deviation_sum[std::size_t(i)] / labelled : 0.0;
     ep.expert_share = engine_->episode_metrics().expert_share();
     ep.collect_s = seconds_since(t0);
     const auto t1 = Clock::now();
@@ -682,6 +702,7 @@ int run_scoop_study(const ScoopStudyOptions& o) {
         auto on_change = [&](const ScoopTrialResult& r) {
           write_text_atomic(j.dir / "episodes.csv", episodes_table(r).to_csv());
           write_text_atomic(j.dir / "tests.csv", tests_table(r).to_csv());
+          write_text_atomic(j.dir / "deviations.csv", deviations_table(r).to_csv());
           for (const auto& [index, csv] : r.traces) {
             const fs::path f = j.dir / ("test_" + std::to_string(index) + "_trace.csv");
             if (!fs::exists(f)) write_text_atomic(f, csv);

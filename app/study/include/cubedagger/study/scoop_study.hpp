@@ -5,6 +5,7 @@
 // between episodes, each step's state from that step's own frame): a run is bit-reproducible on
 // the same build and CPU. Results are written as they go; a finished trial is never redone.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -156,6 +157,9 @@ struct ScoopEpisode {
   int steps = 0;
   int score = 0;  ///< balls scooped while teaching
   double diff = 0;
+  /// Per pose axis (x, y, z, roll, pitch, yaw): the mean over the episode's steps of
+  /// |a_i - a^c_i|, the teacher's label against the executed action (diff is their mean).
+  std::array<double, scoop::kPoseDim> diff_axis{};
   double expert_share = 0;
   std::int64_t rows = 0;
   double train_loss = 0;  ///< mean loss of the epoch after the episode
