@@ -98,6 +98,7 @@ Engine::Engine(const EngineConfig& config)
 
   rec_.resize(heads(), action_dim(), state_dim());
   out_.resize(heads(), action_dim());
+  metrics_.diff_axis_sum.setZero(action_dim());
   // One forward pass sizes the policy's scratch buffers, so that step() never allocates.
   acting_->act(rec_.state.data(), out_);
   episode_start_ns_ = now_ns();
@@ -117,6 +118,7 @@ void Engine::begin_episode() {
   noise_.restart();
   step_ = 0;
   metrics_ = EpisodeMetrics{};
+  metrics_.diff_axis_sum.setZero(action_dim());
   mixing_beta_ =
       config_.method.dagger_beta0 * std::pow(config_.method.dagger_decay, double(episode_));
   episode_start_ns_ = now_ns();
@@ -211,6 +213,7 @@ const StepRecord& Engine::step(const float* state, const double* expert, bool ga
 
   if (rec.has_expert) {
     metrics_.diff_sum += (rec.expert_action - rec.executed).cwiseAbs().mean();
+    metrics_.diff_axis_sum += (rec.expert_action - rec.executed).cwiseAbs();
     double share = 0.0;
     switch (rec.source) {
       case ActionSource::kExpert:

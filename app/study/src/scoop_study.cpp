@@ -481,8 +481,6 @@ class ScoopTrial {
         Rng::derive(Rng::derive(Rng::derive(o_.seed, kPerturbStream), std::uint64_t(trial_)),
                     std::uint64_t(e)));
     Vec deviation = Vec::Zero(scoop::kPoseDim);
-    std::array<double, scoop::kPoseDim> deviation_sum{};
-    int labelled = 0;
     int done_at = -1;
     int steps = 0;
     for (int s = 0; s < o_.steps; ++s) {
@@ -492,11 +490,6 @@ class ScoopTrial {
       const StepRecord& rec = engine_->step(obs_.data(), teach);
       if (moves && engine_->dataset().size() > row) moving_rows_.push_back(row);
       action_ = rec.executed;
-      if (teach != nullptr) {
-        for (int i = 0; i < scoop::kPoseDim; ++i)
-          deviation_sum[std::size_t(i)] += std::abs(teach[i] - action_[i]);
-        ++labelled;
-      }
       if (o_.teach_noise > 0) perturb(deviation, perturb_rng);
       se_.env->step(action_, obs_);
       steps = s + 1;
@@ -512,7 +505,7 @@ class ScoopTrial {
     ep.score = se_.robot->score();
     ep.diff = engine_->episode_metrics().diff();
     for (int i = 0; i < scoop::kPoseDim; ++i)
-      ep.diff_axis[std::size_t(i)] = labelled ? deviation_sum[std::size_t(i)] / labelled : 0.0;
+      ep.diff_axis[std::size_t(i)] = engine_->episode_metrics().diff_axis(i);
     ep.expert_share = engine_->episode_metrics().expert_share();
     ep.collect_s = seconds_since(t0);
     const auto t1 = Clock::now();

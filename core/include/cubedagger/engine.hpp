@@ -81,8 +81,11 @@ struct TrainingProgress {
 struct EpisodeMetrics {
   std::int64_t steps = 0;
   double diff_sum = 0;          ///< sum over steps of mean_i |a_i - a^c_i|
+  Vec diff_axis_sum;            ///< per action dimension i: sum over steps of |a_i - a^c_i|
   double expert_share_sum = 0;  ///< sum over steps of the expert's share of a^c
   double diff() const { return steps ? diff_sum / double(steps) : 0.0; }
+  /// Mean |a_i - a^c_i| over the episode's steps (0 before any step).
+  double diff_axis(int i) const { return steps ? diff_axis_sum[i] / double(steps) : 0.0; }
   double expert_share() const { return steps ? expert_share_sum / double(steps) : 0.0; }
 };
 
