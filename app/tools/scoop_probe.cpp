@@ -107,20 +107,17 @@ Recording record(scoop::VisualScoopEnvironment& env, int episodes, int steps) {
   return r;
 }
 
-// The rows of `x` and `y` where `keep` holds, those before `split` first; their new split.
-Eigen::Index select_rows(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y,
-                         const Eigen::Matrix<bool, Eigen::Dynamic, 1>& keep, Eigen::Index split,
-                         Eigen::MatrixXd& xs, Eigen::MatrixXd& ys) {
+// The rows where `keep` holds, and how many of them lie before `split` (the new split).
+std::vector<Eigen::Index> kept_rows(const Eigen::Matrix<bool, Eigen::Dynamic, 1>& keep,
+                                    Eigen::Index split, Eigen::Index& new_split) {
   std::vector<Eigen::Index> rows;
-  Eigen::Index new_split = 0;
-  for (Eigen::Index i = 0; i < x.rows(); ++i)
+  new_split = 0;
+  for (Eigen::Index i = 0; i < keep.size(); ++i)
     if (keep[i]) {
       rows.push_back(i);
       if (i < split) ++new_split;
     }
-  xs = x(rows, Eigen::all);
-  ys = y(rows, Eigen::all);
-  return new_split;
+  return rows;
 }
 
 void print_row(int ball, int coord, const Fit& pose, const Fit& feat, const Fit& both, int j) {
@@ -144,12 +141,11 @@ void print_fits(const Recording& r, Eigen::Index split, bool only_free) {
     Eigen::MatrixXd target = r.target.middleCols(2 * b, 2), p = r.pose, f = r.feat, pf = both;
     Eigen::Index s = split;
     if (only_free) {
-      const Eigen::Matrix<bool, Eigen::Dynamic, 1> keep = r.free.col(b);
-      Eigen::MatrixXd t;
-      s = select_rows(r.pose, target, keep, split, p, t);
-      select_rows(r.feat, target, keep, split, f, t);
-      select_rows(both, target, keep, split, pf, t);
-      target = t;
+      const std::vector<Eigen::Index> rows = kept_rows(r.free.col(b), split, s);
+      target = Eigen::MatrixXd(target(rows, Eigen::all));
+      p = r.pose(rows, Eigen::all);
+      f = r.feat(rows, Eigen::all);
+      pf = both(rows, Eigen::all);
       if (s < 2 || s == target.rows()) {
         std::printf("  %-5s    too few steps on the floor to fit and score\n", scoop::ball_name(b));
         continue;
